@@ -1,0 +1,1 @@
+"""deixis: understand human pointing from an RGB-D camera."""

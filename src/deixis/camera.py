@@ -1,0 +1,564 @@
+"""Camera models: intrinsics, depth encodings, back-projection, projection, poses.
+
+Conventions (see CONVENTIONS.md): the camera frame is OpenCV's (x right, y down, z forward),
+metres; ``cam2world`` is a (4, 4) homogeneous transform taking camera-frame points into the world
+frame (right-handed, z up, REP 103). Depth images inside deixis are float32 metres with 0 for
+"no reading". Two depth encodings exist:
+
+- ``"z"``: the value is the z coordinate of the point (what RealSense, Kinect v2 and Azure Kinect
+  deliver);
+- ``"range"``: the value is the distance along the pixel's ray (the seed data set's convention:
+  ``z = p / sqrt(x'^2 + y'^2 + 1)`` with ``x' = (u - cx) / fx``, ``y' = (v - cy) / fy``).
+
+Example:
+    >>> cam = camera_from_dict({"fx": 525.0, "fy": 525.0, "cx": 319.5, "cy": 239.5,
+    ...                         "width": 640, "height": 480})
+    >>> depth = np.full((480, 640), 2.0, np.float32)
+    >>> pts, uv = points_from_depth(depth, cam.intrinsics)
+    >>> pts.shape
+    (307200, 3)
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from deixis.errors import InputError, InputTypeError
+
+__all__ = [
+    "DEPTH_ENCODINGS",
+    "Camera",
+    "Intrinsics",
+    "camera_from_camera_info",
+    "camera_from_dict",
+    "camera_to_dict",
+    "check_transform",
+    "load_camera",
+    "pixel_ray_norms",
+    "points_from_depth",
+    "project_points",
+    "range_from_z",
+    "save_camera",
+    "transform_directions",
+    "transform_points",
+    "z_from_range",
+]
+
+DEPTH_ENCODINGS = ("z", "range")
+
+
+def _finite_positive(name: str, value: Any, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
+        raise InputError(f"{where}: {name} must be a number, got {type(value).__name__} {value!r}")
+    v = float(value)
+    if not math.isfinite(v) or v <= 0:
+        raise InputError(f"{where}: {name} must be a finite number > 0, got {value!r}")
+    return v
+
+
+def _finite(name: str, value: Any, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
+        raise InputError(f"{where}: {name} must be a number, got {type(value).__name__} {value!r}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise InputError(f"{where}: {name} must be finite, got {value!r}")
+    return v
+
+
+def _positive_int(name: str, value: Any, where: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer | float):
+        raise InputError(f"{where}: {name} must be a whole number, got {type(value).__name__} {value!r}")
+    if isinstance(value, float) and not value.is_integer():
+        raise InputError(f"{where}: {name} must be a whole number, got {value!r}")
+    v = int(value)
+    if v <= 0 or v > 100_000:
+        raise InputError(f"{where}: {name} must be a whole number in 1..100000, got {value!r}")
+    return v
+
+
+def check_transform(name: str, matrix: Any, where: str = "camera") -> np.ndarray:
+    """Check a (4, 4) rigid transform and return it as float64.
+
+    Args:
+        name: what the matrix is called in messages (e.g. ``"cam2world"``).
+        matrix: nested lists or an array, shape (4, 4), last row ``[0, 0, 0, 1]``, rotation
+            part orthonormal with determinant +1 (tolerance 1e-3).
+        where: file or context named in the error message.
+    """
+    try:
+        m = np.asarray(matrix, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{where}: {name} must be a 4x4 matrix of numbers, got {matrix!r}") from exc
+    if m.shape != (4, 4):
+        raise InputError(f"{where}: {name} must have shape (4, 4), got {m.shape}")
+    if not np.all(np.isfinite(m)):
+        raise InputError(f"{where}: {name} must contain finite numbers, got {m.tolist()}")
+    if not np.allclose(m[3], [0, 0, 0, 1], atol=1e-9):
+        raise InputError(f"{where}: {name} last row must be [0, 0, 0, 1], got {m[3].tolist()}")
+    r = m[:3, :3]
+    if not np.allclose(r @ r.T, np.eye(3), atol=1e-3) or np.linalg.det(r) < 0:
+        raise InputError(f"{where}: {name} rotation part must be orthonormal with det +1")
+    return m
+
+
+@dataclass(frozen=True)
+class Intrinsics:
+    """Pinhole intrinsics of one sensor, in pixels.
+
+    Attributes:
+        fx, fy: focal lengths in pixels (> 0).
+        cx, cy: principal point in pixels.
+        width, height: image size in pixels.
+        distortion: lens distortion coefficients in OpenCV order (k1, k2, p1, p2[, k3[, k4, k5,
+            k6]]); empty for an undistorted (or rectified) image.
+        distortion_model: ``"plumb_bob"`` / ``"rational_polynomial"`` (both OpenCV's model) or
+            ``"none"``.
+    """
+
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    width: int
+    height: int
+    distortion: tuple[float, ...] = ()
+    distortion_model: str = "plumb_bob"
+
+    def __post_init__(self) -> None:
+        where = "intrinsics"
+        object.__setattr__(self, "fx", _finite_positive("fx", self.fx, where))
+        object.__setattr__(self, "fy", _finite_positive("fy", self.fy, where))
+        object.__setattr__(self, "cx", _finite("cx", self.cx, where))
+        object.__setattr__(self, "cy", _finite("cy", self.cy, where))
+        object.__setattr__(self, "width", _positive_int("width", self.width, where))
+        object.__setattr__(self, "height", _positive_int("height", self.height, where))
+        dist = tuple(_finite(f"distortion[{i}]", d, where) for i, d in enumerate(self.distortion))
+        if len(dist) not in (0, 4, 5, 8, 12, 14):
+            raise InputError(
+                f"{where}: distortion must have 0, 4, 5, 8, 12 or 14 coefficients (OpenCV order), "
+                f"got {len(dist)}"
+            )
+        if all(d == 0 for d in dist):
+            dist = ()
+        object.__setattr__(self, "distortion", dist)
+
+    @property
+    def K(self) -> np.ndarray:  # noqa: N802 - the usual name of the matrix
+        """The (3, 3) camera matrix."""
+        return np.array(
+            [[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]], dtype=np.float64
+        )
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """Image shape as (height, width)."""
+        return (self.height, self.width)
+
+    def scaled(self, width: int, height: int) -> Intrinsics:
+        """The same lens at another resolution (focal lengths and centre scaled)."""
+        sx, sy = width / self.width, height / self.height
+        return replace(
+            self,
+            fx=self.fx * sx,
+            fy=self.fy * sy,
+            cx=(self.cx + 0.5) * sx - 0.5,
+            cy=(self.cy + 0.5) * sy - 0.5,
+            width=width,
+            height=height,
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class Camera:
+    """A depth camera as deixis uses it.
+
+    Attributes:
+        intrinsics: intrinsics of the image the depth is in (after registration, the colour
+            image's).
+        depth_scale: metres per raw depth unit of the files this camera produces (0.001 for
+            millimetre PNGs, 0.000125 for RealSense SR305's 1/8 mm).
+        depth_encoding: ``"z"`` or ``"range"`` (see the module docstring).
+        cam2world: (4, 4) transform from this camera's frame to the world frame.
+        color_intrinsics: intrinsics of the colour sensor when depth is *not* registered to it.
+        depth2color: (4, 4) transform from the depth sensor frame to the colour sensor frame
+            when they are not registered.
+    """
+
+    intrinsics: Intrinsics
+    depth_scale: float = 0.001
+    depth_encoding: str = "z"
+    cam2world: np.ndarray = field(default_factory=lambda: np.eye(4))
+    color_intrinsics: Intrinsics | None = None
+    depth2color: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.intrinsics, Intrinsics):
+            raise InputTypeError(
+                f"camera: intrinsics must be an Intrinsics, got {type(self.intrinsics).__name__}"
+            )
+        object.__setattr__(
+            self, "depth_scale", _finite_positive("depth_scale", self.depth_scale, "camera")
+        )
+        if self.depth_encoding not in DEPTH_ENCODINGS:
+            raise InputError(
+                f"camera: depth_encoding must be one of {DEPTH_ENCODINGS}, got {self.depth_encoding!r}"
+            )
+        object.__setattr__(self, "cam2world", check_transform("cam2world", self.cam2world))
+        if self.depth2color is not None:
+            object.__setattr__(
+                self, "depth2color", check_transform("depth2color", self.depth2color)
+            )
+
+    @property
+    def width(self) -> int:
+        return self.intrinsics.width
+
+    @property
+    def height(self) -> int:
+        return self.intrinsics.height
+
+    def with_pose(self, cam2world: np.ndarray) -> Camera:
+        """The same camera placed at another pose."""
+        return replace(self, cam2world=np.asarray(cam2world, dtype=np.float64))
+
+
+# --------------------------------------------------------------------------------------------
+# loading and saving
+
+_INTRINSIC_KEYS = {"fx", "fy", "cx", "cy", "width", "height"}
+_OPTIONAL_KEYS = {
+    "distortion",
+    "distortion_model",
+    "depth_scale",
+    "depth_encoding",
+    "cam2world",
+    "color",
+    "depth2color",
+    "name",
+    "frame_id",
+}
+_CAMERA_INFO_KEYS = {"k", "d", "distortion_model", "width", "height", "r", "p", "header",
+                     "binning_x", "binning_y", "roi"}
+
+
+def _intrinsics_from_mapping(d: Mapping[str, Any], where: str) -> Intrinsics:
+    missing = sorted(_INTRINSIC_KEYS - set(d))
+    if missing:
+        raise InputError(
+            f"{where}: missing key(s) {missing}; a camera needs fx, fy, cx, cy, width, height"
+        )
+    dist = d.get("distortion", ())
+    if dist is None:
+        dist = ()
+    if not isinstance(dist, list | tuple | np.ndarray):
+        raise InputError(f"{where}: distortion must be a list of numbers, got {dist!r}")
+    model = d.get("distortion_model", "plumb_bob")
+    if not isinstance(model, str):
+        raise InputError(f"{where}: distortion_model must be a string, got {model!r}")
+    try:
+        return Intrinsics(
+            fx=d["fx"], fy=d["fy"], cx=d["cx"], cy=d["cy"], width=d["width"], height=d["height"],
+            distortion=tuple(dist), distortion_model=model,
+        )
+    except InputError as exc:
+        raise InputError(str(exc).replace("intrinsics:", f"{where}:", 1)) from None
+
+
+def camera_from_camera_info(info: Mapping[str, Any], *, depth_scale: float = 0.001,
+                            depth_encoding: str = "z", where: str = "CameraInfo") -> Camera:
+    """Build a camera from a ROS ``sensor_msgs/CameraInfo``-like mapping.
+
+    Args:
+        info: keys ``k`` (or ``K``, 9 numbers row-major), ``d`` (or ``D``), ``width``,
+            ``height``, optional ``distortion_model``.
+        depth_scale: metres per raw depth unit (CameraInfo does not carry it).
+        depth_encoding: ``"z"`` or ``"range"``.
+    """
+    lower = {str(k).lower(): v for k, v in info.items()}
+    if "k" not in lower:
+        raise InputError(f"{where}: missing key 'k' (the 9 numbers of the camera matrix)")
+    try:
+        k = np.asarray(lower["k"], dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{where}: k must be 9 numbers, got {lower['k']!r}") from exc
+    if k.size != 9:
+        raise InputError(f"{where}: k must be 9 numbers (row-major 3x3), got {k.size}")
+    d = {
+        "fx": float(k[0]), "fy": float(k[4]), "cx": float(k[2]), "cy": float(k[5]),
+        "width": lower.get("width"), "height": lower.get("height"),
+        "distortion": list(np.asarray(lower.get("d", []) or [], dtype=np.float64).reshape(-1)),
+        "distortion_model": lower.get("distortion_model", "plumb_bob") or "plumb_bob",
+    }
+    if d["width"] is None or d["height"] is None:
+        raise InputError(f"{where}: missing key 'width' or 'height'")
+    intr = _intrinsics_from_mapping(d, where)
+    return Camera(intr, depth_scale=depth_scale, depth_encoding=depth_encoding)
+
+
+def camera_from_dict(d: Mapping[str, Any], *, where: str = "camera") -> Camera:
+    """Build a :class:`Camera` from the plain mapping users write by hand.
+
+    Accepted forms:
+
+    - flat: ``{"fx", "fy", "cx", "cy", "width", "height"}`` plus optional ``distortion``,
+      ``distortion_model``, ``depth_scale`` (metres per unit, default 0.001),
+      ``depth_encoding`` (``"z"`` default, or ``"range"``), ``cam2world`` (4x4),
+      ``color`` (the colour sensor's intrinsics, same keys) and ``depth2color`` (4x4) for
+      unregistered sensors;
+    - ROS ``CameraInfo``-like: ``k``/``K``, ``d``/``D``, ``width``, ``height``.
+
+    Raises:
+        InputError: a missing or unknown key, or a bad value; the message names the key.
+    """
+    if not isinstance(d, Mapping):
+        raise InputError(f"{where}: a camera must be a mapping of keys, got {type(d).__name__}")
+    keys = {str(k) for k in d}
+    if "k" in {k.lower() for k in keys} and "fx" not in keys:
+        info_keys = {k.lower() for k in keys} - {"depth_scale", "depth_encoding", "cam2world"}
+        unknown = sorted(info_keys - _CAMERA_INFO_KEYS)
+        if unknown:
+            raise InputError(f"{where}: unknown CameraInfo key(s) {unknown}")
+        cam = camera_from_camera_info(
+            d, depth_scale=d.get("depth_scale", 0.001),
+            depth_encoding=d.get("depth_encoding", "z"), where=where,
+        )
+        if "cam2world" in d:
+            cam = replace(cam, cam2world=check_transform("cam2world", d["cam2world"], where))
+        return cam
+    unknown = sorted(keys - _INTRINSIC_KEYS - _OPTIONAL_KEYS)
+    if unknown:
+        raise InputError(
+            f"{where}: unknown key(s) {unknown}; expected {sorted(_INTRINSIC_KEYS | _OPTIONAL_KEYS)}"
+        )
+    intr = _intrinsics_from_mapping(d, where)
+    color = None
+    if d.get("color") is not None:
+        if not isinstance(d["color"], Mapping):
+            raise InputError(f"{where}: color must be a mapping of intrinsics keys")
+        color = _intrinsics_from_mapping(d["color"], f"{where}: color")
+    enc = d.get("depth_encoding", "z")
+    if enc not in DEPTH_ENCODINGS:
+        raise InputError(f"{where}: depth_encoding must be one of {DEPTH_ENCODINGS}, got {enc!r}")
+    try:
+        return Camera(
+            intr,
+            depth_scale=d.get("depth_scale", 0.001),
+            depth_encoding=enc,
+            cam2world=check_transform("cam2world", d.get("cam2world", np.eye(4)), where),
+            color_intrinsics=color,
+            depth2color=(
+                None if d.get("depth2color") is None
+                else check_transform("depth2color", d["depth2color"], where)
+            ),
+        )
+    except InputError as exc:
+        msg = str(exc)
+        raise InputError(msg if msg.startswith(where) else f"{where}: {msg}") from None
+
+
+def _intrinsics_to_dict(intr: Intrinsics) -> dict[str, Any]:
+    out: dict[str, Any] = {
+        "fx": intr.fx, "fy": intr.fy, "cx": intr.cx, "cy": intr.cy,
+        "width": intr.width, "height": intr.height,
+    }
+    if intr.distortion:
+        out["distortion"] = list(intr.distortion)
+        out["distortion_model"] = intr.distortion_model
+    return out
+
+
+def camera_to_dict(camera: Camera) -> dict[str, Any]:
+    """The plain mapping :func:`camera_from_dict` reads back."""
+    out = _intrinsics_to_dict(camera.intrinsics)
+    out["depth_scale"] = camera.depth_scale
+    out["depth_encoding"] = camera.depth_encoding
+    if not np.allclose(camera.cam2world, np.eye(4)):
+        out["cam2world"] = camera.cam2world.tolist()
+    if camera.color_intrinsics is not None:
+        out["color"] = _intrinsics_to_dict(camera.color_intrinsics)
+    if camera.depth2color is not None:
+        out["depth2color"] = camera.depth2color.tolist()
+    return out
+
+
+def _read_text(path: Path, what: str) -> str:
+    if not path.exists():
+        raise InputError(f"{what} {path} does not exist")
+    if path.is_dir():
+        raise InputError(f"{what} {path} is a directory; expected a file")
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{what} {path} is not UTF-8 text (byte {exc.start})") from None
+    if not text.strip():
+        raise InputError(f"{what} {path} is empty")
+    return text
+
+
+def load_camera(path: str | Path) -> Camera:
+    """Load a camera file (JSON, or YAML when the name ends in .yaml/.yml).
+
+    Example:
+        >>> cam = load_camera("camera.json")  # doctest: +SKIP
+    """
+    p = Path(path)
+    text = _read_text(p, "camera file")
+    if p.suffix.lower() in (".yaml", ".yml"):
+        import yaml
+
+        try:
+            data = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            mark = getattr(exc, "problem_mark", None)
+            line = f" line {mark.line + 1}" if mark is not None else ""
+            raise InputError(f"camera file {p}{line}: not valid YAML ({exc})") from None
+    else:
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise InputError(f"camera file {p} line {exc.lineno}: not valid JSON ({exc.msg})") from None
+    return camera_from_dict(data, where=f"camera file {p}")
+
+
+def save_camera(camera: Camera, path: str | Path) -> Path:
+    """Write ``camera`` as JSON (or YAML for .yaml/.yml); returns the path."""
+    p = Path(path)
+    data = camera_to_dict(camera)
+    if p.suffix.lower() in (".yaml", ".yml"):
+        import yaml
+
+        p.write_text(yaml.safe_dump(data, sort_keys=False))
+    else:
+        p.write_text(json.dumps(data, indent=2) + "\n")
+    return p
+
+
+# --------------------------------------------------------------------------------------------
+# geometry
+
+
+def pixel_ray_norms(intr: Intrinsics, u: np.ndarray | None = None,
+                    v: np.ndarray | None = None) -> np.ndarray:
+    """``sqrt(x'^2 + y'^2 + 1)`` per pixel: the factor between range and z.
+
+    Args:
+        intr: intrinsics.
+        u, v: pixel columns and rows (any equal shape); when omitted, the whole image (H, W).
+    """
+    if u is None or v is None:
+        v, u = np.mgrid[0 : intr.height, 0 : intr.width]
+    x = (np.asarray(u, np.float64) - intr.cx) / intr.fx
+    y = (np.asarray(v, np.float64) - intr.cy) / intr.fy
+    return np.sqrt(x * x + y * y + 1.0)
+
+
+def z_from_range(depth_range_m: np.ndarray, intr: Intrinsics) -> np.ndarray:
+    """Convert a range image (distance along each pixel's ray) to z depth, (H, W) float32."""
+    r = np.asarray(depth_range_m, dtype=np.float32)
+    return (r / pixel_ray_norms(intr).astype(np.float32)).astype(np.float32)
+
+
+def range_from_z(depth_z_m: np.ndarray, intr: Intrinsics) -> np.ndarray:
+    """Convert a z-depth image to a range image, (H, W) float32."""
+    z = np.asarray(depth_z_m, dtype=np.float32)
+    return (z * pixel_ray_norms(intr).astype(np.float32)).astype(np.float32)
+
+
+def points_from_depth(
+    depth_m: np.ndarray,
+    intr: Intrinsics,
+    *,
+    encoding: str = "z",
+    box_xyxy: tuple[int, int, int, int] | None = None,
+    mask: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Back-project valid depth pixels to 3D points in the camera frame.
+
+    Args:
+        depth_m: (H, W) float depth in metres, 0 (or non-finite) where there is no reading.
+        intr: intrinsics of the depth image (H, W must match).
+        encoding: ``"z"`` or ``"range"``.
+        box_xyxy: optional integer pixel box (x0, y0, x1, y1), x1/y1 exclusive; only pixels
+            inside it are used.
+        mask: optional (H, W) bool mask; only pixels where it is True are used.
+
+    Returns:
+        ``points_cam`` (N, 3) float64 metres and ``pixels_uv`` (N, 2) int (column, row).
+
+    Example:
+        >>> intr = Intrinsics(500, 500, 2, 2, 4, 4)
+        >>> pts, uv = points_from_depth(np.ones((4, 4), np.float32), intr, box_xyxy=(0, 0, 2, 2))
+        >>> pts.shape, uv[0].tolist()
+        ((4, 3), [0, 0])
+    """
+    if encoding not in DEPTH_ENCODINGS:
+        raise InputError(f"encoding must be one of {DEPTH_ENCODINGS}, got {encoding!r}")
+    depth = np.asarray(depth_m)
+    if depth.shape != intr.shape:
+        raise InputError(f"depth must be (H, W) = {intr.shape} like the camera, got {depth.shape}")
+    x0, y0, x1, y1 = (0, 0, intr.width, intr.height) if box_xyxy is None else box_xyxy
+    sub = depth[y0:y1, x0:x1]
+    valid = np.isfinite(sub) & (sub > 0)
+    if mask is not None:
+        m = np.asarray(mask, dtype=bool)
+        if m.shape != depth.shape:
+            raise InputError(f"mask must be (H, W) = {depth.shape}, got {m.shape}")
+        valid &= m[y0:y1, x0:x1]
+    rows, cols = np.nonzero(valid)
+    d = sub[rows, cols].astype(np.float64)
+    u = cols + x0
+    v = rows + y0
+    x = (u - intr.cx) / intr.fx
+    y = (v - intr.cy) / intr.fy
+    z = d / np.sqrt(x * x + y * y + 1.0) if encoding == "range" else d
+    points = np.stack([x * z, y * z, z], axis=1)
+    return points, np.stack([u, v], axis=1)
+
+
+def project_points(points_cam: np.ndarray, intr: Intrinsics, *,
+                   apply_distortion: bool = True) -> np.ndarray:
+    """Project camera-frame points to pixel coordinates.
+
+    Args:
+        points_cam: (N, 3) metres, camera frame; points with z <= 0 give NaN pixels.
+        intr: intrinsics; when it has distortion and ``apply_distortion``, OpenCV's model is
+            applied.
+
+    Returns:
+        (N, 2) float64 pixel coordinates (u, v).
+    """
+    p = np.asarray(points_cam, dtype=np.float64).reshape(-1, 3)
+    out = np.full((p.shape[0], 2), np.nan)
+    front = p[:, 2] > 0
+    if not np.any(front):
+        return out
+    q = p[front]
+    if intr.distortion and apply_distortion:
+        import cv2
+
+        uv, _ = cv2.projectPoints(
+            q.reshape(-1, 1, 3), np.zeros(3), np.zeros(3), intr.K, np.asarray(intr.distortion)
+        )
+        out[front] = uv.reshape(-1, 2)
+    else:
+        out[front, 0] = intr.fx * q[:, 0] / q[:, 2] + intr.cx
+        out[front, 1] = intr.fy * q[:, 1] / q[:, 2] + intr.cy
+    return out
+
+
+def transform_points(points: np.ndarray, a2b: np.ndarray) -> np.ndarray:
+    """Apply a (4, 4) transform to (N, 3) points (or one (3,) point)."""
+    p = np.asarray(points, dtype=np.float64)
+    return p @ a2b[:3, :3].T + a2b[:3, 3]
+
+
+def transform_directions(directions: np.ndarray, a2b: np.ndarray) -> np.ndarray:
+    """Rotate (N, 3) directions (or one (3,) direction) by the rotation part of ``a2b``."""
+    return np.asarray(directions, dtype=np.float64) @ a2b[:3, :3].T

@@ -1,0 +1,404 @@
+"""Pointing direction from the 3D hand segment (the seed's section III-B), and alternatives.
+
+Methods, selectable by name through :func:`estimate_direction`:
+
+- ``"plane_sweep"`` (the paper): eigen-decompose the hand's covariance; place ``n2`` equidistant
+  planes orthogonal to ``v2`` from one outermost hand point to the other (separation ``delta``),
+  count the points closer than ``eps2 * delta`` to each, keep the fullest plane's points ``H2``;
+  the same with ``n3`` planes orthogonal to ``v3`` gives ``H3``; the direction is the principal
+  eigenvector of ``H2 & H3``. Defaults ``n2=4, eps2=0.33, n3=3, eps3=0.33`` (Table VII).
+- ``"plane_sweep_ref"`` (the public reference implementation, ``seg_process.cpp``): planes
+  orthogonal to the *smallest* eigenvector first, then, inside the selected slab, planes
+  orthogonal to the middle one; only the interior planes of ``n`` divisions are tried (so
+  ``n - 1`` planes, separation ``range / n``, neighbourhood ``separation / k``); when fewer than
+  ``min_refined_points`` remain it retries, alternately with one plane fewer and a smaller
+  divisor ``k`` (i.e. a *wider* neighbourhood), until one plane is left.
+- ``"pca"``: the principal eigenvector of the whole segment (the baseline).
+- ``"distal_line"`` is in :mod:`deixis.direction.distal` (registered here by name).
+
+The sign: the end of the axis away from the human is the pointing end (seed: compare with the
+vector from the human centre to the hand centre). Without a human the *thin end* rule is used
+(the end of the hand whose cross-section is narrower - the finger - is the pointing end) and
+the result says ``sign_resolved=False``.
+
+Example:
+    >>> rng = np.random.default_rng(0)
+    >>> t = rng.uniform(0, 0.08, 400)
+    >>> finger = np.c_[t, rng.normal(0, 0.006, 400), 1.0 + rng.normal(0, 0.006, 400)]
+    >>> fist = np.c_[rng.uniform(-0.05, 0, 800), rng.uniform(-0.04, 0.04, 800),
+    ...              1.0 + rng.uniform(-0.03, 0.03, 800)]
+    >>> est = estimate_direction(np.r_[finger, fist], human_center=np.array([-0.4, 0.3, 1.2]))
+    >>> est.ok, bool(est.direction[0] > 0.9)
+    (True, True)
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from deixis.errors import InputError
+from deixis.noise import NoiseModel, davis_kahan_bound, sigma_star
+
+__all__ = [
+    "DIRECTION_METHODS",
+    "DirectionEstimate",
+    "MIN_SEGMENT_POINTS",
+    "estimate_direction",
+    "orient_direction",
+    "pca_axis",
+    "plane_sweep_paper",
+    "plane_sweep_reference",
+    "principal_axes",
+    "register_method",
+    "thin_end_sign",
+]
+
+#: Fewest points a segment needs before any direction is attempted.
+MIN_SEGMENT_POINTS = 10
+#: A covariance whose two largest eigenvalues are this close (relative gap) has no axis.
+MIN_RELATIVE_EIGENGAP = 0.02
+
+
+@dataclass(frozen=True, eq=False)
+class DirectionEstimate:
+    """A 3D pointing direction from a hand segment, or the reason there is none.
+
+    All vectors are in the frame of the input points (the camera frame unless lifted).
+
+    Attributes:
+        status: ``"ok"`` or ``"failed"``.
+        reason: why it failed (empty when ok); notes on fallbacks otherwise go in ``notes``.
+        direction: (3,) unit vector, pointing end first; None on failure.
+        origin: (3,) metres, a point on the pointing axis (centroid of the pointing part).
+        tip: (3,) metres, the extreme point of the pointing part along ``direction``.
+        points_used: points the final axis was fitted to.
+        n_points: points in the segment.
+        eigenvalues: (3,) descending, of the covariance the direction came from (m^2).
+        eigenvalues_segment: (3,) descending, of the whole segment's covariance (m^2).
+        sign_resolved: True when a human reference fixed the sign.
+        sign_source: ``"human"``, ``"thin_end"`` or ``"none"``.
+        bound_deg: Davis-Kahan bound on the axis error from sensor noise, degrees.
+        bound_informative: False when the bound is 90 deg (eigengap too small for the noise).
+        sigma_star_m: the noise upper bound used for the bound, metres.
+        method: the method's name.
+        time_ms: time spent in the estimate, milliseconds.
+        notes: fallbacks taken (e.g. the refined set was too small).
+    """
+
+    status: str
+    reason: str = ""
+    direction: np.ndarray | None = None
+    origin: np.ndarray | None = None
+    tip: np.ndarray | None = None
+    points_used: int = 0
+    n_points: int = 0
+    eigenvalues: np.ndarray | None = None
+    eigenvalues_segment: np.ndarray | None = None
+    sign_resolved: bool = False
+    sign_source: str = "none"
+    bound_deg: float | None = None
+    bound_informative: bool = False
+    sigma_star_m: float | None = None
+    method: str = ""
+    time_ms: float = 0.0
+    notes: tuple[str, ...] = field(default_factory=tuple)
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready mapping (the ``deixis estimate --json`` fields)."""
+
+        def vec(a: np.ndarray | None) -> list[float] | None:
+            return None if a is None else [float(x) for x in a]
+
+        return {
+            "status": self.status,
+            "reason": self.reason,
+            "direction": vec(self.direction),
+            "origin": vec(self.origin),
+            "tip": vec(self.tip),
+            "sign_resolved": self.sign_resolved,
+            "sign_source": self.sign_source,
+            "bound_deg": self.bound_deg,
+            "bound_informative": self.bound_informative,
+            "sigma_star_m": self.sigma_star_m,
+            "points": self.points_used,
+            "segment_points": self.n_points,
+            "eigenvalues": vec(self.eigenvalues),
+            "method": self.method,
+            "time_ms": self.time_ms,
+            "notes": list(self.notes),
+        }
+
+
+# --------------------------------------------------------------------------------------------
+# building blocks
+
+
+def principal_axes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mean, eigenvalues (descending) and eigenvectors (columns v1, v2, v3) of the covariance.
+
+    The covariance is normalised by N (as PCL's ``computeMeanAndCovarianceMatrix``).
+
+    Args:
+        points: (N, 3) float metres.
+
+    Returns:
+        mean (3,), eigenvalues (3,) m^2, eigenvectors (3, 3) with ``vecs[:, i]`` for ``v_{i+1}``.
+    """
+    p = np.asarray(points, dtype=np.float64)
+    mean = p.mean(axis=0)
+    q = p - mean
+    cov = q.T @ q / p.shape[0]
+    vals, vecs = np.linalg.eigh(cov)
+    order = np.argsort(vals)[::-1]
+    return mean, np.maximum(vals[order], 0.0), vecs[:, order]
+
+
+def _fullest_plane(s: np.ndarray, positions: np.ndarray, half_width: float) -> np.ndarray:
+    """Mask of the points within ``half_width`` of the plane position holding the most points."""
+    near = np.abs(s[:, None] - positions[None, :]) < half_width
+    best = int(np.argmax(near.sum(axis=0)))
+    return near[:, best]
+
+
+def plane_sweep_paper(points: np.ndarray, axes: np.ndarray, *, n2: int = 4, eps2: float = 0.33,
+                      n3: int = 3, eps3: float = 0.33) -> np.ndarray:
+    """The paper's selection ``H2 & H3`` as a boolean mask over ``points``.
+
+    ``n`` planes span the outermost points (positions ``min + k * delta``, ``k = 0..n-1``,
+    ``delta = range / (n - 1)``), a point is near a plane when closer than ``eps * delta``.
+    """
+    if n2 < 2 or n3 < 2:
+        raise InputError(f"n2 and n3 must be >= 2 planes, got n2={n2}, n3={n3}")
+    masks = []
+    for axis, n, eps in ((axes[:, 1], n2, eps2), (axes[:, 2], n3, eps3)):
+        s = points @ axis
+        lo, hi = float(s.min()), float(s.max())
+        delta = (hi - lo) / (n - 1)
+        if delta <= 0:
+            masks.append(np.ones(len(points), bool))
+            continue
+        masks.append(_fullest_plane(s, lo + delta * np.arange(n), eps * delta))
+    return masks[0] & masks[1]
+
+
+def _crowded_slab(points: np.ndarray, normal: np.ndarray, division: int, divisor: float) -> np.ndarray:
+    s = points @ normal
+    lo, hi = float(s.min()), float(s.max())
+    inc = (hi - lo) / division
+    if inc <= 0 or division < 2:
+        return np.ones(len(points), bool)
+    return _fullest_plane(s, lo + inc * np.arange(1, division), inc / divisor)
+
+
+def plane_sweep_reference(points: np.ndarray, axes: np.ndarray, *, n_first: int = 4,
+                          div_first: int = 3, n_second: int = 3, div_second: int = 3,
+                          min_refined_points: int = 10) -> tuple[np.ndarray, list[str]]:
+    """The reference implementation's selection, with its retry loop.
+
+    Returns:
+        (mask over ``points``, notes on retries).
+    """
+    notes: list[str] = []
+    n1, k1 = n_first, div_first
+    counter = 0
+    while True:
+        slab = _crowded_slab(points, axes[:, 2], n1, k1)
+        sub = np.flatnonzero(slab)
+        inner = _crowded_slab(points[sub], axes[:, 1], n_second, div_second)
+        mask = np.zeros(len(points), bool)
+        mask[sub[inner]] = True
+        if mask.sum() >= min_refined_points:
+            return mask, notes
+        if counter % 2 == 0:
+            n1 -= 1
+        else:
+            k1 = max(k1 - 1, 1)
+        notes.append(f"retry {counter + 1}: planes={n1}, divisor={k1}")
+        if n1 <= 1:
+            return mask, notes
+        counter += 1
+
+
+def thin_end_sign(points: np.ndarray, axis: np.ndarray, center: np.ndarray) -> float:
+    """+1 when the end of ``points`` along ``axis`` is narrower than the other end, else -1.
+
+    The cross-section is the median distance to the axis of the outer 25% of points at each end.
+    Returns 0 when the ends differ by less than 10% (undecided).
+    """
+    t = (points - center) @ axis
+    radial = np.linalg.norm((points - center) - np.outer(t, axis), axis=1)
+    lo, hi = np.quantile(t, [0.25, 0.75])
+    r_hi = float(np.median(radial[t >= hi])) if np.any(t >= hi) else 0.0
+    r_lo = float(np.median(radial[t <= lo])) if np.any(t <= lo) else 0.0
+    if max(r_hi, r_lo) <= 0 or abs(r_hi - r_lo) < 0.1 * max(r_hi, r_lo):
+        return 0.0
+    return 1.0 if r_hi < r_lo else -1.0
+
+
+def orient_direction(direction: np.ndarray, hand_center: np.ndarray,
+                     human_center: np.ndarray | None, points: np.ndarray) -> tuple[np.ndarray, bool, str]:
+    """Fix the sign of an axis: away from the human when known, else toward the thin end.
+
+    Returns:
+        (direction, sign_resolved, sign_source)
+    """
+    d = direction / np.linalg.norm(direction)
+    if human_center is not None:
+        h = hand_center - np.asarray(human_center, dtype=np.float64)
+        if np.linalg.norm(h) > 1e-6 and abs(float(h @ d)) > 1e-9:
+            return (d if h @ d > 0 else -d), True, "human"
+    s = thin_end_sign(points, d, hand_center)
+    if s != 0:
+        return d * s, False, "thin_end"
+    return d, False, "none"
+
+
+def pca_axis(points: np.ndarray) -> np.ndarray:
+    """The principal eigenvector of (N, 3) points."""
+    return principal_axes(points)[2][:, 0]
+
+
+# --------------------------------------------------------------------------------------------
+# methods: each takes (points, mean, eigenvalues, eigenvectors, params) and returns
+# (mask of the pointing part, notes)
+
+MethodFn = Callable[..., tuple[np.ndarray, list[str]]]
+
+
+def _method_pca(points: np.ndarray, axes: np.ndarray, **_: Any) -> tuple[np.ndarray, list[str]]:
+    return np.ones(len(points), bool), []
+
+
+def _method_paper(points: np.ndarray, axes: np.ndarray, n2: int = 4, eps2: float = 0.33,
+                  n3: int = 3, eps3: float = 0.33, **_: Any) -> tuple[np.ndarray, list[str]]:
+    return plane_sweep_paper(points, axes, n2=n2, eps2=eps2, n3=n3, eps3=eps3), []
+
+
+def _method_reference(points: np.ndarray, axes: np.ndarray, n_first: int = 4,
+                      div_first: int = 3, n_second: int = 3, div_second: int = 3,
+                      min_refined_points: int = 10, **_: Any) -> tuple[np.ndarray, list[str]]:
+    return plane_sweep_reference(points, axes, n_first=n_first, div_first=div_first,
+                                 n_second=n_second, div_second=div_second,
+                                 min_refined_points=min_refined_points)
+
+
+DIRECTION_METHODS: dict[str, MethodFn] = {
+    "plane_sweep": _method_paper,
+    "plane_sweep_ref": _method_reference,
+    "pca": _method_pca,
+}
+
+#: The default method, chosen by measurement (see README, "Accuracy").
+DEFAULT_METHOD = "plane_sweep"
+
+
+def register_method(name: str, fn: MethodFn) -> None:
+    """Add a direction method: ``fn(points, axes, **params) -> (mask, notes)``."""
+    DIRECTION_METHODS[name] = fn
+
+
+def estimate_direction(
+    points_cam: np.ndarray,
+    *,
+    method: str | MethodFn | None = None,
+    human_center: np.ndarray | None = None,
+    noise: str | NoiseModel = "kinect",
+    sigma_star_m: float | None = None,
+    min_points: int = MIN_SEGMENT_POINTS,
+    min_refined_points: int = 10,
+    **params: Any,
+) -> DirectionEstimate:
+    """Estimate the 3D pointing direction of a hand segment.
+
+    Args:
+        points_cam: (N, 3) float metres, the hand segment (camera frame or any frame).
+        method: a name from :data:`DIRECTION_METHODS` or a callable
+            ``fn(points, axes, **params) -> (mask, notes)``; default ``plane_sweep``.
+        human_center: (3,) metres in the same frame, the human reference for the sign.
+        noise: noise model (name or instance) for ``sigma*`` when ``sigma_star_m`` is None.
+        sigma_star_m: fixed noise upper bound (the seed uses 0.0335 m over its whole range).
+        min_points: fewest segment points accepted.
+        min_refined_points: fewest points of the pointing part before falling back to the
+            whole segment's axis.
+        **params: method parameters (``n2, eps2, n3, eps3`` for ``plane_sweep``; ``n_first,
+            div_first, n_second, div_second`` for ``plane_sweep_ref``).
+
+    Returns:
+        A :class:`DirectionEstimate`; degenerate input gives ``status="failed"`` and a reason.
+
+    Raises:
+        InputError: ``points_cam`` not (N, 3) or not finite; an unknown method name.
+    """
+    t0 = time.perf_counter()
+    p = np.asarray(points_cam, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise InputError(f"points_cam must have shape (N, 3), got {p.shape}")
+    if not np.all(np.isfinite(p)):
+        raise InputError("points_cam must be finite; found NaN or inf")
+    if callable(method):
+        fn, name = method, getattr(method, "__name__", "custom")
+    else:
+        name = method or DEFAULT_METHOD
+        if name not in DIRECTION_METHODS:
+            raise InputError(
+                f"unknown direction method {name!r}; expected one of {sorted(DIRECTION_METHODS)}"
+            )
+        fn = DIRECTION_METHODS[name]
+
+    def failed(reason: str, **kw: Any) -> DirectionEstimate:
+        return DirectionEstimate(status="failed", reason=reason, n_points=len(p), method=name,
+                                 time_ms=(time.perf_counter() - t0) * 1e3, **kw)
+
+    if len(p) < min_points:
+        return failed(f"too few points in the segment: {len(p)} < {min_points}")
+    mean, lam, axes = principal_axes(p)
+    if lam[0] <= 1e-12:
+        return failed("all segment points coincide (zero covariance)", eigenvalues_segment=lam)
+    if (lam[0] - lam[1]) / lam[0] < MIN_RELATIVE_EIGENGAP:
+        return failed(
+            f"no dominant axis: the two largest eigenvalues are within "
+            f"{100 * MIN_RELATIVE_EIGENGAP:.0f}% ({lam[0]:.3g}, {lam[1]:.3g} m^2)",
+            eigenvalues_segment=lam,
+        )
+    mask, notes = fn(p, axes, min_refined_points=min_refined_points, **params)
+    part = p[mask]
+    notes = list(notes)
+    if len(part) < max(min_refined_points, 3):
+        notes.append(f"pointing part too small ({len(part)} points); used the whole segment")
+        part = p
+    pmean, plam, paxes = principal_axes(part)
+    if plam[0] <= 1e-12 or (plam[0] - plam[1]) / plam[0] < MIN_RELATIVE_EIGENGAP:
+        notes.append("pointing part has no dominant axis; used the whole segment")
+        part, pmean, plam, paxes = p, mean, lam, axes
+    direction, resolved, source = orient_direction(paxes[:, 0], mean, human_center, p)
+    tip_t = (part - pmean) @ direction
+    tip = part[int(np.argmax(tip_t))]
+    s_star = sigma_star_m if sigma_star_m is not None else sigma_star(part, noise, axes[:, 2])
+    bound = davis_kahan_bound(plam, s_star)
+    return DirectionEstimate(
+        status="ok",
+        direction=direction,
+        origin=pmean,
+        tip=tip,
+        points_used=len(part),
+        n_points=len(p),
+        eigenvalues=plam,
+        eigenvalues_segment=lam,
+        sign_resolved=resolved,
+        sign_source=source,
+        bound_deg=bound.bound_deg,
+        bound_informative=bound.informative,
+        sigma_star_m=s_star,
+        method=name,
+        time_ms=(time.perf_counter() - t0) * 1e3,
+        notes=tuple(notes),
+    )

@@ -1,0 +1,140 @@
+"""From an RGB-D frame and a hand box to a 3D pointing direction (the first system's stage 2).
+
+Example:
+    >>> from deixis.synth import render_pointing_scene
+    >>> scene = render_pointing_scene(seed=3)
+    >>> res = estimate_hand_direction(scene.frame, scene.truth.hand_box,
+    ...                               human_box=scene.truth.person_box)
+    >>> res.estimate.ok
+    True
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from deixis.direction.hand_geometry import DirectionEstimate, estimate_direction
+from deixis.frame import Box, RGBDFrame, check_box
+from deixis.segment import PERSON_AREA_M2, Segment, segment_box
+
+__all__ = ["HandDirection", "estimate_hand_direction", "human_reference"]
+
+
+@dataclass(frozen=True, eq=False)
+class HandDirection:
+    """Everything the box-to-direction stage produced.
+
+    Attributes:
+        hand_box: the (clipped) hand box.
+        segment: the 3D hand segment.
+        human_segment: the 3D human segment when a human box or mask was given.
+        human_center: (3,) the human reference used for the sign, camera frame, or None.
+        estimate: the direction (``estimate.direction`` in the camera frame).
+        timing_ms: per-stage times: ``segment``, ``human``, ``direction``, ``total``.
+    """
+
+    hand_box: Box
+    segment: Segment
+    human_segment: Segment | None
+    human_center: np.ndarray | None
+    estimate: DirectionEstimate
+    timing_ms: dict[str, float] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        out = self.estimate.to_dict()
+        if not self.segment.ok and out["status"] == "failed":
+            out["reason"] = f"segmentation: {self.segment.reason}"
+        out["hand_box"] = list(self.hand_box.xyxy)
+        out["human_center"] = None if self.human_center is None else self.human_center.tolist()
+        out["time_ms"] = self.timing_ms.get("total", out["time_ms"])
+        out["timing_ms"] = dict(self.timing_ms)
+        return out
+
+
+def human_reference(
+    frame: RGBDFrame,
+    human_box: Box | tuple[int, int, int, int] | None = None,
+    human_mask: np.ndarray | None = None,
+    exclude: np.ndarray | None = None,
+    threshold_m: float = 0.05,
+) -> tuple[Segment | None, np.ndarray | None]:
+    """The human segment and its centre (the sign reference), from a box and/or a mask.
+
+    Args:
+        frame: the RGB-D frame.
+        human_box: the person's pixel box.
+        human_mask: (H, W) bool person mask (e.g. selfie segmentation); alone it means the whole
+            image restricted to the mask.
+        exclude: (N, 2) pixel (u, v) to leave out (the hand's own pixels).
+    """
+    if human_box is None and human_mask is None:
+        return None, None
+    h, w = frame.shape
+    box = check_box(human_box, w, h, "human_box") if human_box is not None else Box(0, 0, w, h)
+    mask = None if human_mask is None else np.asarray(human_mask, bool).copy()
+    if exclude is not None and len(exclude):
+        mask = np.ones((h, w), bool) if mask is None else mask
+        mask[exclude[:, 1], exclude[:, 0]] = False
+    seg = segment_box(frame.depth_z, frame.camera.intrinsics, box, mask=mask,
+                      threshold_m=threshold_m, object_area_m2=PERSON_AREA_M2)
+    return seg, (seg.center if seg.ok else None)
+
+
+def estimate_hand_direction(
+    frame: RGBDFrame,
+    hand_box: Box | tuple[int, int, int, int],
+    *,
+    human_box: Box | tuple[int, int, int, int] | None = None,
+    human_mask: np.ndarray | None = None,
+    human_center: np.ndarray | None = None,
+    hand_mask: np.ndarray | None = None,
+    method: str | None = None,
+    threshold_m: float = 0.05,
+    min_points: int | str = "auto",
+    noise: str = "kinect",
+    **method_params: Any,
+) -> HandDirection:
+    """Segment the hand inside ``hand_box`` and estimate its pointing direction.
+
+    Args:
+        frame: the registered RGB-D frame.
+        hand_box: the hand's pixel box (x0, y0, x1, y1).
+        human_box, human_mask: where the person is; its centre fixes the direction's sign.
+        human_center: (3,) camera-frame human centre, when known otherwise (skips the human
+            segmentation).
+        hand_mask: optional (H, W) bool mask restricting the hand pixels.
+        method: direction method name (see :data:`deixis.direction.DIRECTION_METHODS`).
+        threshold_m, min_points: segmentation parameters (see :func:`deixis.segment.segment_box`).
+        noise: noise model name for the Davis-Kahan bound.
+        **method_params: passed to the direction method.
+
+    Returns:
+        A :class:`HandDirection`; failures are in ``estimate.status``/``reason``.
+    """
+    t0 = time.perf_counter()
+    h, w = frame.shape
+    box = check_box(hand_box, w, h, "hand_box")
+    seg = segment_box(frame.depth_z, frame.camera.intrinsics, box, mask=hand_mask,
+                      threshold_m=threshold_m, min_points=min_points)  # type: ignore[arg-type]
+    t1 = time.perf_counter()
+    human_seg = None
+    center = None if human_center is None else np.asarray(human_center, dtype=np.float64)
+    if center is None and (human_box is not None or human_mask is not None):
+        human_seg, center = human_reference(frame, human_box, human_mask,
+                                            exclude=seg.pixels_uv if seg.ok else None,
+                                            threshold_m=threshold_m)
+    t2 = time.perf_counter()
+    if seg.ok:
+        est = estimate_direction(seg.points_cam, method=method, human_center=center,
+                                 noise=noise, **method_params)
+    else:
+        est = DirectionEstimate(status="failed", reason=f"segmentation: {seg.reason}",
+                                method=method or "")
+    t3 = time.perf_counter()
+    timing = {"segment": (t1 - t0) * 1e3, "human": (t2 - t1) * 1e3,
+              "direction": (t3 - t2) * 1e3, "total": (t3 - t0) * 1e3}
+    return HandDirection(box, seg, human_seg, center, est, timing)

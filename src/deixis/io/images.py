@@ -1,0 +1,116 @@
+"""Reading colour and depth images from files, converting sensor units to metres once.
+
+Example:
+    >>> depth_to_metres(np.array([[1000, 0]], np.uint16), 0.001).tolist()
+    [[1.0, 0.0]]
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from deixis.errors import InputError
+
+__all__ = ["depth_to_metres", "read_color", "read_depth", "write_depth_png"]
+
+
+def _check_file(path: Path, what: str) -> None:
+    if not path.exists():
+        raise InputError(f"{what} {path} does not exist")
+    if path.is_dir():
+        raise InputError(f"{what} {path} is a directory; expected an image file")
+    if path.stat().st_size == 0:
+        raise InputError(f"{what} {path} is empty (0 bytes)")
+
+
+def read_color(path: str | Path) -> np.ndarray:
+    """Read a colour image (PNG, JPEG, ...) as (H, W, 3) uint8 RGB.
+
+    Grayscale files are expanded to 3 channels; an alpha channel is dropped; 16-bit colour is
+    scaled to 8 bits.
+    """
+    p = Path(path)
+    _check_file(p, "colour image")
+    data = np.fromfile(str(p), dtype=np.uint8)
+    img = cv2.imdecode(data, cv2.IMREAD_UNCHANGED)
+    if img is None:
+        raise InputError(f"colour image {p} could not be decoded (truncated or not an image)")
+    if img.dtype == np.uint16:
+        img = (img >> 8).astype(np.uint8)
+    if img.dtype != np.uint8:
+        raise InputError(f"colour image {p} must be 8- or 16-bit, got {img.dtype}")
+    if img.ndim == 2:
+        img = np.repeat(img[:, :, None], 3, axis=2)
+    elif img.shape[2] == 4:
+        img = cv2.cvtColor(img, cv2.COLOR_BGRA2RGB)
+    elif img.shape[2] == 3:
+        img = cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+    else:
+        raise InputError(f"colour image {p} has {img.shape[2]} channels; expected 1, 3 or 4")
+    return np.ascontiguousarray(img)
+
+
+def depth_to_metres(raw: np.ndarray, depth_scale: float) -> np.ndarray:
+    """Convert raw sensor depth to float32 metres: ``raw * depth_scale``; 0 stays "no reading".
+
+    Non-finite and negative values become 0 (no reading).
+    """
+    if not (np.isfinite(depth_scale) and depth_scale > 0):
+        raise InputError(f"depth_scale must be a finite number > 0 (metres per unit), got {depth_scale!r}")
+    d = np.asarray(raw).astype(np.float32) * np.float32(depth_scale)
+    d[~np.isfinite(d) | (d < 0)] = 0.0
+    return d
+
+
+def read_depth(path: str | Path, depth_scale: float = 0.001) -> np.ndarray:
+    """Read a depth image as (H, W) float32 metres.
+
+    Args:
+        path: a single-channel 16-bit PNG (raw units times ``depth_scale``), a float32 TIFF or
+            a ``.npy`` array (taken as metres when float, raw units when integer).
+        depth_scale: metres per raw unit for integer images (0.001 for millimetres).
+
+    Raises:
+        InputError: the file is missing, not decodable, 8-bit or has several channels.
+    """
+    p = Path(path)
+    _check_file(p, "depth image")
+    if p.suffix.lower() == ".npy":
+        try:
+            raw = np.load(p, allow_pickle=False)
+        except ValueError as exc:
+            raise InputError(f"depth image {p} is not a plain numpy array ({exc})") from None
+        if raw.ndim != 2:
+            raise InputError(f"depth image {p} must be (H, W), got shape {raw.shape}")
+        if np.issubdtype(raw.dtype, np.floating):
+            return depth_to_metres(raw, 1.0)
+        return depth_to_metres(raw, depth_scale)
+    data = np.fromfile(str(p), dtype=np.uint8)
+    raw = cv2.imdecode(data, cv2.IMREAD_UNCHANGED)
+    if raw is None:
+        raise InputError(f"depth image {p} could not be decoded (truncated or not an image)")
+    if raw.ndim != 2:
+        raise InputError(
+            f"depth image {p} must have one channel (16-bit grayscale), got {raw.shape[2]} channels"
+        )
+    if raw.dtype == np.uint8:
+        raise InputError(
+            f"depth image {p} is 8-bit; expected 16-bit depth (e.g. millimetres) or float32 metres"
+        )
+    if raw.dtype == np.uint16:
+        return depth_to_metres(raw, depth_scale)
+    if raw.dtype == np.float32:
+        return depth_to_metres(raw, 1.0)
+    raise InputError(f"depth image {p} has dtype {raw.dtype}; expected uint16 or float32")
+
+
+def write_depth_png(path: str | Path, depth_m: np.ndarray, depth_scale: float = 0.001) -> Path:
+    """Write float metres as a 16-bit PNG of ``depth / depth_scale`` (clipped to 65535)."""
+    p = Path(path)
+    raw = np.clip(np.round(np.asarray(depth_m, np.float64) / depth_scale), 0, 65535).astype(np.uint16)
+    if not cv2.imwrite(str(p), raw):
+        raise InputError(f"could not write depth image {p}")
+    return p

@@ -1,0 +1,202 @@
+"""Depth-sensor noise models and the eigen-perturbation bounds of the seed (section III-C).
+
+Noise models give the axial (along the viewing ray) standard deviation ``sigma(z, theta)`` in
+metres for a depth ``z`` (metres) and an incidence angle ``theta`` (radians, between the viewing
+ray and the surface normal):
+
+- ``"kinect"``: the seed's eq. 6 (Nguyen, Izadi and Lovell 2012, Kinect v1):
+  ``0.0012 + 0.0019 (z - 0.4)^2``, plus ``0.0001 / sqrt(z) * theta^2 / (pi/2 - theta)^2`` when
+  ``theta > 60 deg``.
+- ``"realsense_d4xx"``: Intel's stereo depth RMS error, ``z^2 * subpixel / (f_px * baseline)``
+  (Grunnet-Jepsen et al., "Tuning depth cameras for best performance", Intel RealSense white
+  paper); defaults for a D435 at 848x480: baseline 0.050 m, focal length 424 px (HFOV 90 deg),
+  subpixel 0.08.
+- ``"constant"``: a fixed sigma.
+
+Bounds (for the covariance ``Sigma'`` of a noisy segment, eigenvalues ``l1' >= l2' >= l3'``):
+
+- Weyl: ``|l_i - l_i'| <= ||N|| = sigma*^2``;
+- Davis-Kahan: ``sin angle(v1, v1') <= sigma*^2 / (l1' - l2')`` (eq. 5), reported in degrees and
+  flagged *uninformative* when the ratio reaches 1 (the bound is then 90 deg).
+
+Example:
+    >>> model = get_noise_model("kinect")
+    >>> round(float(model.sigma(np.array([2.0]), np.array([0.0]))[0]), 5)
+    0.00606
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from deixis.errors import InputError
+
+__all__ = [
+    "ConstantNoise",
+    "EigenBound",
+    "KinectNoise",
+    "NOISE_MODELS",
+    "NoiseModel",
+    "RealSenseD4xxNoise",
+    "davis_kahan_bound",
+    "get_noise_model",
+    "incidence_angles",
+    "sigma_star",
+    "weyl_bound",
+]
+
+
+class NoiseModel:
+    """Axial depth noise: ``sigma(z_m, theta_rad) -> metres`` (vectorised)."""
+
+    name = "base"
+
+    def sigma(self, z_m: np.ndarray, theta_rad: np.ndarray | float = 0.0) -> np.ndarray:
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class KinectNoise(NoiseModel):
+    """The seed's eq. 6 (Kinect v1, Nguyen et al. 2012)."""
+
+    name = "kinect"
+    #: incidence angles are clipped here: the model diverges at 90 deg.
+    max_theta_deg: float = 85.0
+
+    def sigma(self, z_m: np.ndarray, theta_rad: np.ndarray | float = 0.0) -> np.ndarray:
+        z = np.asarray(z_m, dtype=np.float64)
+        th = np.minimum(np.abs(np.asarray(theta_rad, dtype=np.float64)),
+                        math.radians(self.max_theta_deg))
+        base = 0.0012 + 0.0019 * (z - 0.4) ** 2
+        zs = np.maximum(z, 1e-6)
+        extra = 0.0001 / np.sqrt(zs) * th**2 / (math.pi / 2 - th) ** 2
+        return np.where(th > math.radians(60.0), base + extra, base)
+
+
+@dataclass(frozen=True)
+class RealSenseD4xxNoise(NoiseModel):
+    """Intel D4xx stereo RMS depth error ``z^2 * subpixel / (focal_px * baseline_m)``."""
+
+    name = "realsense_d4xx"
+    baseline_m: float = 0.050
+    focal_px: float = 424.0
+    subpixel: float = 0.08
+
+    def sigma(self, z_m: np.ndarray, theta_rad: np.ndarray | float = 0.0) -> np.ndarray:
+        # The white paper's formula has no incidence-angle term, so theta is not used.
+        z = np.asarray(z_m, dtype=np.float64)
+        return z * z * self.subpixel / (self.focal_px * self.baseline_m)
+
+
+@dataclass(frozen=True)
+class ConstantNoise(NoiseModel):
+    """The same sigma everywhere."""
+
+    name = "constant"
+    sigma_m: float = 0.005
+
+    def sigma(self, z_m: np.ndarray, theta_rad: np.ndarray | float = 0.0) -> np.ndarray:
+        return np.full(np.shape(np.asarray(z_m)), float(self.sigma_m))
+
+
+NOISE_MODELS: dict[str, Callable[[], NoiseModel]] = {
+    "kinect": KinectNoise,
+    "realsense_d4xx": RealSenseD4xxNoise,
+    "constant": ConstantNoise,
+}
+
+
+def get_noise_model(model: str | NoiseModel) -> NoiseModel:
+    """A noise model by name (``kinect``, ``realsense_d4xx``, ``constant``) or as given."""
+    if isinstance(model, NoiseModel):
+        return model
+    try:
+        return NOISE_MODELS[model]()
+    except (KeyError, TypeError):
+        raise InputError(
+            f"unknown noise model {model!r}; expected one of {sorted(NOISE_MODELS)} or a NoiseModel"
+        ) from None
+
+
+def incidence_angles(points_cam: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """Angle (radians, 0..pi/2) between each point's viewing ray and a surface normal.
+
+    Args:
+        points_cam: (N, 3) metres, camera frame.
+        normal: (3,) surface normal (sign does not matter).
+    """
+    p = np.asarray(points_cam, dtype=np.float64)
+    n = np.asarray(normal, dtype=np.float64)
+    n = n / max(np.linalg.norm(n), 1e-12)
+    rays = p / np.maximum(np.linalg.norm(p, axis=1, keepdims=True), 1e-12)
+    return np.arccos(np.clip(np.abs(rays @ n), 0.0, 1.0))
+
+
+def sigma_star(points_cam: np.ndarray, model: str | NoiseModel = "kinect",
+               normal: np.ndarray | None = None) -> float:
+    """The upper bound ``sigma*`` (metres) of the axial noise over a segment.
+
+    The incidence angle of each point is taken against ``normal`` (the hand's normal, e.g. the
+    smallest eigenvector of its covariance); without one, 0.
+    """
+    p = np.asarray(points_cam, dtype=np.float64)
+    if p.shape[0] == 0:
+        return float("nan")
+    m = get_noise_model(model)
+    theta = incidence_angles(p, normal) if normal is not None else np.zeros(p.shape[0])
+    return float(np.max(m.sigma(p[:, 2], theta)))
+
+
+def weyl_bound(sigma_star_m: float) -> float:
+    """Weyl: the largest change of any eigenvalue, ``||N|| = sigma*^2`` (m^2)."""
+    return float(sigma_star_m) ** 2
+
+
+@dataclass(frozen=True)
+class EigenBound:
+    """The Davis-Kahan bound on the principal axis.
+
+    Attributes:
+        bound_deg: upper bound on the angle between the noisy and true principal eigenvectors.
+        ratio: ``sigma*^2 / (l1' - l2')`` (the sine bound before clipping to 1).
+        eigengap_m2: ``l1' - l2'``.
+        weyl_m2: Weyl's eigenvalue bound ``sigma*^2``.
+        informative: False when the bound is 90 deg (ratio >= 1) or the gap vanishes.
+    """
+
+    bound_deg: float
+    ratio: float
+    eigengap_m2: float
+    weyl_m2: float
+    informative: bool
+
+
+def davis_kahan_bound(eigenvalues: np.ndarray, sigma_star_m: float) -> EigenBound:
+    """Eq. 5 of the seed: ``sin angle(v1, v1') <= sigma*^2 / (l1' - l2')``.
+
+    Args:
+        eigenvalues: (3,) eigenvalues of the noisy covariance, descending, m^2.
+        sigma_star_m: upper bound of the noise sigma, metres.
+
+    Example:
+        >>> b = davis_kahan_bound(np.array([4e-3, 1e-4, 1e-5]), 0.006)
+        >>> round(b.bound_deg, 2), b.informative
+        (0.53, True)
+    """
+    lam = np.asarray(eigenvalues, dtype=np.float64)
+    if lam.shape != (3,):
+        raise InputError(f"eigenvalues must have shape (3,), got {lam.shape}")
+    if not np.isfinite(sigma_star_m) or sigma_star_m < 0:
+        raise InputError(f"sigma_star_m must be a finite number >= 0, got {sigma_star_m!r}")
+    weyl = weyl_bound(sigma_star_m)
+    gap = float(lam[0] - lam[1])
+    if gap <= 0:
+        return EigenBound(90.0, float("inf"), gap, weyl, False)
+    ratio = weyl / gap
+    if ratio >= 1.0:
+        return EigenBound(90.0, ratio, gap, weyl, False)
+    return EigenBound(math.degrees(math.asin(ratio)), ratio, gap, weyl, True)
