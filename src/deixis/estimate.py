@@ -130,7 +130,8 @@ def estimate_hand_direction(
     t2 = time.perf_counter()
     if seg.ok:
         est = estimate_direction(seg.points_cam, method=method, human_center=center,
-                                 noise=noise, **method_params)
+                                 noise=noise, focal_px=frame.camera.intrinsics.fx,
+                                 **method_params)
     else:
         est = DirectionEstimate(status="failed", reason=f"segmentation: {seg.reason}",
                                 method=method or "")

@@ -68,13 +68,18 @@ class KinectNoise(NoiseModel):
     max_theta_deg: float = 85.0
 
     def sigma(self, z_m: np.ndarray, theta_rad: np.ndarray | float = 0.0) -> np.ndarray:
-        z = np.asarray(z_m, dtype=np.float64)
-        th = np.minimum(np.abs(np.asarray(theta_rad, dtype=np.float64)),
-                        math.radians(self.max_theta_deg))
-        base = 0.0012 + 0.0019 * (z - 0.4) ** 2
-        zs = np.maximum(z, 1e-6)
-        extra = 0.0001 / np.sqrt(zs) * th**2 / (math.pi / 2 - th) ** 2
-        return np.where(th > math.radians(60.0), base + extra, base)
+        z = np.asarray(z_m)
+        if z.dtype != np.float32:
+            z = z.astype(np.float64)
+        out = 0.0012 + 0.0019 * (z - 0.4) ** 2
+        th = np.broadcast_to(np.abs(np.asarray(theta_rad, dtype=z.dtype)), z.shape)
+        steep = th > math.radians(60.0)
+        if np.any(steep):
+            t = np.minimum(th[steep], math.radians(self.max_theta_deg))
+            zs = np.maximum(np.broadcast_to(z, th.shape)[steep], 1e-6)
+            out = np.array(np.broadcast_to(out, th.shape), copy=True)
+            out[steep] += 0.0001 / np.sqrt(zs) * t**2 / (math.pi / 2 - t) ** 2
+        return out
 
 
 @dataclass(frozen=True)

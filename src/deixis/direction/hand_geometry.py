@@ -271,7 +271,9 @@ def pca_axis(points: np.ndarray) -> np.ndarray:
 # methods: each takes (points, mean, eigenvalues, eigenvectors, params) and returns
 # (mask of the pointing part, notes)
 
-MethodFn = Callable[..., tuple[np.ndarray, list[str]]]
+#: ``fn(points, axes, **params) -> (mask, notes)`` or ``(mask, notes, direction)``; params
+#: include ``human_center``, ``noise``, ``focal_px`` and ``min_refined_points``.
+MethodFn = Callable[..., tuple[Any, ...]]
 
 
 def _method_pca(points: np.ndarray, axes: np.ndarray, **_: Any) -> tuple[np.ndarray, list[str]]:
@@ -291,10 +293,17 @@ def _method_reference(points: np.ndarray, axes: np.ndarray, n_first: int = 4,
                                  min_refined_points=min_refined_points)
 
 
+def _method_distal(points: np.ndarray, axes: np.ndarray, **params: Any) -> tuple[Any, ...]:
+    from deixis.direction.distal import distal_line
+
+    return distal_line(points, axes, **params)
+
+
 DIRECTION_METHODS: dict[str, MethodFn] = {
     "plane_sweep": _method_paper,
     "plane_sweep_ref": _method_reference,
     "pca": _method_pca,
+    "distal_line": _method_distal,
 }
 
 #: The default method, chosen by measurement (see README, "Accuracy").
@@ -315,6 +324,7 @@ def estimate_direction(
     sigma_star_m: float | None = None,
     min_points: int = MIN_SEGMENT_POINTS,
     min_refined_points: int = 10,
+    focal_px: float = 525.0,
     **params: Any,
 ) -> DirectionEstimate:
     """Estimate the 3D pointing direction of a hand segment.
@@ -329,6 +339,7 @@ def estimate_direction(
         min_points: fewest segment points accepted.
         min_refined_points: fewest points of the pointing part before falling back to the
             whole segment's axis.
+        focal_px: the camera's focal length in pixels (lateral noise of ``distal_line``).
         **params: method parameters (``n2, eps2, n3, eps3`` for ``plane_sweep``; ``n_first,
             div_first, n_second, div_second`` for ``plane_sweep_ref``).
 
@@ -369,17 +380,28 @@ def estimate_direction(
             f"{100 * MIN_RELATIVE_EIGENGAP:.0f}% ({lam[0]:.3g}, {lam[1]:.3g} m^2)",
             eigenvalues_segment=lam,
         )
-    mask, notes = fn(p, axes, min_refined_points=min_refined_points, **params)
+    out = fn(p, axes, min_refined_points=min_refined_points, human_center=human_center,
+             noise=noise, focal_px=focal_px, **params)
+    mask, notes = out[0], list(out[1])
+    method_direction = out[2] if len(out) > 2 else None
     part = p[mask]
-    notes = list(notes)
     if len(part) < max(min_refined_points, 3):
         notes.append(f"pointing part too small ({len(part)} points); used the whole segment")
         part = p
+        method_direction = None
     pmean, plam, paxes = principal_axes(part)
-    if plam[0] <= 1e-12 or (plam[0] - plam[1]) / plam[0] < MIN_RELATIVE_EIGENGAP:
+    if method_direction is None and (
+        plam[0] <= 1e-12 or (plam[0] - plam[1]) / plam[0] < MIN_RELATIVE_EIGENGAP
+    ):
         notes.append("pointing part has no dominant axis; used the whole segment")
         part, pmean, plam, paxes = p, mean, lam, axes
-    direction, resolved, source = orient_direction(paxes[:, 0], mean, human_center, p)
+    if method_direction is None:
+        direction, resolved, source = orient_direction(paxes[:, 0], mean, human_center, p)
+    else:
+        # the method oriented its own line; report how the coarse axis' sign was decided
+        direction = np.asarray(method_direction, dtype=np.float64)
+        direction = direction / np.linalg.norm(direction)
+        _, resolved, source = orient_direction(axes[:, 0], mean, human_center, p)
     tip_t = (part - pmean) @ direction
     tip = part[int(np.argmax(tip_t))]
     s_star = sigma_star_m if sigma_star_m is not None else sigma_star(part, noise, axes[:, 2])

@@ -26,26 +26,39 @@ __all__ = ["Box3", "Capsule", "Ellipsoid", "Hit", "Plane3", "Shape", "Sphere", "
 
 
 class Shape:
-    """A shape: ``intersect(rays (M, 3) unit) -> (t (M,), normals (M, 3))`` with inf for misses."""
+    """A shape: ``intersect(rays (M, 3) unit) -> t (M,)`` (inf for misses) and
+    ``normals(points (K, 3)) -> (K, 3)`` unit outward normals at surface points."""
 
     def bounding_sphere(self) -> tuple[np.ndarray, float] | None:
         """(centre, radius) or None for unbounded shapes (planes)."""
         raise NotImplementedError
 
-    def intersect(self, rays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def intersect(self, rays: np.ndarray) -> np.ndarray:
         raise NotImplementedError
 
+    def normals(self, points: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
 
-def _solve_quadratic_near(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """Smallest positive root of ``a t^2 + 2 b t + c = 0`` (inf when none)."""
-    disc = b * b - a * c
-    ok = (disc >= 0) & (a > 1e-15)
-    sq = np.sqrt(np.where(ok, disc, 0.0))
-    a_safe = np.where(ok, a, 1.0)
-    t1 = (-b - sq) / a_safe
-    t2 = (-b + sq) / a_safe
-    t = np.where(t1 > 1e-6, t1, np.where(t2 > 1e-6, t2, np.inf))
-    return np.where(ok, t, np.inf)
+    def pixel_window(self, intr: Intrinsics) -> tuple[int, int, int, int] | None:
+        """Pixels the shape can cover (x0, y0, x1, y1), None when it cannot be seen."""
+        bs = self.bounding_sphere()
+        if bs is None:
+            return (0, 0, intr.width, intr.height)
+        return _pixel_window(bs[0], bs[1], intr)
+
+
+def _sphere_t(rays: np.ndarray, c: np.ndarray, r: float) -> np.ndarray:
+    """Nearest positive hit of unit rays from the origin with a sphere (inf when none)."""
+    b = rays @ c
+    disc = b * b - (float(c @ c) - r * r)
+    t = np.full(len(rays), np.inf)
+    ok = np.flatnonzero(disc >= 0)
+    if ok.size:
+        sq = np.sqrt(disc[ok])
+        t1 = b[ok] - sq
+        t2 = b[ok] + sq
+        t[ok] = np.where(t1 > 1e-6, t1, np.where(t2 > 1e-6, t2, np.inf))
+    return t
 
 
 @dataclass(frozen=True, eq=False)
@@ -56,13 +69,11 @@ class Sphere(Shape):
     def bounding_sphere(self) -> tuple[np.ndarray, float]:
         return np.asarray(self.center, float), float(self.radius)
 
-    def intersect(self, rays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        c = np.asarray(self.center, float)
-        b = -(rays @ c)
-        t = _solve_quadratic_near(np.ones(len(rays)), b, np.full(len(rays), c @ c - self.radius**2))
-        p = rays * np.where(np.isfinite(t), t, 0.0)[:, None]
-        n = (p - c) / self.radius
-        return t, n
+    def intersect(self, rays: np.ndarray) -> np.ndarray:
+        return _sphere_t(rays, np.asarray(self.center, float), float(self.radius))
+
+    def normals(self, points: np.ndarray) -> np.ndarray:
+        return (points - np.asarray(self.center, float)) / float(self.radius)
 
 
 @dataclass(frozen=True, eq=False)
@@ -77,33 +88,60 @@ class Capsule(Shape):
         a, b = np.asarray(self.a, float), np.asarray(self.b, float)
         return (a + b) / 2, float(np.linalg.norm(b - a) / 2 + self.radius)
 
-    def intersect(self, rays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def pixel_window(self, intr: Intrinsics) -> tuple[int, int, int, int] | None:
+        # the capsule lies in the convex hull of its two end spheres: union of their windows
+        wa = _sphere_window(np.asarray(self.a, float), float(self.radius), intr)
+        wb = _sphere_window(np.asarray(self.b, float), float(self.radius), intr)
+        if wa == "behind" and wb == "behind":
+            return None
+        if isinstance(wa, str) or isinstance(wb, str):  # near or crossing the camera plane
+            return (0, 0, intr.width, intr.height)
+        return _clip_window((min(wa[0], wb[0]), min(wa[1], wb[1]), max(wa[2], wb[2]),
+                             max(wa[3], wb[3])), intr)
+
+    def intersect(self, rays: np.ndarray) -> np.ndarray:
+        # the closed-form ray-capsule test: the cylinder body first, then the nearer cap
         a, b, r = np.asarray(self.a, float), np.asarray(self.b, float), float(self.radius)
-        axis = b - a
-        length = float(np.linalg.norm(axis))
-        m = len(rays)
-        if length < 1e-9:
-            return Sphere(a, r).intersect(rays)
-        w = axis / length
-        # infinite cylinder around the axis through a, ray origin at 0: o = -a
-        o = -a
-        dw = rays @ w
-        ow = float(o @ w)
-        dperp = rays - np.outer(dw, w)
-        operp = o - ow * w
-        qa = np.einsum("ij,ij->i", dperp, dperp)
-        qb = dperp @ operp
-        qc = np.full(m, operp @ operp - r * r)
-        t_cyl = _solve_quadratic_near(qa, qb, qc)
-        s = ow + np.where(np.isfinite(t_cyl), t_cyl, 0.0) * dw
-        t_cyl = np.where((s >= 0) & (s <= length), t_cyl, np.inf)
-        t_a, n_a = Sphere(a, r).intersect(rays)
-        t_b, n_b = Sphere(b, r).intersect(rays)
-        t = np.minimum(np.minimum(t_cyl, t_a), t_b)
-        p = rays * np.where(np.isfinite(t), t, 0.0)[:, None]
-        s_hit = np.clip((p - a) @ w, 0.0, length)
-        n = (p - (a + np.outer(s_hit, w))) / r
-        return t, n
+        ba = b - a
+        baba = float(ba @ ba)
+        if baba < 1e-18:
+            return _sphere_t(rays, a, r)
+        t_out = np.full(len(rays), np.inf)
+        oa = -a
+        baoa = float(ba @ oa)
+        oaoa = float(oa @ oa)
+        bard = rays @ ba
+        rdoa = rays @ oa
+        qa = baba - bard * bard
+        qb = baba * rdoa - baoa * bard
+        h = qb * qb - qa * (baba * oaoa - baoa * baoa - r * r * baba)
+        cand = np.flatnonzero(h >= 0)
+        if cand.size == 0:
+            return t_out
+        bard_c = bard[cand]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (-qb[cand] - np.sqrt(h[cand])) / qa[cand]
+        y = baoa + t * bard_c
+        body = (y > 0) & (y < baba) & np.isfinite(t) & (t > 1e-6)
+        t_res = np.where(body, t, np.inf)
+        ci = np.flatnonzero(~body)
+        if ci.size:
+            rd = rays[cand[ci]]
+            use_a = ~(y[ci] > 0)
+            oc = np.where(use_a[:, None], oa, -b)
+            bc = np.einsum("ij,ij->i", rd, oc)
+            hc = bc * bc - (np.einsum("ij,ij->i", oc, oc) - r * r)
+            tc = np.where(hc > 0, -bc - np.sqrt(np.maximum(hc, 0.0)), np.inf)
+            t_res[ci] = np.where(tc > 1e-6, tc, np.inf)
+        t_out[cand] = t_res
+        return t_out
+
+    def normals(self, points: np.ndarray) -> np.ndarray:
+        a, b = np.asarray(self.a, float), np.asarray(self.b, float)
+        ba = b - a
+        baba = max(float(ba @ ba), 1e-18)
+        s = np.clip((points - a) @ ba / baba, 0.0, 1.0)
+        return (points - (a + np.outer(s, ba))) / float(self.radius)
 
 
 @dataclass(frozen=True, eq=False)
@@ -117,7 +155,7 @@ class Ellipsoid(Shape):
     def bounding_sphere(self) -> tuple[np.ndarray, float]:
         return np.asarray(self.center, float), float(np.max(self.semi_axes))
 
-    def intersect(self, rays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def intersect(self, rays: np.ndarray) -> np.ndarray:
         c = np.asarray(self.center, float)
         r = np.asarray(self.rotation, float)
         s = np.asarray(self.semi_axes, float)
@@ -125,12 +163,22 @@ class Ellipsoid(Shape):
         d = (rays @ r) / s
         qa = np.einsum("ij,ij->i", d, d)
         qb = d @ o
-        qc = np.full(len(rays), o @ o - 1.0)
-        t = _solve_quadratic_near(qa, qb, qc)
-        local = o + d * np.where(np.isfinite(t), t, 0.0)[:, None]
-        n = (local / s) @ r.T
-        n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
-        return t, n
+        disc = qb * qb - qa * (float(o @ o) - 1.0)
+        t = np.full(len(rays), np.inf)
+        ok = np.flatnonzero(disc >= 0)
+        if ok.size:
+            sq = np.sqrt(disc[ok])
+            t1 = (-qb[ok] - sq) / qa[ok]
+            t2 = (-qb[ok] + sq) / qa[ok]
+            t[ok] = np.where(t1 > 1e-6, t1, np.where(t2 > 1e-6, t2, np.inf))
+        return t
+
+    def normals(self, points: np.ndarray) -> np.ndarray:
+        r = np.asarray(self.rotation, float)
+        s = np.asarray(self.semi_axes, float)
+        local = (points - np.asarray(self.center, float)) @ r
+        n = (local / (s * s)) @ r.T
+        return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
 
 
 @dataclass(frozen=True, eq=False)
@@ -144,7 +192,7 @@ class Box3(Shape):
     def bounding_sphere(self) -> tuple[np.ndarray, float]:
         return np.asarray(self.center, float), float(np.linalg.norm(self.half_extents))
 
-    def intersect(self, rays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def intersect(self, rays: np.ndarray) -> np.ndarray:
         c = np.asarray(self.center, float)
         r = np.asarray(self.rotation, float)
         e = np.asarray(self.half_extents, float)
@@ -157,17 +205,22 @@ class Box3(Shape):
         tmin = np.minimum(t1, t2).max(axis=1)
         tmax = np.maximum(t1, t2).min(axis=1)
         hit = (tmax >= tmin) & (tmax > 1e-6)
-        t = np.where(hit, np.where(tmin > 1e-6, tmin, tmax), np.inf)
-        local = o + d * np.where(np.isfinite(t), t, 0.0)[:, None]
+        return np.where(hit, np.where(tmin > 1e-6, tmin, tmax), np.inf)
+
+    def normals(self, points: np.ndarray) -> np.ndarray:
+        r = np.asarray(self.rotation, float)
+        e = np.asarray(self.half_extents, float)
+        local = (points - np.asarray(self.center, float)) @ r
         k = np.argmax(np.abs(local) / e, axis=1)
         n_local = np.zeros_like(local)
-        n_local[np.arange(len(local)), k] = np.sign(local[np.arange(len(local)), k])
-        return t, n_local @ r.T
+        rows = np.arange(len(local))
+        n_local[rows, k] = np.sign(local[rows, k])
+        return n_local @ r.T
 
 
 @dataclass(frozen=True, eq=False)
 class Plane3(Shape):
-    """An infinite plane through ``point`` with ``normal`` (facing the camera is not required)."""
+    """An infinite plane through ``point`` with ``normal`` (either side may face the camera)."""
 
     point: np.ndarray
     normal: np.ndarray
@@ -175,14 +228,20 @@ class Plane3(Shape):
     def bounding_sphere(self) -> None:
         return None
 
-    def intersect(self, rays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _facing_normal(self) -> np.ndarray:
         n = np.asarray(self.normal, float)
         n = n / np.linalg.norm(n)
+        return -n if float(np.asarray(self.point, float) @ n) > 0 else n
+
+    def intersect(self, rays: np.ndarray) -> np.ndarray:
+        n = self._facing_normal()
         denom = rays @ n
         with np.errstate(divide="ignore", invalid="ignore"):
             t = (np.asarray(self.point, float) @ n) / denom
-        t = np.where((np.abs(denom) > 1e-9) & (t > 1e-6), t, np.inf)
-        return t, np.broadcast_to(n, rays.shape).copy()
+        return np.where((np.abs(denom) > 1e-9) & (t > 1e-6), t, np.inf)
+
+    def normals(self, points: np.ndarray) -> np.ndarray:
+        return np.broadcast_to(self._facing_normal(), points.shape)
 
 
 @dataclass(frozen=True, eq=False)
@@ -202,42 +261,61 @@ class Hit:
     rays: np.ndarray
 
 
-_RAY_CACHE: dict[tuple[float, float, float, float, int, int], np.ndarray] = {}
+_RAY_CACHE: dict[tuple[float, float, float, float, int, int], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
 
-def _unit_rays(intr: Intrinsics) -> np.ndarray:
+def _unit_rays(intr: Intrinsics) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(H, W, 3) unit pixel rays as float64 (for intersections) and float32 (for results),
+    and their z components (H, W)."""
     key = (intr.fx, intr.fy, intr.cx, intr.cy, intr.width, intr.height)
     rays = _RAY_CACHE.get(key)
     if rays is None:
         v, u = np.mgrid[0 : intr.height, 0 : intr.width]
         d = np.stack([(u - intr.cx) / intr.fx, (v - intr.cy) / intr.fy, np.ones(u.shape)], axis=-1)
-        rays = d / np.linalg.norm(d, axis=-1, keepdims=True)
+        d /= np.linalg.norm(d, axis=-1, keepdims=True)
+        d32 = d.astype(np.float32)
+        dz = np.ascontiguousarray(d[..., 2])
+        for arr in (d, d32, dz):
+            arr.setflags(write=False)
         if len(_RAY_CACHE) > 8:
             _RAY_CACHE.clear()
-        _RAY_CACHE[key] = rays
+        rays = _RAY_CACHE[key] = (d, d32, dz)
     return rays
 
 
-def _pixel_window(center: np.ndarray, radius: float, intr: Intrinsics) -> tuple[int, int, int, int] | None:
-    """Conservative pixel window of a bounding sphere; None when it is entirely behind."""
+def _sphere_window(center: np.ndarray, radius: float, intr: Intrinsics) -> tuple[int, int, int, int] | str:
+    """Unclipped conservative pixel window of a sphere, ``"behind"`` or ``"full"``."""
     cz = float(center[2])
     if cz + radius <= 1e-3:
-        return None
+        return "behind"
     if cz - radius <= 0.05:
-        return (0, 0, intr.width, intr.height)
+        return "full"
     zs = np.array([cz - radius, cz + radius])
-    # x/z and y/z are monotonic in each variable, so the corners bound the projection
+    # x/z and y/z are monotonic in each variable, so the box corners bound the projection
     xs = np.array([center[0] - radius, center[0] + radius])
     ys = np.array([center[1] - radius, center[1] + radius])
     us = intr.fx * (xs[:, None] / zs[None, :]) + intr.cx
     vs = intr.fy * (ys[:, None] / zs[None, :]) + intr.cy
-    u0 = max(int(np.floor(us.min())) - 1, 0)
-    u1 = min(int(np.ceil(us.max())) + 2, intr.width)
-    v0 = max(int(np.floor(vs.min())) - 1, 0)
-    v1 = min(int(np.ceil(vs.max())) + 2, intr.height)
+    return (int(np.floor(us.min())) - 1, int(np.floor(vs.min())) - 1,
+            int(np.ceil(us.max())) + 2, int(np.ceil(vs.max())) + 2)
+
+
+def _clip_window(win: tuple[int, int, int, int] | str, intr: Intrinsics) -> tuple[int, int, int, int] | None:
+    if win == "behind":
+        return None
+    if win == "full":
+        return (0, 0, intr.width, intr.height)
+    u0, v0, u1, v1 = win  # type: ignore[misc]
+    u0, v0 = max(u0, 0), max(v0, 0)
+    u1, v1 = min(u1, intr.width), min(v1, intr.height)
     if u1 <= u0 or v1 <= v0:
         return None
     return (u0, v0, u1, v1)
+
+
+def _pixel_window(center: np.ndarray, radius: float, intr: Intrinsics) -> tuple[int, int, int, int] | None:
+    """Conservative clipped pixel window of a bounding sphere; None when it cannot be seen."""
+    return _clip_window(_sphere_window(center, radius, intr), intr)
 
 
 def raycast(shapes: list[Shape], intr: Intrinsics, max_depth_m: float = 50.0) -> Hit:
@@ -249,35 +327,43 @@ def raycast(shapes: list[Shape], intr: Intrinsics, max_depth_m: float = 50.0) ->
         max_depth_m: hits beyond this z are ignored.
     """
     h, w = intr.height, intr.width
-    rays = _unit_rays(intr)
+    rays, rays32, rays_z = _unit_rays(intr)
     best_t = np.full((h, w), np.inf)
     index = np.full((h, w), -1, np.int32)
-    normals = np.zeros((h, w, 3))
+    windows: list[tuple[int, tuple[int, int, int, int]]] = []
     for i, shape in enumerate(shapes):
-        bs = shape.bounding_sphere()
-        if bs is None:
-            win = (0, 0, w, h)
-        else:
-            win = _pixel_window(bs[0], bs[1], intr)
-            if win is None:
-                continue
-        u0, v0, u1, v1 = win
-        sub = rays[v0:v1, u0:u1].reshape(-1, 3)
-        t, n = shape.intersect(sub)
-        t = t.reshape(v1 - v0, u1 - u0)
-        closer = t < best_t[v0:v1, u0:u1]
-        if not np.any(closer):
+        win = shape.pixel_window(intr)
+        if win is None:
             continue
-        best_t[v0:v1, u0:u1] = np.where(closer, t, best_t[v0:v1, u0:u1])
-        index[v0:v1, u0:u1] = np.where(closer, i, index[v0:v1, u0:u1])
-        nn = n.reshape(v1 - v0, u1 - u0, 3)
-        normals[v0:v1, u0:u1] = np.where(closer[..., None], nn, normals[v0:v1, u0:u1])
-    z = best_t * rays[..., 2]
-    miss = ~np.isfinite(z) | (z > max_depth_m)
-    z[miss] = 0.0
-    index[miss] = -1
-    normals[miss] = 0.0
-    # normals face the camera
-    flip = np.einsum("ijk,ijk->ij", normals, rays) > 0
-    normals[flip] *= -1
-    return Hit(z.astype(np.float32), index, normals.astype(np.float32), rays.astype(np.float32))
+        windows.append((i, win))
+        u0, v0, u1, v1 = win
+        t2 = shape.intersect(rays[v0:v1, u0:u1].reshape(-1, 3)).reshape(v1 - v0, u1 - u0)
+        bt = best_t[v0:v1, u0:u1]
+        closer = t2 < bt
+        if closer.all():
+            bt[...] = t2
+            index[v0:v1, u0:u1] = i
+        elif closer.any():
+            bt[closer] = t2[closer]
+            index[v0:v1, u0:u1][closer] = i
+    with np.errstate(invalid="ignore"):
+        z = (best_t * rays_z).astype(np.float32)
+    far = (index < 0) | (z > max_depth_m)
+    z[far] = 0.0
+    index[far] = -1
+    # normals only where each shape is the visible surface, searched inside its window
+    normals = np.zeros((h, w, 3), np.float32)
+    flat_n = normals.reshape(-1, 3)
+    flat_rays = rays.reshape(-1, 3)
+    flat_t = best_t.reshape(-1)
+    for i, (u0, v0, u1, v1) in windows:
+        sel = index[v0:v1, u0:u1] == i
+        if isinstance(shapes[i], Plane3):  # one normal for the whole plane
+            n = shapes[i].normals(np.zeros((1, 3)))[0].astype(np.float32)
+            np.copyto(normals[v0:v1, u0:u1], n, where=sel[..., None])
+            continue
+        rr, cc = np.nonzero(sel)
+        if rr.size:
+            flat = (rr + v0) * w + (cc + u0)
+            flat_n[flat] = shapes[i].normals(flat_rays[flat] * flat_t[flat, None])
+    return Hit(z, index, normals, rays32)

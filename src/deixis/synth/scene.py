@@ -234,7 +234,7 @@ def sample_scene(
     camera_height_m: float = 0.74,
     intrinsics: Intrinsics = DEFAULT_INTRINSICS,
     artefacts: SensorArtefacts | None = None,
-    max_tries: int = 60,
+    max_tries: int = 400,
 ) -> SceneSpec:
     """Draw a scene with the seed's variations.
 
@@ -252,7 +252,9 @@ def sample_scene(
         raise ValueError(f"band must be one of {sorted(BANDS)}, got {band!r}")
     lo, hi = BANDS[band] if band else (0.5, 4.5)
     target = float(hand_distance_m) if hand_distance_m is not None else float(rng.uniform(lo, hi))
-    cam2world = camera_pose(camera_height_m, pitch_deg=float(rng.uniform(-3, 8)))
+    # a robot looks up at a person who stands close (the seed's close-range frames)
+    pitch = float(rng.uniform(-3, 8)) + float(np.clip((2.0 - target) * 18.0, 0.0, 27.0))
+    cam2world = camera_pose(camera_height_m, pitch_deg=pitch)
     camera = Camera(intrinsics, depth_scale=0.001, depth_encoding="z", cam2world=cam2world)
     world2cam = np.linalg.inv(cam2world)
     people: list[PersonSpec] = []
@@ -389,26 +391,35 @@ def render(spec: SceneSpec, *, noise: bool = True) -> SynthSample:
     rng = np.random.default_rng(spec.noise_seed)
     art = spec.artefacts if noise else replace(spec.artefacts, noise_scale=0.0)
     depth = apply_depth_noise(hit.depth, hit.normals, hit.rays, rng, art)
-    # shading: a light above and beside the camera, ambient term, mild texture noise
-    light = _unit(np.array([-0.3, -0.8, -0.5]))
-    lam = np.clip(-(hit.normals @ light), 0.0, 1.0)
-    albedo = colors[hit.shape_index]  # -1 indexes the appended black
-    shade = 0.35 + 0.65 * lam[..., None]
-    img = albedo * shade * 255.0 + rng.normal(0, 3.0, albedo.shape)
-    img[hit.shape_index < 0] = 20.0
-    color = np.clip(img, 0, 255).astype(np.uint8)
-    frame = RGBDFrame(color, depth, cam, timestamp=spec.timestamp)
-    # ground truth
+    # shading: a light above and beside the camera, ambient term, mild sensor noise
+    light = _unit(np.array([-0.3, -0.8, -0.5])).astype(np.float32)
     idx = hit.shape_index
+    shade = 0.45 + 0.55 * np.clip(-(hit.normals @ light), 0.0, 1.0)
+    shade += rng.integers(-4, 5, shade.shape, dtype=np.int8) * np.float32(1 / 200)
+    albedo = np.vstack([colors[:-1] * 255.0, [[20 / 0.45] * 3]]).astype(np.float32)
+    color = np.clip(albedo[idx] * shade[..., None], 0, 255).astype(np.uint8)
+    frame = RGBDFrame(color, depth, cam, timestamp=spec.timestamp)
+    # ground truth: which person / which pointing hand each pixel shows (lookup tables)
+    owner_lut = np.full(len(names) + 1, -1, np.int32)
+    hand_lut = np.full(len(names) + 1, -1, np.int32)
+    hand_keys: list[tuple[int, str]] = []
+    for model in models:
+        for arm in model.forms:
+            hand_keys.append((model.person, arm))
+    for i, n in enumerate(names):
+        if n.startswith("p"):
+            pid_s, _, part = n[1:].partition("/")
+            owner_lut[i] = int(pid_s)
+            for k, (hp, ha) in enumerate(hand_keys):
+                if hp == int(pid_s) and part.startswith(f"{ha}_hand"):
+                    hand_lut[i] = k
+    owner = owner_lut[idx]
+    hand_of = hand_lut[idx]
     hands: list[HandTruth] = []
     people: list[PersonTruth] = []
-    name_arr = np.array(names + ("",), dtype=object)
-    label_names = name_arr[idx]
     for model in models:
         pid = model.person
-        prefix = f"p{pid}/"
-        person_ids = [i for i, n in enumerate(names) if n.startswith(prefix)]
-        pmask = np.isin(idx, person_ids)
+        pmask = owner == pid
         kp_cam = {k: transform_points(v, world2cam) for k, v in model.keypoints.items()}
         kp_px = {k: project_points(v[None], intr)[0] for k, v in kp_cam.items()}
         vis = {}
@@ -425,8 +436,7 @@ def render(spec: SceneSpec, *, noise: bool = True) -> SynthSample:
         ))
         for arm, form in model.forms.items():
             pose = model.arms[arm]
-            hand_ids = [i for i, n in enumerate(names) if n.startswith(f"{prefix}{arm}_hand")]
-            hmask = np.isin(idx, hand_ids)
+            hmask = hand_of == hand_keys.index((pid, arm))
             d_world = pose.finger_direction
             d_cam = transform_directions(d_world, world2cam)
             mcp_c = transform_points(pose.mcp, world2cam)
@@ -447,7 +457,6 @@ def render(spec: SceneSpec, *, noise: bool = True) -> SynthSample:
                                    _bbox(hmask, 0.1) if n_vis else None, n_vis, dist,
                                    distance_band(dist)))
     labels = np.where(idx >= 0, idx, -1).astype(np.int32)
-    del label_names
     return SynthSample(frame, SynthTruth(tuple(hands), tuple(people)), hit.depth, labels, names, spec)
 
 

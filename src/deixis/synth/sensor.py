@@ -15,12 +15,23 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
 from deixis.noise import NoiseModel, get_noise_model
 
 __all__ = ["SensorArtefacts", "apply_depth_noise"]
+
+
+@lru_cache(maxsize=4)
+def _erfinv_grid(n: int) -> np.ndarray:
+    """``erfinv(2 q - 1)`` at the midpoints ``q = (i + 0.5) / n``: quantiles of N(0, 1/2)."""
+    from scipy.special import erfinv
+
+    out = erfinv(2.0 * (np.arange(n) + 0.5) / n - 1.0)
+    out.setflags(write=False)
+    return out
 
 
 @dataclass(frozen=True)
@@ -57,44 +68,52 @@ def apply_depth_noise(depth_m: np.ndarray, normals: np.ndarray, rays: np.ndarray
     """
     a = artefacts or SensorArtefacts()
     h, w = depth_m.shape
-    z = depth_m.astype(np.float64)
+    z = depth_m.astype(np.float32)
     valid = z > 0
-    cos_t = np.clip(-np.einsum("ijk,ijk->ij", normals, rays), 0.0, 1.0)
-    theta = np.arccos(cos_t)
+    cos_t = np.abs(np.einsum("ijk,ijk->ij", normals, rays, dtype=np.float32))
     out = z.copy()
     if a.noise_scale > 0:
         if a.lateral_jitter_px > 0:
-            du = np.rint(rng.normal(0, a.lateral_jitter_px, (h, w))).astype(np.int64)
-            dv = np.rint(rng.normal(0, a.lateral_jitter_px, (h, w))).astype(np.int64)
-            vv, uu = np.mgrid[0:h, 0:w]
-            src_u = np.clip(uu + du, 0, w - 1)
-            src_v = np.clip(vv + dv, 0, h - 1)
-            out = z[src_v, src_u]
-            theta = theta[src_v, src_u]
+            # each reading comes from a neighbour displaced by round(N(0, jitter)) px, drawn
+            # through a lookup table of 256 levels (cheaper than two Gaussian images)
+            levels = np.rint(np.sqrt(2.0) * a.lateral_jitter_px
+                             * _erfinv_grid(256)).astype(np.int64)
+            r = rng.integers(0, 256, (2, h, w), dtype=np.uint8)
+            src_u = np.clip(np.arange(w)[None, :] + levels[r[0]], 0, w - 1)
+            src_v = np.clip(np.arange(h)[:, None] + levels[r[1]], 0, h - 1)
+            flat = src_v * w + src_u
+            out = z.reshape(-1)[flat]
+            cos_t = cos_t.reshape(-1)[flat]
             valid = out > 0
+        # the incidence angle only matters where it is large (Kinect's term above 60 deg)
+        theta = np.zeros((h, w), np.float32)
+        steep = cos_t < np.cos(np.radians(min(60.0, a.grazing_start_deg)))
+        theta[steep] = np.arccos(np.clip(cos_t[steep], 0.0, 1.0))
         model = get_noise_model(a.noise)
-        sigma = model.sigma(np.where(valid, out, 1.0), theta) * a.noise_scale
-        out = out + rng.standard_normal((h, w)) * sigma
+        sigma = model.sigma(np.where(valid, out, 1.0), theta).astype(np.float32)
+        out = out + rng.standard_normal((h, w), dtype=np.float32) * (sigma * a.noise_scale)
         if a.quantisation > 0:
-            step = a.quantisation * out * out
-            out = np.where(valid, np.round(out / np.maximum(step, 1e-6)) * step, 0.0)
+            step = np.maximum(np.float32(a.quantisation) * out * out, np.float32(1e-6))
+            out = np.where(valid, np.round(out / step) * step, np.float32(0.0))
         # grazing angles: readings drop out
         lo, hi = np.radians(a.grazing_start_deg), np.radians(a.grazing_end_deg)
-        p_drop = np.clip((theta - lo) / max(hi - lo, 1e-6), 0.0, 1.0)
-        out[rng.random((h, w)) < p_drop] = 0.0
+        grazing = np.flatnonzero(theta > lo)
+        if grazing.size:
+            p_drop = np.clip((theta.reshape(-1)[grazing] - lo) / max(hi - lo, 1e-6), 0.0, 1.0)
+            drop = grazing[rng.random(grazing.size) < p_drop]
+            out.reshape(-1)[drop] = 0.0
         # flying pixels between the two sides of a depth edge
         if a.flying_pixel_fraction > 0:
-            zc = np.where(valid, z, 0.0)
-            right = np.zeros_like(zc)
-            right[:, :-1] = zc[:, 1:]
-            down = np.zeros_like(zc)
-            down[:-1, :] = zc[1:, :]
-            edge_r = valid & (right > 0) & (np.abs(right - zc) > a.edge_step_m)
-            edge_d = valid & (down > 0) & (np.abs(down - zc) > a.edge_step_m)
-            pick_r = edge_r & (rng.random((h, w)) < a.flying_pixel_fraction)
-            pick_d = edge_d & (rng.random((h, w)) < a.flying_pixel_fraction)
-            mix = rng.random((h, w))
-            out = np.where(pick_r, zc * (1 - mix) + right * mix, out)
-            out = np.where(pick_d, zc * (1 - mix) + down * mix, out)
+            zc = np.where(valid, z, np.float32(0.0))
+            for axis in (1, 0):
+                nb = np.zeros_like(zc)
+                if axis == 1:
+                    nb[:, :-1] = zc[:, 1:]
+                else:
+                    nb[:-1, :] = zc[1:, :]
+                edge = np.flatnonzero(valid & (nb > 0) & (np.abs(nb - zc) > a.edge_step_m))
+                pick = edge[rng.random(edge.size) < a.flying_pixel_fraction]
+                mix = rng.random(pick.size, dtype=np.float32)
+                out.reshape(-1)[pick] = zc.reshape(-1)[pick] * (1 - mix) + nb.reshape(-1)[pick] * mix
     out[(out < a.min_range_m) | (out > a.max_range_m) | ~valid] = 0.0
     return out.astype(np.float32)
