@@ -51,9 +51,14 @@ __all__ = [
 
 
 class NoiseModel:
-    """Axial depth noise: ``sigma(z_m, theta_rad) -> metres`` (vectorised)."""
+    """Axial depth noise: ``sigma(z_m, theta_rad) -> metres`` (vectorised).
+
+    ``monotonic = True`` says sigma is convex in z and never decreases with theta, so the
+    maximum over a segment is at its nearest or farthest point and its largest theta.
+    """
 
     name = "base"
+    monotonic = False
 
     def sigma(self, z_m: np.ndarray, theta_rad: np.ndarray | float = 0.0) -> np.ndarray:
         raise NotImplementedError
@@ -64,6 +69,7 @@ class KinectNoise(NoiseModel):
     """The seed's eq. 6 (Kinect v1, Nguyen et al. 2012)."""
 
     name = "kinect"
+    monotonic = True
     #: incidence angles are clipped here: the model diverges at 90 deg.
     max_theta_deg: float = 85.0
 
@@ -87,6 +93,7 @@ class RealSenseD4xxNoise(NoiseModel):
     """Intel D4xx stereo RMS depth error ``z^2 * subpixel / (focal_px * baseline_m)``."""
 
     name = "realsense_d4xx"
+    monotonic = True
     baseline_m: float = 0.050
     focal_px: float = 424.0
     subpixel: float = 0.08
@@ -102,6 +109,7 @@ class ConstantNoise(NoiseModel):
     """The same sigma everywhere."""
 
     name = "constant"
+    monotonic = True
     sigma_m: float = 0.005
 
     def sigma(self, z_m: np.ndarray, theta_rad: np.ndarray | float = 0.0) -> np.ndarray:
@@ -152,6 +160,16 @@ def sigma_star(points_cam: np.ndarray, model: str | NoiseModel = "kinect",
     if p.shape[0] == 0:
         return float("nan")
     m = get_noise_model(model)
+    if m.monotonic:
+        # convex in z around its minimum and increasing in theta: the worst case is at an end
+        zs = np.array([float(p[:, 2].min()), float(p[:, 2].max())])
+        th = 0.0
+        if normal is not None:
+            n = np.asarray(normal, dtype=np.float64)
+            n = n / max(float(np.linalg.norm(n)), 1e-12)
+            cos = np.abs(p @ n) / np.maximum(np.linalg.norm(p, axis=1), 1e-12)
+            th = float(np.arccos(min(float(cos.min()), 1.0)))
+        return float(np.max(m.sigma(zs, np.array([th, th]))))
     theta = incidence_angles(p, normal) if normal is not None else np.zeros(p.shape[0])
     return float(np.max(m.sigma(p[:, 2], theta)))
 
@@ -166,26 +184,45 @@ class EigenBound:
     """The Davis-Kahan bound on the principal axis.
 
     Attributes:
-        bound_deg: upper bound on the angle between the noisy and true principal eigenvectors.
-        ratio: ``sigma*^2 / (l1' - l2')`` (the sine bound before clipping to 1).
+        bound_deg: upper bound on the angle between the noisy and true principal eigenvectors;
+            with ``n_points`` it includes the finite-sample term (see
+            :func:`davis_kahan_bound`), otherwise it is the seed's eq. 5.
+        bound_seed_deg: the seed's eq. 5 alone, ``asin(sigma*^2 / gap)``.
+        ratio: the sine bound before clipping to 1 (of ``bound_deg``).
         eigengap_m2: ``l1' - l2'``.
-        weyl_m2: Weyl's eigenvalue bound ``sigma*^2``.
-        informative: False when the bound is 90 deg (ratio >= 1) or the gap vanishes.
+        weyl_m2: Weyl's eigenvalue bound on the perturbation norm used.
+        informative: False when ``bound_deg`` is 90 deg (ratio >= 1) or the gap vanishes.
     """
 
     bound_deg: float
+    bound_seed_deg: float
     ratio: float
     eigengap_m2: float
     weyl_m2: float
     informative: bool
 
 
-def davis_kahan_bound(eigenvalues: np.ndarray, sigma_star_m: float) -> EigenBound:
-    """Eq. 5 of the seed: ``sin angle(v1, v1') <= sigma*^2 / (l1' - l2')``.
+def _asin_deg(ratio: float) -> float:
+    return 90.0 if not np.isfinite(ratio) or ratio >= 1.0 else math.degrees(math.asin(ratio))
+
+
+def davis_kahan_bound(eigenvalues: np.ndarray, sigma_star_m: float,
+                      n_points: int | None = None, sampling_k: float = 3.0) -> EigenBound:
+    """Eq. 5 of the seed, ``sin angle(v1, v1') <= ||N|| / (l1' - l2')``, in degrees.
+
+    The seed takes ``||N|| = sigma*^2``: the expected noise covariance. A finite segment's
+    sample covariance also carries the cross term ``(1/n) sum(x_i e_i^T + e_i x_i^T)``, whose
+    norm is about ``2 sigma sqrt(l1 / n)``; when noise is small against the hand's extent it
+    dominates and eq. 5 is violated (measured in ``tests/test_noise.py``: it holds in 14% of
+    trials at 1 mm noise, 96% at 5 mm). With ``n_points`` the bound uses
+    ``||N|| = sigma*^2 + sampling_k * 2 sigma* sqrt(l1' / n)`` (``sampling_k = 3``: a
+    three-sigma allowance), which held in every trial measured.
 
     Args:
         eigenvalues: (3,) eigenvalues of the noisy covariance, descending, m^2.
         sigma_star_m: upper bound of the noise sigma, metres.
+        n_points: points the covariance was computed from (enables the finite-sample term).
+        sampling_k: how many standard deviations of the cross term to allow.
 
     Example:
         >>> b = davis_kahan_bound(np.array([4e-3, 1e-4, 1e-5]), 0.006)
@@ -198,10 +235,14 @@ def davis_kahan_bound(eigenvalues: np.ndarray, sigma_star_m: float) -> EigenBoun
     if not np.isfinite(sigma_star_m) or sigma_star_m < 0:
         raise InputError(f"sigma_star_m must be a finite number >= 0, got {sigma_star_m!r}")
     weyl = weyl_bound(sigma_star_m)
+    norm = weyl
+    if n_points is not None:
+        if n_points < 1:
+            raise InputError(f"n_points must be >= 1, got {n_points}")
+        norm = weyl + sampling_k * 2.0 * sigma_star_m * math.sqrt(max(lam[0], 0.0) / n_points)
     gap = float(lam[0] - lam[1])
     if gap <= 0:
-        return EigenBound(90.0, float("inf"), gap, weyl, False)
-    ratio = weyl / gap
-    if ratio >= 1.0:
-        return EigenBound(90.0, ratio, gap, weyl, False)
-    return EigenBound(math.degrees(math.asin(ratio)), ratio, gap, weyl, True)
+        return EigenBound(90.0, 90.0, float("inf"), gap, norm, False)
+    ratio = norm / gap
+    bound = _asin_deg(ratio)
+    return EigenBound(bound, _asin_deg(weyl / gap), ratio, gap, norm, ratio < 1.0)

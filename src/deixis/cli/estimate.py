@@ -66,7 +66,8 @@ def _print_estimate(out: dict[str, Any]) -> None:
     bound = f"{out['bound_deg']:.2f} deg" + ("" if out["bound_informative"] else " (uninformative)")
     print(f"direction (camera frame): {_fmt_vec(out['direction'])}  sign {sign}")
     print(f"origin (m):               {_fmt_vec(out['origin'])}")
-    print(f"noise bound (Davis-Kahan): {bound}  sigma* = {1000 * out['sigma_star_m']:.1f} mm")
+    print(f"noise bound (Davis-Kahan): {bound}  (seed's eq. 5: {out['bound_seed_deg']:.2f} deg)  "
+          f"sigma* = {1000 * out['sigma_star_m']:.1f} mm")
     print(f"points used: {out['points']} of {out['segment_points']}  method: {out['method']}")
     t = out["timing_ms"]
     print(f"time: {out['time_ms']:.2f} ms (segment {t['segment']:.2f}, human {t['human']:.2f}, "

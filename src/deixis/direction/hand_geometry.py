@@ -61,7 +61,7 @@ __all__ = [
 #: Fewest points a segment needs before any direction is attempted.
 MIN_SEGMENT_POINTS = 10
 #: A covariance whose two largest eigenvalues are this close (relative gap) has no axis.
-MIN_RELATIVE_EIGENGAP = 0.02
+MIN_RELATIVE_EIGENGAP = 0.05
 
 
 @dataclass(frozen=True, eq=False)
@@ -82,7 +82,9 @@ class DirectionEstimate:
         eigenvalues_segment: (3,) descending, of the whole segment's covariance (m^2).
         sign_resolved: True when a human reference fixed the sign.
         sign_source: ``"human"``, ``"thin_end"`` or ``"none"``.
-        bound_deg: Davis-Kahan bound on the axis error from sensor noise, degrees.
+        bound_deg: Davis-Kahan bound on the axis error from sensor noise, degrees, with the
+            finite-sample term (see :func:`deixis.noise.davis_kahan_bound`).
+        bound_seed_deg: the seed's eq. 5 alone (``asin(sigma*^2 / eigengap)``), degrees.
         bound_informative: False when the bound is 90 deg (eigengap too small for the noise).
         sigma_star_m: the noise upper bound used for the bound, metres.
         method: the method's name.
@@ -102,6 +104,7 @@ class DirectionEstimate:
     sign_resolved: bool = False
     sign_source: str = "none"
     bound_deg: float | None = None
+    bound_seed_deg: float | None = None
     bound_informative: bool = False
     sigma_star_m: float | None = None
     method: str = ""
@@ -127,6 +130,7 @@ class DirectionEstimate:
             "sign_resolved": self.sign_resolved,
             "sign_source": self.sign_source,
             "bound_deg": self.bound_deg,
+            "bound_seed_deg": self.bound_seed_deg,
             "bound_informative": self.bound_informative,
             "sigma_star_m": self.sigma_star_m,
             "points": self.points_used,
@@ -234,11 +238,15 @@ def thin_end_sign(points: np.ndarray, axis: np.ndarray, center: np.ndarray) -> f
     The cross-section is the median distance to the axis of the outer 25% of points at each end.
     Returns 0 when the ends differ by less than 10% (undecided).
     """
-    t = (points - center) @ axis
-    radial = np.linalg.norm((points - center) - np.outer(t, axis), axis=1)
-    lo, hi = np.quantile(t, [0.25, 0.75])
-    r_hi = float(np.median(radial[t >= hi])) if np.any(t >= hi) else 0.0
-    r_lo = float(np.median(radial[t <= lo])) if np.any(t <= lo) else 0.0
+    q = points - center
+    t = q @ axis
+    radial2 = np.einsum("ij,ij->i", q, q) - t * t
+    n = len(t)
+    k = max(n // 4, 1)
+    order = np.argpartition(t, (k - 1, n - k))
+    # medians of the squared radial distance at each end (same order as of the distance)
+    r_lo = float(np.sqrt(max(np.median(radial2[order[:k]]), 0.0)))
+    r_hi = float(np.sqrt(max(np.median(radial2[order[n - k:]]), 0.0)))
     if max(r_hi, r_lo) <= 0 or abs(r_hi - r_lo) < 0.1 * max(r_hi, r_lo):
         return 0.0
     return 1.0 if r_hi < r_lo else -1.0
@@ -405,7 +413,7 @@ def estimate_direction(
     tip_t = (part - pmean) @ direction
     tip = part[int(np.argmax(tip_t))]
     s_star = sigma_star_m if sigma_star_m is not None else sigma_star(part, noise, axes[:, 2])
-    bound = davis_kahan_bound(plam, s_star)
+    bound = davis_kahan_bound(plam, s_star, n_points=len(part))
     return DirectionEstimate(
         status="ok",
         direction=direction,
@@ -418,6 +426,7 @@ def estimate_direction(
         sign_resolved=resolved,
         sign_source=source,
         bound_deg=bound.bound_deg,
+        bound_seed_deg=bound.bound_seed_deg,
         bound_informative=bound.informative,
         sigma_star_m=s_star,
         method=name,

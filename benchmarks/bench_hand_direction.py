@@ -1,0 +1,49 @@
+"""Time of 3D hand segmentation plus direction for one hand in a 640x480 frame.
+
+Renders a one-finger hand at 0.5, 1.5, 2.5 and 4 m with the synthetic generator (Kinect noise),
+takes its ground-truth box (realistic size: the visible hand plus 10%) and times
+``segment_box`` + ``estimate_direction`` on one core. Prints the median of 7 runs of 50 calls.
+
+Run: python benchmarks/bench_hand_direction.py [--method plane_sweep]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+from _common import machine, median_ms  # noqa: E402
+
+from deixis.direction import estimate_direction  # noqa: E402
+from deixis.segment import segment_box  # noqa: E402
+from deixis.synth import render_pointing_scene  # noqa: E402
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--method", default="plane_sweep")
+    ap.add_argument("--repeat", type=int, default=7)
+    args = ap.parse_args()
+    print(f"machine: {machine()}")
+    print(f"method: {args.method}; median of {args.repeat} runs x 50 calls, one thread")
+    print(f"{'distance':>9} {'box':>9} {'points':>7} {'segment ms':>11} {'direction ms':>13} {'total ms':>9}")
+    for dist in (0.5, 1.5, 2.5, 4.0):
+        s = render_pointing_scene(seed=100, hand_distance_m=dist, form="one_finger")
+        box = s.truth.hand_box
+        depth, intr = s.frame.depth, s.frame.camera.intrinsics
+        seg = segment_box(depth, intr, box)
+        t_seg, _ = median_ms(lambda: segment_box(depth, intr, box), args.repeat, 50)
+        t_dir, _ = median_ms(lambda: estimate_direction(seg.points_cam, method=args.method),
+                             args.repeat, 50)
+        t_all, _ = median_ms(
+            lambda: estimate_direction(segment_box(depth, intr, box).points_cam, method=args.method),
+            args.repeat, 50)
+        print(f"{dist:>8.1f}m {box.width:>4}x{box.height:<4} {len(seg.points_cam):>7} "
+              f"{t_seg:>11.3f} {t_dir:>13.3f} {t_all:>9.3f}")
+
+
+if __name__ == "__main__":
+    main()
