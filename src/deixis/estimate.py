@@ -79,8 +79,9 @@ def human_reference(
     if exclude is not None and len(exclude):
         mask = np.ones((h, w), bool) if mask is None else mask
         mask[exclude[:, 1], exclude[:, 0]] = False
+    # a centre needs few pixels: every 4th pixel of the person box in each direction
     seg = segment_box(frame.depth_z, frame.camera.intrinsics, box, mask=mask,
-                      threshold_m=threshold_m, object_area_m2=PERSON_AREA_M2)
+                      threshold_m=threshold_m, object_area_m2=PERSON_AREA_M2, stride=4)
     return seg, (seg.center if seg.ok else None)
 
 

@@ -119,6 +119,7 @@ def segment_box(
     object_area_m2: float = HAND_AREA_M2,
     min_depth_m: float = 0.1,
     max_depth_m: float = 20.0,
+    stride: int = 1,
 ) -> Segment:
     """Find the best connected 3D segment inside a box.
 
@@ -132,6 +133,8 @@ def segment_box(
         min_points: smallest segment accepted, or ``"auto"`` (see :func:`auto_min_points`).
         object_area_m2: the object's frontal area for ``"auto"`` (hand or person).
         min_depth_m, max_depth_m: readings outside this range are ignored.
+        stride: use every ``stride``-th pixel in both directions (a person's centre needs far
+            fewer pixels than a hand's shape); ``"auto"`` minimums scale with it.
 
     Returns:
         A :class:`Segment`; when nothing qualifies its ``reason`` says why (never raises for
@@ -147,11 +150,13 @@ def segment_box(
         raise InputError(f"encoding must be one of {DEPTH_ENCODINGS}, got {encoding!r}")
     if not (threshold_m > 0):
         raise InputError(f"threshold_m must be > 0, got {threshold_m!r}")
+    if isinstance(stride, bool) or not isinstance(stride, int) or stride < 1:
+        raise InputError(f"stride must be a whole number >= 1, got {stride!r}")
     b = check_box(box, intr.width, intr.height)
     x0, y0, x1, y1 = b.xyxy
-    d = depth[y0:y1, x0:x1].astype(np.float32, copy=False)
+    d = depth[y0:y1:stride, x0:x1:stride].astype(np.float32, copy=False)
     if encoding == "range":
-        v, u = np.mgrid[y0:y1, x0:x1]
+        v, u = np.mgrid[y0:y1:stride, x0:x1:stride]
         z = (d / pixel_ray_norms(intr, u, v)).astype(np.float32)
     else:
         z = d
@@ -160,11 +165,12 @@ def segment_box(
         m = np.asarray(mask, dtype=bool)
         if m.shape != depth.shape:
             raise InputError(f"mask must be (H, W) = {depth.shape}, got {m.shape}")
-        valid &= m[y0:y1, x0:x1]
+        valid &= m[y0:y1:stride, x0:x1:stride]
     n_valid = int(valid.sum())
     if min_points == "auto":
         mp = auto_min_points(float(np.median(z[valid])) if n_valid else float("nan"), intr,
                              object_area_m2)
+        mp = max(1, round(mp / (stride * stride)))
     else:
         if isinstance(min_points, bool) or not isinstance(min_points, int) or min_points < 1:
             raise InputError(f"min_points must be a whole number >= 1 or 'auto', got {min_points!r}")
@@ -187,8 +193,8 @@ def segment_box(
     best = int(np.argmax(scores))
     rows, cols = np.nonzero(labels == best)
     zz = z[rows, cols].astype(np.float64)
-    u = cols + x0
-    v = rows + y0
+    u = cols * stride + x0
+    v = rows * stride + y0
     xs = (u - intr.cx) / intr.fx * zz
     ys = (v - intr.cy) / intr.fy * zz
     return Segment(

@@ -211,7 +211,10 @@ class Box3(Shape):
         r = np.asarray(self.rotation, float)
         e = np.asarray(self.half_extents, float)
         local = (points - np.asarray(self.center, float)) @ r
-        k = np.argmax(np.abs(local) / e, axis=1)
+        score = np.abs(local) / e
+        # at an edge two faces tie; keep the one that faces the camera (rays leave the origin)
+        facing = (np.sign(local) * (points @ r)) < 0
+        k = np.argmax(score - 10.0 * ~facing, axis=1)
         n_local = np.zeros_like(local)
         rows = np.arange(len(local))
         n_local[rows, k] = np.sign(local[rows, k])

@@ -460,10 +460,24 @@ def render(spec: SceneSpec, *, noise: bool = True) -> SynthSample:
     return SynthSample(frame, SynthTruth(tuple(hands), tuple(people)), hit.depth, labels, names, spec)
 
 
-def render_pointing_scene(seed: int = 0, **kwargs: object) -> SynthSample:
-    """Sample and render one scene from a seed (keyword arguments go to :func:`sample_scene`)."""
+def render_pointing_scene(seed: int = 0, *, min_visible_px: int = 40, noise: bool = True,
+                          **kwargs: object) -> SynthSample:
+    """Sample and render one scene from a seed, redrawing until every pointing hand shows.
+
+    Args:
+        seed: the seed; the same seed gives the same frame.
+        min_visible_px: fewest visible pixels of each pointing hand (the seed's data set only
+            holds frames where the pointing hand can be seen); 0 accepts any draw.
+        noise: apply sensor artefacts.
+        **kwargs: passed to :func:`sample_scene` (``band``, ``form``, ``n_people``, ...).
+    """
     rng = np.random.default_rng(seed)
-    return render(sample_scene(rng, **kwargs))  # type: ignore[arg-type]
+    for _ in range(100):
+        sample = render(sample_scene(rng, **kwargs), noise=noise)  # type: ignore[arg-type]
+        if all(h.visible_pixels >= min_visible_px and h.hand_box is not None
+               for h in sample.truth.hands):
+            return sample
+    raise RuntimeError(f"no draw with every pointing hand visible (>= {min_visible_px} px) in 100 tries")
 
 
 def perturb_direction(d: np.ndarray, angle_deg: float, rng: np.random.Generator) -> np.ndarray:
