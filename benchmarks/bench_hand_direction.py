@@ -16,7 +16,6 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from _common import machine, median_ms  # noqa: E402
-
 from deixis.direction import estimate_direction  # noqa: E402
 from deixis.segment import segment_box  # noqa: E402
 from deixis.synth import render_pointing_scene  # noqa: E402

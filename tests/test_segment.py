@@ -95,3 +95,17 @@ def test_reference_score_prefers_close_over_slightly_larger(intr):
     seg = segment_box(depth, intr, (90, 90, 160, 130), min_points=50)
     assert np.allclose(seg.points_cam[:, 2], 1.0)
     assert seg.score == pytest.approx(400.0)
+
+
+def test_scores_nearest_versus_reference(intr):
+    """A small near hand in front of a large far wall: the reference's sum of 1/z picks the
+    wall, ``nearest`` (the default) the hand."""
+    depth = np.full(intr.shape, 4.0, np.float32)
+    depth[200:215, 300:330] = 2.0  # 450 px hand at 2 m: score 225; wall in the box: 2750 px * 0.25
+    box = (280, 180, 350, 240)
+    ref = segment_box(depth, intr, box, score="inverse_depth", min_points=50)
+    near = segment_box(depth, intr, box, min_points=50)
+    assert np.allclose(ref.points_cam[:, 2], 4.0)
+    assert np.allclose(near.points_cam[:, 2], 2.0) and len(near.points_cam) == 450
+    with pytest.raises(InputError, match="score must be one of"):
+        segment_box(depth, intr, box, score="biggest")

@@ -96,6 +96,7 @@ def estimate_hand_direction(
     method: str | None = None,
     threshold_m: float = 0.05,
     min_points: int | str = "auto",
+    score: str = "nearest",
     noise: str = "kinect",
     **method_params: Any,
 ) -> HandDirection:
@@ -109,7 +110,8 @@ def estimate_hand_direction(
             segmentation).
         hand_mask: optional (H, W) bool mask restricting the hand pixels.
         method: direction method name (see :data:`deixis.direction.DIRECTION_METHODS`).
-        threshold_m, min_points: segmentation parameters (see :func:`deixis.segment.segment_box`).
+        threshold_m, min_points, score: segmentation parameters (see
+            :func:`deixis.segment.segment_box`).
         noise: noise model name for the Davis-Kahan bound.
         **method_params: passed to the direction method.
 
@@ -120,7 +122,8 @@ def estimate_hand_direction(
     h, w = frame.shape
     box = check_box(hand_box, w, h, "hand_box")
     seg = segment_box(frame.depth_z, frame.camera.intrinsics, box, mask=hand_mask,
-                      threshold_m=threshold_m, min_points=min_points)  # type: ignore[arg-type]
+                      threshold_m=threshold_m, min_points=min_points,  # type: ignore[arg-type]
+                      score=score)
     t1 = time.perf_counter()
     human_seg = None
     center = None if human_center is None else np.asarray(human_center, dtype=np.float64)

@@ -32,7 +32,10 @@ from deixis.camera import DEPTH_ENCODINGS, Intrinsics, pixel_ray_norms
 from deixis.errors import InputError
 from deixis.frame import Box, check_box
 
-__all__ = ["HAND_AREA_M2", "PERSON_AREA_M2", "Segment", "auto_min_points", "segment_box"]
+__all__ = ["HAND_AREA_M2", "PERSON_AREA_M2", "SCORES", "Segment", "auto_min_points", "segment_box"]
+
+#: How segments compete for the box (see :func:`segment_box`).
+SCORES = ("inverse_depth", "nearest")
 
 #: Frontal area of a hand with one finger out (m^2), used by ``min_points="auto"``.
 HAND_AREA_M2 = 0.012
@@ -120,6 +123,7 @@ def segment_box(
     min_depth_m: float = 0.1,
     max_depth_m: float = 20.0,
     stride: int = 1,
+    score: str = "nearest",
 ) -> Segment:
     """Find the best connected 3D segment inside a box.
 
@@ -133,6 +137,9 @@ def segment_box(
         min_points: smallest segment accepted, or ``"auto"`` (see :func:`auto_min_points`).
         object_area_m2: the object's frontal area for ``"auto"`` (hand or person).
         min_depth_m, max_depth_m: readings outside this range are ignored.
+        score: how segments compete: ``"inverse_depth"`` (the reference: the sum of 1/z over
+            the segment's pixels, large and close wins) or ``"nearest"`` (the segment with the
+            smallest median depth among those with ``min_points``).
         stride: use every ``stride``-th pixel in both directions (a person's centre needs far
             fewer pixels than a hand's shape); ``"auto"`` minimums scale with it.
 
@@ -150,6 +157,8 @@ def segment_box(
         raise InputError(f"encoding must be one of {DEPTH_ENCODINGS}, got {encoding!r}")
     if not (threshold_m > 0):
         raise InputError(f"threshold_m must be > 0, got {threshold_m!r}")
+    if score not in SCORES:
+        raise InputError(f"score must be one of {SCORES}, got {score!r}")
     if isinstance(stride, bool) or not isinstance(stride, int) or stride < 1:
         raise InputError(f"stride must be a whole number >= 1, got {stride!r}")
     b = check_box(box, intr.width, intr.height)
@@ -189,8 +198,17 @@ def segment_box(
             f"no segment with at least {mp} points in the box (largest has {int(counts.max())})",
             mp, b,
         )
-    scores = np.where(eligible, scores, -np.inf)
-    best = int(np.argmax(scores))
+    if score == "nearest":
+        # median depth per label: sort the valid pixels by (label, z) and take the middle one
+        zv = z[valid]
+        order = np.lexsort((zv, flat))
+        starts = np.searchsorted(flat[order], np.arange(n))
+        med = np.full(n, np.inf)
+        labs = np.flatnonzero(eligible)
+        med[labs] = zv[order][starts[labs] + counts[labs] // 2]
+        best = int(np.argmin(med))
+    else:
+        best = int(np.argmax(np.where(eligible, scores, -np.inf)))
     rows, cols = np.nonzero(labels == best)
     zz = z[rows, cols].astype(np.float64)
     u = cols * stride + x0

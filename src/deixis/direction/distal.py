@@ -70,17 +70,29 @@ def _tip(points: np.ndarray, direction: np.ndarray) -> np.ndarray:
     return points[t >= np.quantile(t, 0.99)].mean(axis=0)
 
 
+def _lateral_width(points: np.ndarray, center: np.ndarray, axis: np.ndarray, ray: np.ndarray) -> float:
+    """Width across ``axis`` in the image plane (depth noise does not inflate it)."""
+    w = np.cross(axis, ray)
+    nw = np.linalg.norm(w)
+    if nw < 1e-6 or len(points) < 3:
+        return float("nan")
+    s = (points - center) @ (w / nw)
+    lo, hi = np.quantile(s, [0.1, 0.9])
+    return float(hi - lo)
+
+
 def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarray | None = None,
                 noise: str | NoiseModel = "kinect", focal_px: float = 525.0,
-                hand_length_m: float = 0.20, finger_length_m: float = 0.09,
+                hand_length_m: float = 0.19, finger_length_m: float = 0.075,
                 finger_radius_m: float = 0.011, cone_deg: float = 25.0,
+                flat_ratio: float = 0.5, plate_ratio: float = 0.5, refine: int = 2,
                 candidates: int = 160, seed: int = 0,
                 **_: Any) -> tuple[np.ndarray, list[str], np.ndarray | None]:
     """Select the pointing part and fit it (see the module docstring).
 
     Returns:
-        (mask of the inlier points, notes, direction (3,) oriented away from the hand, or None
-        to let the caller take the principal axis of the mask).
+        (mask of the points the direction was fitted to, notes, direction (3,) oriented toward
+        the fingertip, or None to let the caller take the principal axis of the mask).
     """
     from deixis.direction.hand_geometry import orient_direction, principal_axes
 
@@ -93,22 +105,37 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
     if hand_idx.size < 8:
         notes.append("hand region too small; used the whole segment")
         return np.ones(len(points), bool), notes, None
-    _, _, hand_axes = principal_axes(points[hand_idx])
-    a1 = hand_axes[:, 0] if hand_axes[:, 0] @ d0 >= 0 else -hand_axes[:, 0]
-    tip = _tip(points[hand_idx], a1)
-    # 2. the finger: a thin cylinder from the tip, within a cone around the hand axis
-    rel = points[hand_idx] - tip
+    hand = points[hand_idx]
+    _, hand_lam, hand_axes = principal_axes(hand)
+    a1 = hand_axes[:, 0]
+    if hand_lam[1] > plate_ratio * hand_lam[0] and abs(hand_axes[:, 1] @ d0) > abs(a1 @ d0):
+        # a plate (flat fingers seen without the palm): of its two in-plane axes take the one
+        # the whole segment (hand and forearm) runs along
+        a1 = hand_axes[:, 1]
+        notes.append("hand region is a plate: in-plane axis chosen by the forearm")
+    a1 = a1 if a1 @ d0 >= 0 else -a1
+    tip = _tip(hand, a1)
+    sigma_ax, sigma_lat, ray = _noise_sigmas(hand, noise, focal_px)
+    hand_mask = np.zeros(len(points), bool)
+    hand_mask[hand_idx] = True
+    # 2. one finger or a flat hand? compare the width near the tip with the width behind it
+    t = (hand - tip) @ a1
+    distal = hand[t > -0.05]
+    middle = hand[(t < -0.08) & (t > -0.15)]
+    w_d = _lateral_width(distal, tip, a1, ray)
+    w_m = _lateral_width(middle, tip, a1, ray)
+    if not (np.isfinite(w_d) and np.isfinite(w_m)) or w_d >= flat_ratio * w_m:
+        notes.append("flat hand (or no finger stands out): the hand's principal axis")
+        return hand_mask, notes, a1
+    # 3. the finger: a thin cylinder from the tip, within a cone around the hand axis
+    rel = hand - tip
     dist = np.linalg.norm(rel, axis=1)
-    sigma_ax, sigma_lat, ray = _noise_sigmas(points[hand_idx], noise, focal_px)
     r_in = finger_radius_m + 2.0 * sigma_ax
-    back = -a1
-    ok_dir = (dist > 0.03) & (rel @ back > np.cos(np.radians(cone_deg)) * dist)
+    ok_dir = (dist > 0.03) & (rel @ -a1 > np.cos(np.radians(cone_deg)) * dist)
     far = np.flatnonzero(ok_dir)
     if far.size < 3:
         notes.append("no finger candidates in the cone; used the hand axis")
-        mask = np.zeros(len(points), bool)
-        mask[hand_idx] = True
-        return mask, notes, a1
+        return hand_mask, notes, a1
     rng = np.random.default_rng(seed)
     cand = far if far.size <= candidates else rng.choice(far, candidates, replace=False)
     dirs = rel[cand] / dist[cand, None]
@@ -116,14 +143,26 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
     radial2 = (dist * dist)[:, None] - along**2
     inl = (radial2 < r_in * r_in) & (along > -0.01) & (along < finger_length_m)
     best = int(np.argmax(inl.sum(axis=0)))
-    inliers = hand_idx[inl[:, best]]
-    mask = np.zeros(len(points), bool)
-    if inliers.size < 5:
+    finger = inl[:, best]
+    if finger.sum() < 5:
         notes.append("finger line has fewer than 5 points; used the hand axis")
-        mask[hand_idx] = True
-        return mask, notes, a1
-    mask[inliers] = True
-    axis = whitened_axis(points[inliers], sigma_ax, sigma_lat, ray)
-    if axis @ a1 < 0:
-        axis = -axis
+        return hand_mask, notes, a1
+    axis = principal_axes(hand[finger])[2][:, 0]
+    axis = axis if axis @ a1 >= 0 else -axis
+    # 4. refine: keep the points close to the fitted line over one finger length, refit
+    r_keep = 0.8 * finger_radius_m + sigma_ax
+    for _ in range(refine):
+        c = hand[finger].mean(axis=0)
+        rel_c = hand - c
+        tt = rel_c @ axis
+        rad2 = np.einsum("ij,ij->i", rel_c, rel_c) - tt * tt
+        t_tip = np.quantile(tt[finger], 0.98)
+        keep = (rad2 < r_keep * r_keep) & (tt > t_tip - finger_length_m) & (tt <= t_tip + 0.01)
+        if keep.sum() < 5:
+            break
+        finger = keep
+        new = principal_axes(hand[finger])[2][:, 0]
+        axis = new if new @ axis >= 0 else -new
+    mask = np.zeros(len(points), bool)
+    mask[hand_idx[finger]] = True
     return mask, notes, axis

@@ -315,7 +315,7 @@ DIRECTION_METHODS: dict[str, MethodFn] = {
 }
 
 #: The default method, chosen by measurement (see README, "Accuracy").
-DEFAULT_METHOD = "plane_sweep"
+DEFAULT_METHOD = "distal_line"
 
 
 def register_method(name: str, fn: MethodFn) -> None:
@@ -340,7 +340,8 @@ def estimate_direction(
     Args:
         points_cam: (N, 3) float metres, the hand segment (camera frame or any frame).
         method: a name from :data:`DIRECTION_METHODS` or a callable
-            ``fn(points, axes, **params) -> (mask, notes)``; default ``plane_sweep``.
+            ``fn(points, axes, **params) -> (mask, notes)``; default ``distal_line`` (chosen
+            by measurement, see the README).
         human_center: (3,) metres in the same frame, the human reference for the sign.
         noise: noise model (name or instance) for ``sigma*`` when ``sigma_star_m`` is None.
         sigma_star_m: fixed noise upper bound (the seed uses 0.0335 m over its whole range).

@@ -251,7 +251,9 @@ def sample_scene(
     if band is not None and band not in BANDS:
         raise ValueError(f"band must be one of {sorted(BANDS)}, got {band!r}")
     lo, hi = BANDS[band] if band else (0.5, 4.5)
-    target = float(hand_distance_m) if hand_distance_m is not None else float(rng.uniform(lo, hi))
+    # a little inside the band: the measured hand centre differs from the knuckle a few cm
+    target = (float(hand_distance_m) if hand_distance_m is not None
+              else float(rng.uniform(lo + 0.04, hi - 0.04)))
     # a robot looks up at a person who stands close (the seed's close-range frames)
     pitch = float(rng.uniform(-3, 8)) + float(np.clip((2.0 - target) * 18.0, 0.0, 27.0))
     cam2world = camera_pose(camera_height_m, pitch_deg=pitch)
@@ -460,12 +462,13 @@ def render(spec: SceneSpec, *, noise: bool = True) -> SynthSample:
     return SynthSample(frame, SynthTruth(tuple(hands), tuple(people)), hit.depth, labels, names, spec)
 
 
-def render_pointing_scene(seed: int = 0, *, min_visible_px: int = 40, noise: bool = True,
+def render_pointing_scene(seed: int | list[int] = 0, *, min_visible_px: int = 40, noise: bool = True,
                           **kwargs: object) -> SynthSample:
     """Sample and render one scene from a seed, redrawing until every pointing hand shows.
 
     Args:
-        seed: the seed; the same seed gives the same frame.
+        seed: the seed (an int or a list of ints, as numpy's ``default_rng`` takes); the same
+            seed gives the same frame.
         min_visible_px: fewest visible pixels of each pointing hand (the seed's data set only
             holds frames where the pointing hand can be seen); 0 accepts any draw.
         noise: apply sensor artefacts.

@@ -1,0 +1,136 @@
+"""Evaluating direction estimation on a data set, sample by sample.
+
+A sample that cannot be read, or whose estimate fails, is recorded with its reason and counted;
+the run goes on.
+
+Example:
+    >>> report = evaluate_isl("synth184", method="plane_sweep")  # doctest: +SKIP
+    >>> report["mean_axis_error_deg"], report["accuracy_axis"]["20"]  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from deixis._progress import progress as progress_bar
+from deixis.camera import Camera
+from deixis.errors import DeixisError
+from deixis.estimate import estimate_hand_direction
+from deixis.evaluation.metrics import DirectionMetric, angular_errors
+from deixis.io.isl import list_isl_ids, read_isl_sample
+from deixis.synth.scene import BANDS, distance_band
+
+__all__ = ["evaluate_isl", "evaluate_samples"]
+
+log = logging.getLogger(__name__)
+
+
+def _sample_row(sample_id: int, status: str, reason: str, **kw: Any) -> dict[str, Any]:
+    row = {"id": sample_id, "direction": None, "error_deg": None, "axis_error_deg": None,
+           "time_ms": None, "bound_deg": None, "status": status, "reason": reason}
+    row.update(kw)
+    return row
+
+
+def evaluate_samples(folder: str | Path, ids: Sequence[int], *, method: str | None = None,
+                     camera: Camera | str | Path | None = None,
+                     method_params: dict[str, Any] | None = None,
+                     show_progress: bool = False) -> list[dict[str, Any]]:
+    """Per-sample rows for the given sample ids of an isl folder (the unit of work that an
+    engine can split across processes or a cluster)."""
+    rows: list[dict[str, Any]] = []
+    params = dict(method_params or {})
+    for i in progress_bar(ids, total=len(ids), desc="eval", enabled=show_progress):
+        try:
+            s = read_isl_sample(folder, i, camera)
+        except (DeixisError, ValueError, OSError) as exc:
+            rows.append(_sample_row(i, "failed", f"unreadable: {exc}", band="unknown", form="unknown",
+                                    truth=None))
+            continue
+        band = s.meta.get("band") or distance_band(float(np.linalg.norm(s.hand_point)))
+        form = s.meta.get("form", "unknown")
+        try:
+            res = estimate_hand_direction(s.frame, s.hand_box, human_box=s.person_box,
+                                          method=method, **params)
+        except (DeixisError, ValueError) as exc:
+            rows.append(_sample_row(i, "failed", f"bad sample: {exc}", band=band, form=form,
+                                    truth=s.direction.tolist()))
+            continue
+        est = res.estimate
+        if not est.ok:
+            rows.append(_sample_row(i, "failed", est.reason, band=band, form=form,
+                                    truth=s.direction.tolist(), time_ms=res.timing_ms["total"]))
+            continue
+        signed, axis = angular_errors(est.direction[None], s.direction[None])
+        rows.append(_sample_row(
+            i, "ok", "", band=band, form=form, truth=s.direction.tolist(),
+            direction=[float(x) for x in est.direction], error_deg=float(signed[0]),
+            axis_error_deg=float(axis[0]), time_ms=float(res.timing_ms["total"]),
+            bound_deg=float(est.bound_deg), sign_resolved=est.sign_resolved,
+            distance_m=float(np.linalg.norm(s.hand_point)),
+        ))
+    return rows
+
+
+def summarise_rows(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """The report (the ``deixis eval --json`` keys) from per-sample rows."""
+    metric = DirectionMetric()
+    est = np.array([r["direction"] if r["direction"] is not None else [np.nan] * 3 for r in rows],
+                   dtype=np.float64).reshape(-1, 3)
+    truth = np.array([r["truth"] if r.get("truth") is not None else [1.0, 0.0, 0.0] for r in rows],
+                     dtype=np.float64).reshape(-1, 3)
+    metric.update(est, truth, groups={"band": [r["band"] for r in rows],
+                                      "form": [r["form"] for r in rows]})
+    out = metric.compute()
+    per_band = out.pop("per_band", {})
+    out["per_band"] = {b: per_band.get(b, {"count": 0, "failed": 0, "mean_axis_error_deg": None,
+                                           "mean_error_deg": None, "accuracy_axis": None,
+                                           "accuracy": None})
+                       for b in BANDS}
+    for extra in set(per_band) - set(BANDS):
+        out["per_band"][extra] = per_band[extra]
+    times = np.array([r["time_ms"] for r in rows if r["time_ms"] is not None])
+    out["timing_ms"] = {"median": float(np.median(times)) if times.size else None,
+                        "p90": float(np.percentile(times, 90)) if times.size else None}
+    out["failures"] = {r["id"]: r["reason"] for r in rows if r["status"] != "ok"}
+    out["samples"] = [{k: r[k] for k in ("id", "direction", "error_deg", "axis_error_deg",
+                                         "time_ms", "bound_deg", "status", "reason", "band", "form")}
+                      | {"distance_m": r.get("distance_m")} for r in rows]
+    return out
+
+
+def evaluate_isl(folder: str | Path, *, method: str | None = None,
+                 camera: Camera | str | Path | None = None,
+                 method_params: dict[str, Any] | None = None, limit: int | None = None,
+                 show_progress: bool = False) -> dict[str, Any]:
+    """Evaluate a direction method on an isl data set with its ground-truth hand boxes.
+
+    Args:
+        folder: the data set.
+        method: direction method name (default: the library default).
+        camera: camera override (else ``camera.json`` in the folder, else the seed's camera).
+        method_params: parameters for the method (e.g. ``{"n2": 3, "eps2": 0.5}``).
+        limit: evaluate only the first ``limit`` samples.
+        show_progress: a progress bar on stderr.
+
+    Returns:
+        The report: ``count``, ``failed``, errors, accuracies, ``per_band``, ``per_form``,
+        ``timing_ms``, ``samples`` (see :mod:`deixis.evaluation.metrics`).
+    """
+    ids = list_isl_ids(folder)
+    if limit is not None:
+        ids = ids[:limit]
+    rows = evaluate_samples(folder, ids, method=method, camera=camera, method_params=method_params,
+                            show_progress=show_progress)
+    report = summarise_rows(rows)
+    from deixis.direction.hand_geometry import DEFAULT_METHOD
+
+    report["method"] = method or DEFAULT_METHOD
+    report["method_params"] = dict(method_params or {})
+    report["dataset"] = str(folder)
+    return report
