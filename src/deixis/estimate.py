@@ -18,10 +18,32 @@ from typing import Any
 import numpy as np
 
 from deixis.direction.hand_geometry import DirectionEstimate, estimate_direction
+from deixis.errors import InputError
 from deixis.frame import Box, RGBDFrame, check_box
 from deixis.segment import PERSON_AREA_M2, Segment, segment_box
 
-__all__ = ["HandDirection", "estimate_hand_direction", "human_reference"]
+__all__ = ["HandDirection", "box_exit_point", "estimate_hand_direction", "human_reference"]
+
+SIGN_RULES = ("auto", "human")
+
+
+def box_exit_point(seg: Segment, min_pixels: int = 3) -> np.ndarray | None:
+    """Where the hand segment leaves its box: the mean 3D point of its pixels on the box edge.
+
+    A hand box holds the hand and is crossed by the arm, so the segment touches the box edge at
+    the wrist; the fingertip, with the box's margin, does not. Returns None when fewer than
+    ``min_pixels`` touch the edge or when they lie on more than two sides (the box cuts through
+    the hand, or the box is tight all round).
+    """
+    if not seg.ok or seg.box is None:
+        return None
+    u, v = seg.pixels_uv[:, 0], seg.pixels_uv[:, 1]
+    b = seg.box
+    sides = [u == b.x0, u == b.x1 - 1, v == b.y0, v == b.y1 - 1]
+    edge = sides[0] | sides[1] | sides[2] | sides[3]
+    if edge.sum() < min_pixels or sum(bool(s.any()) for s in sides) > 2:
+        return None
+    return seg.points_cam[edge].mean(axis=0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -98,6 +120,8 @@ def estimate_hand_direction(
     min_points: int | str = "auto",
     score: str = "nearest",
     noise: str = "kinect",
+    sign: str = "auto",
+    arm_point: np.ndarray | None = None,
     **method_params: Any,
 ) -> HandDirection:
     """Segment the hand inside ``hand_box`` and estimate its pointing direction.
@@ -113,12 +137,19 @@ def estimate_hand_direction(
         threshold_m, min_points, score: segmentation parameters (see
             :func:`deixis.segment.segment_box`).
         noise: noise model name for the Davis-Kahan bound.
+        sign: ``"auto"``: the end away from where the arm leaves the box (see
+            :func:`box_exit_point`), else away from the human, else the thin end;
+            ``"human"``: the seed's rule (away from the human), else the thin end.
+        arm_point: (3,) camera-frame point on the arm side (e.g. a detected wrist); overrides
+            the box-exit point.
         **method_params: passed to the direction method.
 
     Returns:
         A :class:`HandDirection`; failures are in ``estimate.status``/``reason``.
     """
     t0 = time.perf_counter()
+    if sign not in SIGN_RULES:
+        raise InputError(f"sign must be one of {SIGN_RULES}, got {sign!r}")
     h, w = frame.shape
     box = check_box(hand_box, w, h, "hand_box")
     seg = segment_box(frame.depth_z, frame.camera.intrinsics, box, mask=hand_mask,
@@ -133,8 +164,9 @@ def estimate_hand_direction(
                                             threshold_m=threshold_m)
     t2 = time.perf_counter()
     if seg.ok:
+        arm = arm_point if arm_point is not None else (box_exit_point(seg) if sign == "auto" else None)
         est = estimate_direction(seg.points_cam, method=method, human_center=center,
-                                 noise=noise, focal_px=frame.camera.intrinsics.fx,
+                                 arm_point=arm, noise=noise, focal_px=frame.camera.intrinsics.fx,
                                  **method_params)
     else:
         est = DirectionEstimate(status="failed", reason=f"segmentation: {seg.reason}",

@@ -42,7 +42,8 @@ def test_text_output(files, capsys):
     assert main(["estimate", "--color", str(d / "c.png"), "--depth", str(d / "d.png"),
                  "--camera", str(d / "cam.json"), "--hand-box", hb]) == 0
     out = capsys.readouterr().out
-    assert "direction (camera frame)" in out and "unresolved" in out and "noise bound" in out
+    assert "direction (camera frame)" in out and "noise bound" in out
+    assert "sign resolved (arm)" in out or "unresolved" in out
 
 
 @pytest.mark.parametrize(

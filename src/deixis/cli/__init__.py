@@ -53,7 +53,7 @@ def dumps(obj: Any) -> str:
 
 def _load_commands() -> None:
     # each module registers its commands on import
-    from deixis.cli import demo, estimate  # noqa: F401
+    from deixis.cli import data, demo, estimate  # noqa: F401
 
 
 def build_parser() -> argparse.ArgumentParser:

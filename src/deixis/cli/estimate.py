@@ -62,7 +62,7 @@ def _print_estimate(out: dict[str, Any]) -> None:
         print(f"failed: {out['reason']}")
         print(f"time: {out['time_ms']:.2f} ms")
         return
-    sign = "resolved by the human" if out["sign_resolved"] else f"unresolved ({out['sign_source']})"
+    sign = ("resolved" if out["sign_resolved"] else "unresolved") + f" ({out['sign_source']})"
     bound = f"{out['bound_deg']:.2f} deg" + ("" if out["bound_informative"] else " (uninformative)")
     print(f"direction (camera frame): {_fmt_vec(out['direction'])}  sign {sign}")
     print(f"origin (m):               {_fmt_vec(out['origin'])}")

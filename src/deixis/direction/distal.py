@@ -82,6 +82,7 @@ def _lateral_width(points: np.ndarray, center: np.ndarray, axis: np.ndarray, ray
 
 
 def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarray | None = None,
+                arm_point: np.ndarray | None = None,
                 noise: str | NoiseModel = "kinect", focal_px: float = 525.0,
                 hand_length_m: float = 0.19, finger_length_m: float = 0.075,
                 finger_radius_m: float = 0.011, cone_deg: float = 25.0,
@@ -98,7 +99,7 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
 
     notes: list[str] = []
     mean = points.mean(axis=0)
-    d0, _, _ = orient_direction(axes[:, 0], mean, human_center, points)
+    d0, _, _ = orient_direction(axes[:, 0], mean, human_center, points, arm_point)
     # 1. the hand without the forearm: points within a hand length of the tip
     tip = _tip(points, d0)
     hand_idx = np.flatnonzero(np.linalg.norm(points - tip, axis=1) <= hand_length_m)

@@ -80,8 +80,8 @@ class DirectionEstimate:
         n_points: points in the segment.
         eigenvalues: (3,) descending, of the covariance the direction came from (m^2).
         eigenvalues_segment: (3,) descending, of the whole segment's covariance (m^2).
-        sign_resolved: True when a human reference fixed the sign.
-        sign_source: ``"human"``, ``"thin_end"`` or ``"none"``.
+        sign_resolved: True when an arm or human reference fixed the sign.
+        sign_source: ``"arm"``, ``"human"``, ``"thin_end"`` or ``"none"``.
         bound_deg: Davis-Kahan bound on the axis error from sensor noise, degrees, with the
             finite-sample term (see :func:`deixis.noise.davis_kahan_bound`).
         bound_seed_deg: the seed's eq. 5 alone (``asin(sigma*^2 / eigengap)``), degrees.
@@ -253,17 +253,25 @@ def thin_end_sign(points: np.ndarray, axis: np.ndarray, center: np.ndarray) -> f
 
 
 def orient_direction(direction: np.ndarray, hand_center: np.ndarray,
-                     human_center: np.ndarray | None, points: np.ndarray) -> tuple[np.ndarray, bool, str]:
-    """Fix the sign of an axis: away from the human when known, else toward the thin end.
+                     human_center: np.ndarray | None, points: np.ndarray,
+                     arm_point: np.ndarray | None = None) -> tuple[np.ndarray, bool, str]:
+    """Fix the sign of an axis.
+
+    In order of preference: away from ``arm_point`` (a point on the arm side of the hand: the
+    wrist, or where the arm leaves the hand box); away from the human centre (the seed's rule);
+    toward the thin end of the hand.
 
     Returns:
-        (direction, sign_resolved, sign_source)
+        (direction, sign_resolved, sign_source) with source ``"arm"``, ``"human"``,
+        ``"thin_end"`` or ``"none"``; resolved is True for the first two.
     """
     d = direction / np.linalg.norm(direction)
-    if human_center is not None:
-        h = hand_center - np.asarray(human_center, dtype=np.float64)
+    for ref, source in ((arm_point, "arm"), (human_center, "human")):
+        if ref is None:
+            continue
+        h = hand_center - np.asarray(ref, dtype=np.float64)
         if np.linalg.norm(h) > 1e-6 and abs(float(h @ d)) > 1e-9:
-            return (d if h @ d > 0 else -d), True, "human"
+            return (d if h @ d > 0 else -d), True, source
     s = thin_end_sign(points, d, hand_center)
     if s != 0:
         return d * s, False, "thin_end"
@@ -328,6 +336,7 @@ def estimate_direction(
     *,
     method: str | MethodFn | None = None,
     human_center: np.ndarray | None = None,
+    arm_point: np.ndarray | None = None,
     noise: str | NoiseModel = "kinect",
     sigma_star_m: float | None = None,
     min_points: int = MIN_SEGMENT_POINTS,
@@ -343,6 +352,8 @@ def estimate_direction(
             ``fn(points, axes, **params) -> (mask, notes)``; default ``distal_line`` (chosen
             by measurement, see the README).
         human_center: (3,) metres in the same frame, the human reference for the sign.
+        arm_point: (3,) a point on the arm side of the hand (wrist, or where the arm leaves the
+            hand box); preferred over the human for the sign when given.
         noise: noise model (name or instance) for ``sigma*`` when ``sigma_star_m`` is None.
         sigma_star_m: fixed noise upper bound (the seed uses 0.0335 m over its whole range).
         min_points: fewest segment points accepted.
@@ -390,7 +401,7 @@ def estimate_direction(
             eigenvalues_segment=lam,
         )
     out = fn(p, axes, min_refined_points=min_refined_points, human_center=human_center,
-             noise=noise, focal_px=focal_px, **params)
+             arm_point=arm_point, noise=noise, focal_px=focal_px, **params)
     mask, notes = out[0], list(out[1])
     method_direction = out[2] if len(out) > 2 else None
     part = p[mask]
@@ -405,12 +416,12 @@ def estimate_direction(
         notes.append("pointing part has no dominant axis; used the whole segment")
         part, pmean, plam, paxes = p, mean, lam, axes
     if method_direction is None:
-        direction, resolved, source = orient_direction(paxes[:, 0], mean, human_center, p)
+        direction, resolved, source = orient_direction(paxes[:, 0], mean, human_center, p, arm_point)
     else:
         # the method oriented its own line; report how the coarse axis' sign was decided
         direction = np.asarray(method_direction, dtype=np.float64)
         direction = direction / np.linalg.norm(direction)
-        _, resolved, source = orient_direction(axes[:, 0], mean, human_center, p)
+        _, resolved, source = orient_direction(axes[:, 0], mean, human_center, p, arm_point)
     tip_t = (part - pmean) @ direction
     tip = part[int(np.argmax(tip_t))]
     s_star = sigma_star_m if sigma_star_m is not None else sigma_star(part, noise, axes[:, 2])

@@ -1,0 +1,107 @@
+"""``deixis synth`` (write a synthetic data set) and ``deixis eval`` (evaluate on one)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from deixis.cli import dumps, register
+from deixis.errors import InputError, OutputExistsError
+
+
+def _build_synth(p: argparse.ArgumentParser) -> None:
+    p.add_argument("out", type=Path, help="output folder")
+    p.add_argument("--count", type=int, default=None,
+                   help="frames (default: the seed's mix of 184: 42 close, 116 far, 26 distant)")
+    p.add_argument("--seed", type=int, default=0, help="generator seed")
+    p.add_argument("--format", dest="fmt", default="isl", choices=["isl"], help="data-set layout")
+    p.add_argument("--overwrite", action="store_true", help="replace existing files")
+
+
+def _run_synth(args: argparse.Namespace) -> int:
+    from deixis._progress import progress
+    from deixis.synth.dataset import band_plan, write_synth_dataset
+
+    if args.count is not None and args.count < 1:
+        raise InputError(f"--count must be >= 1, got {args.count}")
+    if args.out.exists() and not args.out.is_dir():
+        raise InputError(f"{args.out} exists and is not a folder")
+    if (args.out / "annot").exists() and any((args.out / "annot").iterdir()) and not args.overwrite:
+        raise OutputExistsError(f"{args.out} already holds a data set; pass --overwrite to replace it")
+    plan = band_plan(args.count)
+    bar = progress(range(len(plan)), total=len(plan), desc="synth")
+    it = iter(bar)
+
+    def tick(done: int, total: int) -> None:
+        next(it, None)
+
+    write_synth_dataset(args.out, args.count, args.seed, fmt=args.fmt, overwrite=args.overwrite,
+                        progress=tick)
+    counts = {b: plan.count(b) for b in dict.fromkeys(plan)}
+    print(f"wrote {len(plan)} samples to {args.out} ({', '.join(f'{n} {b}' for b, n in counts.items())})")
+    return 0
+
+
+def _build_eval(p: argparse.ArgumentParser) -> None:
+    p.add_argument("dir", type=Path, help="data-set folder")
+    p.add_argument("--format", dest="fmt", default="isl", choices=["isl"], help="data-set layout")
+    p.add_argument("--method", default=None,
+                   help="direction method (default distal_line; the seed's: plane_sweep, plane_sweep_ref; pca)")
+    p.add_argument("--score", default=None, choices=["nearest", "inverse_depth"],
+                   help="segment score (default nearest; the reference's: inverse_depth)")
+    p.add_argument("--camera", type=Path, default=None, help="camera file overriding the data set's")
+    p.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
+                   help="method parameter, e.g. n2=3 (repeatable)")
+    p.add_argument("--limit", type=int, default=None, help="only the first N samples")
+    p.add_argument("--sweep", action="store_true", help="also run the seed's Table VII parameter sweep")
+    p.add_argument("--json", type=Path, default=None, help="write the full report as JSON")
+    p.add_argument("--plots", type=Path, default=None, help="write PNG plots to this folder")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --json file")
+
+
+def _parse_params(items: list[str]) -> dict[str, object]:
+    out: dict[str, object] = {}
+    for item in items:
+        key, sep, val = item.partition("=")
+        if not sep or not key:
+            raise InputError(f"--param must be KEY=VALUE, got {item!r}")
+        try:
+            out[key] = json.loads(val)
+        except json.JSONDecodeError:
+            out[key] = val
+    return out
+
+
+def _run_eval(args: argparse.Namespace) -> int:
+    from deixis.evaluation.report import format_direction_report, format_sweep
+    from deixis.evaluation.runner import evaluate_isl
+    from deixis.evaluation.sweep import sweep_plane_params
+
+    if args.json is not None and args.json.exists() and not args.overwrite:
+        raise OutputExistsError(f"{args.json} exists; pass --overwrite to replace it")
+    params = _parse_params(args.param)
+    if args.score:
+        params["score"] = args.score
+    rep = evaluate_isl(args.dir, method=args.method, camera=args.camera, method_params=params,
+                       limit=args.limit, show_progress=True)
+    print(format_direction_report(rep))
+    if args.sweep:
+        rows = sweep_plane_params(args.dir, camera=args.camera, limit=args.limit)
+        rep["sweep"] = rows
+        print("\nparameter sensitivity (plane_sweep, like the seed's Table VII):")
+        print(format_sweep(rows))
+    if args.plots is not None:
+        from deixis.evaluation.plots import plot_direction_report
+
+        for name, path in plot_direction_report(rep, args.plots).items():
+            print(f"wrote plot {name}: {path}")
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(dumps(rep) + "\n")
+        print(f"wrote {args.json}")
+    return 0
+
+
+register("synth", _run_synth, _build_synth, "write a synthetic RGB-D pointing data set with ground truth")
+register("eval", _run_eval, _build_eval, "evaluate 3D pointing directions on a data set")
