@@ -38,7 +38,14 @@ from typing import Any
 import cv2
 import numpy as np
 
-from deixis.camera import Camera, Intrinsics, camera_from_dict, load_camera, range_from_z, save_camera
+from deixis.camera import (
+    Camera,
+    Intrinsics,
+    camera_from_dict,
+    load_camera,
+    range_from_z,
+    save_camera,
+)
 from deixis.errors import InputError, OutputExistsError
 from deixis.frame import Box, RGBDFrame
 from deixis.io.images import read_color, read_depth

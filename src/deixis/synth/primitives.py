@@ -16,7 +16,9 @@ Example:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -198,12 +200,17 @@ class Box3(Shape):
         e = np.asarray(self.half_extents, float)
         o = r.T @ (-c)
         d = rays @ r
+        m = len(rays)
+        tmin = np.full(m, -np.inf)
+        tmax = np.full(m, np.inf)
         with np.errstate(divide="ignore", invalid="ignore"):
-            inv = 1.0 / np.where(np.abs(d) < 1e-12, 1e-12, d)
-            t1 = (-e - o) * inv
-            t2 = (e - o) * inv
-        tmin = np.minimum(t1, t2).max(axis=1)
-        tmax = np.maximum(t1, t2).min(axis=1)
+            for k in range(3):  # slab by slab on 1-D arrays
+                dk = d[:, k]
+                inv = 1.0 / np.where(np.abs(dk) < 1e-12, 1e-12, dk)
+                a = (-e[k] - o[k]) * inv
+                b = (e[k] - o[k]) * inv
+                np.maximum(tmin, np.minimum(a, b), out=tmin)
+                np.minimum(tmax, np.maximum(a, b), out=tmax)
         hit = (tmax >= tmin) & (tmax > 1e-6)
         return np.where(hit, np.where(tmin > 1e-6, tmin, tmax), np.inf)
 
@@ -238,9 +245,9 @@ class Plane3(Shape):
 
     def intersect(self, rays: np.ndarray) -> np.ndarray:
         n = self._facing_normal()
-        denom = rays @ n
+        denom = rays @ n.astype(rays.dtype)
         with np.errstate(divide="ignore", invalid="ignore"):
-            t = (np.asarray(self.point, float) @ n) / denom
+            t = np.float64(np.asarray(self.point, float) @ n) / denom
         return np.where((np.abs(denom) > 1e-9) & (t > 1e-6), t, np.inf)
 
     def normals(self, points: np.ndarray) -> np.ndarray:
@@ -254,14 +261,64 @@ class Hit:
     Attributes:
         depth: (H, W) float32 z depth in metres, 0 where nothing was hit.
         shape_index: (H, W) int32 index of the shape hit, -1 for none.
-        normals: (H, W, 3) float32 unit surface normals (camera frame), 0 where nothing.
         rays: (H, W, 3) float32 unit ray directions.
+
+    ``normals`` ((H, W, 3) float32, unit, facing the camera, 0 where nothing) is computed on
+    first use; :meth:`surface_terms` gives the two dot products rendering needs without it.
     """
 
     depth: np.ndarray
     shape_index: np.ndarray
-    normals: np.ndarray
     rays: np.ndarray
+    _t: np.ndarray = field(repr=False)
+    _rays64: np.ndarray = field(repr=False)
+    _shapes: tuple[Shape, ...] = field(repr=False)
+    _windows: tuple[tuple[int, tuple[int, int, int, int]], ...] = field(repr=False)
+
+    def _visible(self) -> Iterator[tuple[Shape, tuple[int, int, int, int], np.ndarray]]:
+        """(shape, window, flat pixel indices where it is the visible surface)."""
+        h, w = self.shape_index.shape
+        for i, (u0, v0, u1, v1) in self._windows:
+            rr, cc = np.nonzero(self.shape_index[v0:v1, u0:u1] == i)
+            if rr.size:
+                yield self._shapes[i], (u0, v0, u1, v1), (rr + v0) * w + (cc + u0)
+
+    @cached_property
+    def normals(self) -> np.ndarray:
+        h, w = self.shape_index.shape
+        normals = np.zeros((h * w, 3), np.float32)
+        flat_rays = self._rays64.reshape(-1, 3)
+        flat_t = self._t.reshape(-1)
+        for shape, _, flat in self._visible():
+            normals[flat] = shape.normals(flat_rays[flat] * flat_t[flat, None])
+        return normals.reshape(h, w, 3)
+
+    def surface_terms(self, light: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per pixel ``|n . ray|`` (cosine of the incidence angle) and ``max(0, -n . light)``.
+
+        Args:
+            light: (3,) unit direction the light travels (camera frame).
+
+        Returns:
+            (cos_view, lambert), both (H, W) float32, 0 where nothing was hit.
+        """
+        h, w = self.shape_index.shape
+        cos_view = np.zeros(h * w, np.float32)
+        lambert = np.zeros(h * w, np.float32)
+        flat_rays = self._rays64.reshape(-1, 3)
+        flat_t = self._t.reshape(-1)
+        light = np.asarray(light, np.float64)
+        flat_rays32 = self.rays.reshape(-1, 3)
+        for shape, _, flat in self._visible():
+            if isinstance(shape, Plane3):  # one normal: a matrix-vector product, then gather
+                n = shape.normals(np.zeros((1, 3)))[0]
+                cos_view[flat] = np.abs(flat_rays32 @ n.astype(np.float32))[flat]
+                lambert[flat] = max(0.0, float(-(n @ light)))
+                continue
+            n = shape.normals(flat_rays[flat] * flat_t[flat, None])
+            cos_view[flat] = np.abs(np.einsum("ij,ij->i", n, flat_rays[flat]))
+            lambert[flat] = np.clip(-(n @ light), 0.0, 1.0)
+        return cos_view.reshape(h, w), lambert.reshape(h, w)
 
 
 _RAY_CACHE: dict[tuple[float, float, float, float, int, int], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
@@ -340,7 +397,9 @@ def raycast(shapes: list[Shape], intr: Intrinsics, max_depth_m: float = 50.0) ->
             continue
         windows.append((i, win))
         u0, v0, u1, v1 = win
-        t2 = shape.intersect(rays[v0:v1, u0:u1].reshape(-1, 3)).reshape(v1 - v0, u1 - u0)
+        # planes are exact in float32 and cover the whole image: half the memory traffic
+        src = rays32 if isinstance(shape, Plane3) else rays
+        t2 = shape.intersect(src[v0:v1, u0:u1].reshape(-1, 3)).reshape(v1 - v0, u1 - u0)
         bt = best_t[v0:v1, u0:u1]
         closer = t2 < bt
         if closer.all():
@@ -354,19 +413,4 @@ def raycast(shapes: list[Shape], intr: Intrinsics, max_depth_m: float = 50.0) ->
     far = (index < 0) | (z > max_depth_m)
     z[far] = 0.0
     index[far] = -1
-    # normals only where each shape is the visible surface, searched inside its window
-    normals = np.zeros((h, w, 3), np.float32)
-    flat_n = normals.reshape(-1, 3)
-    flat_rays = rays.reshape(-1, 3)
-    flat_t = best_t.reshape(-1)
-    for i, (u0, v0, u1, v1) in windows:
-        sel = index[v0:v1, u0:u1] == i
-        if isinstance(shapes[i], Plane3):  # one normal for the whole plane
-            n = shapes[i].normals(np.zeros((1, 3)))[0].astype(np.float32)
-            np.copyto(normals[v0:v1, u0:u1], n, where=sel[..., None])
-            continue
-        rr, cc = np.nonzero(sel)
-        if rr.size:
-            flat = (rr + v0) * w + (cc + u0)
-            flat_n[flat] = shapes[i].normals(flat_rays[flat] * flat_t[flat, None])
-    return Hit(z, index, normals, rays32)
+    return Hit(z, index, rays32, best_t, rays, tuple(shapes), tuple(windows))

@@ -392,14 +392,19 @@ def render(spec: SceneSpec, *, noise: bool = True) -> SynthSample:
     hit = raycast(shapes_c, intr, max_depth_m=20.0)
     rng = np.random.default_rng(spec.noise_seed)
     art = spec.artefacts if noise else replace(spec.artefacts, noise_scale=0.0)
-    depth = apply_depth_noise(hit.depth, hit.normals, hit.rays, rng, art)
     # shading: a light above and beside the camera, ambient term, mild sensor noise
-    light = _unit(np.array([-0.3, -0.8, -0.5])).astype(np.float32)
+    light = _unit(np.array([-0.3, -0.8, -0.5]))
+    cos_view, lambert = hit.surface_terms(light)
+    depth = apply_depth_noise(hit.depth, cos_view, rng, art)
     idx = hit.shape_index
-    shade = 0.45 + 0.55 * np.clip(-(hit.normals @ light), 0.0, 1.0)
+    shade = 0.45 + 0.55 * lambert
     shade += rng.integers(-4, 5, shade.shape, dtype=np.int8) * np.float32(1 / 200)
-    albedo = np.vstack([colors[:-1] * 255.0, [[20 / 0.45] * 3]]).astype(np.float32)
-    color = np.clip(albedo[idx] * shade[..., None], 0, 255).astype(np.uint8)
+    # per channel: a 1-D lookup of the albedo (index -1 is the background) times the shade
+    color = np.empty(idx.shape + (3,), np.uint8)
+    lut_idx = idx + 1
+    for k in range(3):
+        lut = np.concatenate([[20.0 / 0.45], colors[:-1, k] * 255.0]).astype(np.float32)
+        color[..., k] = np.clip(lut[lut_idx] * shade, 0, 255)
     frame = RGBDFrame(color, depth, cam, timestamp=spec.timestamp)
     # ground truth: which person / which pointing hand each pixel shows (lookup tables)
     owner_lut = np.full(len(names) + 1, -1, np.int32)

@@ -50,15 +50,15 @@ class SensorArtefacts:
     noise_scale: float = 1.0
 
 
-def apply_depth_noise(depth_m: np.ndarray, normals: np.ndarray, rays: np.ndarray,
+def apply_depth_noise(depth_m: np.ndarray, cos_view: np.ndarray,
                       rng: np.random.Generator,
                       artefacts: SensorArtefacts | None = None) -> np.ndarray:
     """Apply sensor artefacts to an ideal z-depth image.
 
     Args:
         depth_m: (H, W) float32 ideal z depth, metres, 0 = nothing.
-        normals: (H, W, 3) unit surface normals (camera frame) facing the camera.
-        rays: (H, W, 3) unit viewing rays.
+        cos_view: (H, W) cosine of the incidence angle (between the viewing ray and the surface
+            normal), e.g. from :meth:`deixis.synth.primitives.Hit.surface_terms`.
         rng: the random generator (seeded by the caller for determinism).
         artefacts: settings; ``SensorArtefacts(noise_scale=0)`` gives the ideal image back
             apart from range limits.
@@ -70,7 +70,7 @@ def apply_depth_noise(depth_m: np.ndarray, normals: np.ndarray, rays: np.ndarray
     h, w = depth_m.shape
     z = depth_m.astype(np.float32)
     valid = z > 0
-    cos_t = np.abs(np.einsum("ijk,ijk->ij", normals, rays, dtype=np.float32))
+    cos_t = np.asarray(cos_view, np.float32)
     out = z.copy()
     if a.noise_scale > 0:
         if a.lateral_jitter_px > 0:
@@ -79,9 +79,10 @@ def apply_depth_noise(depth_m: np.ndarray, normals: np.ndarray, rays: np.ndarray
             levels = np.rint(np.sqrt(2.0) * a.lateral_jitter_px
                              * _erfinv_grid(256)).astype(np.int64)
             r = rng.integers(0, 256, (2, h, w), dtype=np.uint8)
-            src_u = np.clip(np.arange(w)[None, :] + levels[r[0]], 0, w - 1)
-            src_v = np.clip(np.arange(h)[:, None] + levels[r[1]], 0, h - 1)
-            flat = src_v * w + src_u
+            lv = levels.astype(np.int32)
+            src_u = np.clip(np.arange(w, dtype=np.int32)[None, :] + lv[r[0]], 0, w - 1)
+            src_v = np.clip(np.arange(h, dtype=np.int32)[:, None] + lv[r[1]], 0, h - 1)
+            flat = src_v * np.int32(w) + src_u
             out = z.reshape(-1)[flat]
             cos_t = cos_t.reshape(-1)[flat]
             valid = out > 0
@@ -106,14 +107,17 @@ def apply_depth_noise(depth_m: np.ndarray, normals: np.ndarray, rays: np.ndarray
         if a.flying_pixel_fraction > 0:
             zc = np.where(valid, z, np.float32(0.0))
             for axis in (1, 0):
-                nb = np.zeros_like(zc)
                 if axis == 1:
-                    nb[:, :-1] = zc[:, 1:]
+                    a0, a1 = zc[:, :-1], zc[:, 1:]
                 else:
-                    nb[:-1, :] = zc[1:, :]
-                edge = np.flatnonzero(valid & (nb > 0) & (np.abs(nb - zc) > a.edge_step_m))
-                pick = edge[rng.random(edge.size) < a.flying_pixel_fraction]
-                mix = rng.random(pick.size, dtype=np.float32)
-                out.reshape(-1)[pick] = zc.reshape(-1)[pick] * (1 - mix) + nb.reshape(-1)[pick] * mix
+                    a0, a1 = zc[:-1, :], zc[1:, :]
+                edge2 = (np.abs(a1 - a0) > a.edge_step_m) & (a0 > 0) & (a1 > 0)
+                rr, cc = np.nonzero(edge2)
+                keep = rng.random(rr.size) < a.flying_pixel_fraction
+                rr, cc = rr[keep], cc[keep]
+                near = zc[rr, cc]
+                other = zc[rr, cc + 1] if axis == 1 else zc[rr + 1, cc]
+                mix = rng.random(rr.size, dtype=np.float32)
+                out[rr, cc] = near * (1 - mix) + other * mix
     out[(out < a.min_range_m) | (out > a.max_range_m) | ~valid] = 0.0
     return out.astype(np.float32)

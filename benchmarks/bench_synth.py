@@ -1,0 +1,52 @@
+"""Rendering speed of the synthetic generator: 640x480 frames per second on one core.
+
+Times ``deixis.synth.render`` (ray casting, Kinect-like sensor artefacts, shading, ground
+truth) on 30 pre-sampled scenes of the seed's mix; prints the median of 5 passes.
+
+Run: python benchmarks/bench_synth.py
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import statistics
+import time
+
+import numpy as np
+from _common import machine
+
+from deixis.synth import render, sample_scene
+from deixis.synth.dataset import band_plan
+
+
+def main() -> None:
+    print(f"machine: {machine()}")
+    plan = band_plan(30)
+    specs = [sample_scene(np.random.default_rng([7, i]), band=b) for i, b in enumerate(plan)]
+    for s in specs[:3]:
+        render(s)
+    passes = []
+    for _ in range(5):
+        ts = []
+        for s in specs:
+            t0 = time.perf_counter()
+            render(s)
+            ts.append(time.perf_counter() - t0)
+        passes.append(statistics.median(ts))
+    med = statistics.median(passes)
+    print(f"render 640x480 with noise and ground truth: median {1e3 * med:.1f} ms per frame "
+          f"= {1 / med:.1f} frames/s (passes: {', '.join(f'{1e3 * p:.1f}' for p in passes)} ms)")
+    noiseless = []
+    for s in specs:
+        t0 = time.perf_counter()
+        render(s, noise=False)
+        noiseless.append(time.perf_counter() - t0)
+    print(f"without sensor artefacts: median {1e3 * statistics.median(noiseless):.1f} ms per frame")
+
+
+if __name__ == "__main__":
+    main()
