@@ -139,7 +139,7 @@ def segment_box(
         min_depth_m, max_depth_m: readings outside this range are ignored.
         score: how segments compete: ``"inverse_depth"`` (the reference: the sum of 1/z over
             the segment's pixels, large and close wins) or ``"nearest"`` (the segment with the
-            smallest median depth among those with ``min_points``).
+            smallest mean depth among those with ``min_points``).
         stride: use every ``stride``-th pixel in both directions (a person's centre needs far
             fewer pixels than a hand's shape); ``"auto"`` minimums scale with it.
 
@@ -199,14 +199,10 @@ def segment_box(
             mp, b,
         )
     if score == "nearest":
-        # median depth per label: sort the valid pixels by (label, z) and take the middle one
-        zv = z[valid]
-        order = np.lexsort((zv, flat))
-        starts = np.searchsorted(flat[order], np.arange(n))
-        med = np.full(n, np.inf)
-        labs = np.flatnonzero(eligible)
-        med[labs] = zv[order][starts[labs] + counts[labs] // 2]
-        best = int(np.argmin(med))
+        # mean depth per label (O(N) with bincount); the nearest eligible segment wins
+        zsum = np.bincount(flat, weights=z[valid], minlength=n)
+        mean_z = np.where(eligible, zsum / np.maximum(counts, 1), np.inf)
+        best = int(np.argmin(mean_z))
     else:
         best = int(np.argmax(np.where(eligible, scores, -np.inf)))
     rows, cols = np.nonzero(labels == best)

@@ -65,9 +65,15 @@ def whitened_axis(points: np.ndarray, sigma_ax: float, sigma_lat: float, ray: np
     return axis / np.linalg.norm(axis)
 
 
+def _quantile(x: np.ndarray, q: float) -> float:
+    """The ``q`` quantile by partial sort (nearest rank; np.quantile costs ~10x more here)."""
+    k = int(round(q * (len(x) - 1)))
+    return float(np.partition(x, k)[k])
+
+
 def _tip(points: np.ndarray, direction: np.ndarray) -> np.ndarray:
     t = points @ direction
-    return points[t >= np.quantile(t, 0.99)].mean(axis=0)
+    return points[t >= _quantile(t, 0.99)].mean(axis=0)
 
 
 def _lateral_width(points: np.ndarray, center: np.ndarray, axis: np.ndarray, ray: np.ndarray) -> float:
@@ -77,8 +83,7 @@ def _lateral_width(points: np.ndarray, center: np.ndarray, axis: np.ndarray, ray
     if nw < 1e-6 or len(points) < 3:
         return float("nan")
     s = (points - center) @ (w / nw)
-    lo, hi = np.quantile(s, [0.1, 0.9])
-    return float(hi - lo)
+    return _quantile(s, 0.9) - _quantile(s, 0.1)
 
 
 def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarray | None = None,
@@ -87,7 +92,7 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
                 hand_length_m: float = 0.19, finger_length_m: float = 0.075,
                 finger_radius_m: float = 0.011, cone_deg: float = 25.0,
                 flat_ratio: float = 0.5, plate_ratio: float = 0.5, refine: int = 2,
-                candidates: int = 160, seed: int = 0,
+                candidates: int = 160, score_points: int = 800, seed: int = 0,
                 **_: Any) -> tuple[np.ndarray, list[str], np.ndarray | None]:
     """Select the pointing part and fit it (see the module docstring).
 
@@ -140,11 +145,15 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
     rng = np.random.default_rng(seed)
     cand = far if far.size <= candidates else rng.choice(far, candidates, replace=False)
     dirs = rel[cand] / dist[cand, None]
-    along = rel @ dirs.T
-    radial2 = (dist * dist)[:, None] - along**2
+    # score the candidate lines on at most `score_points` points, then take the best line's
+    # inliers among all points
+    sub = np.arange(len(hand)) if len(hand) <= score_points else rng.choice(len(hand), score_points, replace=False)
+    along = rel[sub] @ dirs.T
+    radial2 = (dist[sub] * dist[sub])[:, None] - along**2
     inl = (radial2 < r_in * r_in) & (along > -0.01) & (along < finger_length_m)
-    best = int(np.argmax(inl.sum(axis=0)))
-    finger = inl[:, best]
+    best_dir = dirs[int(np.argmax(inl.sum(axis=0)))]
+    along_b = rel @ best_dir
+    finger = ((dist * dist - along_b**2) < r_in * r_in) & (along_b > -0.01) & (along_b < finger_length_m)
     if finger.sum() < 5:
         notes.append("finger line has fewer than 5 points; used the hand axis")
         return hand_mask, notes, a1
@@ -157,7 +166,7 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
         rel_c = hand - c
         tt = rel_c @ axis
         rad2 = np.einsum("ij,ij->i", rel_c, rel_c) - tt * tt
-        t_tip = np.quantile(tt[finger], 0.98)
+        t_tip = _quantile(tt[finger], 0.98)
         keep = (rad2 < r_keep * r_keep) & (tt > t_tip - finger_length_m) & (tt <= t_tip + 0.01)
         if keep.sum() < 5:
             break
