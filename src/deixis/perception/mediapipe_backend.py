@@ -1,0 +1,194 @@
+"""The embedded default detector: MediaPipe 0.10.14's legacy solutions (models ship in the wheel).
+
+- ``solutions.hands``: up to ``max_hands`` hands, 21 landmarks each, handedness;
+- ``solutions.pose``: one person, BlazePose's 33 keypoints (``model_complexity=1`` only: 0 and 2
+  download their models at run time, which fails offline, so they are refused here);
+- ``solutions.selfie_segmentation``: a person mask.
+
+**Handedness.** MediaPipe Hands labels hands *assuming a mirrored (selfie) image*. A robot's
+camera is not mirrored, so by default (``mirrored=False``) deixis swaps MediaPipe's label and
+reports the person's own left or right hand. Pose keypoints are anatomical either way.
+
+Video mode (``static_image_mode=False``) tracks between frames of a stream; static mode runs the
+detectors on every image.
+
+Example:
+    >>> det = MediaPipeDetector(static_image_mode=True)  # doctest: +SKIP
+    >>> found = det.detect(rgb_image)  # doctest: +SKIP
+    >>> [h.handedness for h in found.hands]  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any
+
+import numpy as np
+
+from deixis._deps import require
+from deixis.errors import InputError
+from deixis.frame import Box, check_color
+from deixis.perception.keypoints import BODY_KEYPOINTS
+from deixis.perception.types import Detections, HandDetection, PersonDetection
+
+__all__ = ["MediaPipeDetector"]
+
+log = logging.getLogger(__name__)
+
+
+def _mp() -> Any:
+    mp = require("mediapipe", "mediapipe")
+    version = getattr(mp, "__version__", "?")
+    if not hasattr(mp, "solutions"):
+        raise InputError(
+            f"mediapipe {version} has no legacy solutions (releases 0.10.30 and later ship no "
+            f"models); install the embedded default with: pip install 'deixis[mediapipe]' "
+            f"(mediapipe==0.10.14)"
+        )
+    return mp
+
+
+class MediaPipeDetector:
+    """Hands, one person's pose and a person mask from MediaPipe's legacy solutions.
+
+    Args:
+        static_image_mode: True for unrelated images, False for a video stream (tracking).
+        max_hands: most hands to find.
+        pose: run the pose model (skip it when only hands are needed).
+        segmentation: compute a person mask (selfie segmentation).
+        pose_model_complexity: must be 1 (see the module docstring).
+        hand_model_complexity: 0 (lite) or 1 (full); both ship in the wheel.
+        min_detection_confidence, min_tracking_confidence: MediaPipe's thresholds.
+        mirrored: True when images are mirrored (selfie view): MediaPipe's handedness is then
+            taken as is.
+        concurrent: run hands and pose in two threads (MediaPipe releases the GIL).
+    """
+
+    name = "mediapipe"
+
+    def __init__(self, *, static_image_mode: bool = False, max_hands: int = 2, pose: bool = True,
+                 segmentation: bool = False, pose_model_complexity: int = 1,
+                 hand_model_complexity: int = 1, min_detection_confidence: float = 0.5,
+                 min_tracking_confidence: float = 0.5, mirrored: bool = False,
+                 concurrent: bool = False) -> None:
+        if pose_model_complexity != 1:
+            raise InputError(
+                f"pose_model_complexity must be 1: MediaPipe 0.10.14 downloads the models for 0 "
+                f"and 2 at run time, which fails offline; got {pose_model_complexity}"
+            )
+        if hand_model_complexity not in (0, 1):
+            raise InputError(f"hand_model_complexity must be 0 or 1, got {hand_model_complexity}")
+        if not 1 <= max_hands <= 16:
+            raise InputError(f"max_hands must be in 1..16, got {max_hands}")
+        mp = _mp()
+        self.mirrored = mirrored
+        self._hands = mp.solutions.hands.Hands(
+            static_image_mode=static_image_mode, max_num_hands=max_hands,
+            model_complexity=hand_model_complexity,
+            min_detection_confidence=min_detection_confidence,
+            min_tracking_confidence=min_tracking_confidence,
+        )
+        self._pose = (
+            mp.solutions.pose.Pose(
+                static_image_mode=static_image_mode, model_complexity=1, smooth_landmarks=True,
+                enable_segmentation=False, min_detection_confidence=min_detection_confidence,
+                min_tracking_confidence=min_tracking_confidence,
+            )
+            if pose else None
+        )
+        self._seg = mp.solutions.selfie_segmentation.SelfieSegmentation(model_selection=0) if segmentation else None
+        self._pool = ThreadPoolExecutor(max_workers=2) if concurrent and pose else None
+        self._lock = threading.Lock()
+
+    # ----------------------------------------------------------------------------------------
+    def close(self) -> None:
+        """Release the MediaPipe graphs."""
+        for g in (self._hands, self._pose, self._seg):
+            if g is not None:
+                g.close()
+        if self._pool is not None:
+            self._pool.shutdown(wait=False)
+
+    def __enter__(self) -> MediaPipeDetector:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # ----------------------------------------------------------------------------------------
+    def _run_hands(self, rgb: np.ndarray) -> tuple[tuple[HandDetection, ...], float]:
+        t0 = time.perf_counter()
+        res = self._hands.process(rgb)
+        h, w = rgb.shape[:2]
+        hands = []
+        for i, lms in enumerate(res.multi_hand_landmarks or []):
+            pts = np.array([[lm.x * w, lm.y * h, lm.z * w] for lm in lms.landmark], dtype=np.float64)
+            label, score = "unknown", 0.0
+            if res.multi_handedness and i < len(res.multi_handedness):
+                c = res.multi_handedness[i].classification[0]
+                label, score = c.label.lower(), float(c.score)
+                if not self.mirrored:  # MediaPipe assumes a selfie view: swap for a robot camera
+                    label = {"left": "right", "right": "left"}.get(label, label)
+            world = None
+            if res.multi_hand_world_landmarks and i < len(res.multi_hand_world_landmarks):
+                world = np.array([[lm.x, lm.y, lm.z] for lm in res.multi_hand_world_landmarks[i].landmark])
+            x0, y0 = pts[:, :2].min(axis=0)
+            x1, y1 = pts[:, :2].max(axis=0)
+            pad = 0.1 * max(x1 - x0, y1 - y0)
+            box = Box.from_xyxy((x0 - pad, y0 - pad, x1 + pad, y1 + pad)).clip(w, h)
+            hands.append(HandDetection(box, score, label, pts[:, :2], pts[:, 2], world))
+        return tuple(hands), (time.perf_counter() - t0) * 1e3
+
+    def _run_pose(self, rgb: np.ndarray) -> tuple[tuple[PersonDetection, ...], float]:
+        t0 = time.perf_counter()
+        if self._pose is None:
+            return (), 0.0
+        res = self._pose.process(rgb)
+        if res.pose_landmarks is None:
+            return (), (time.perf_counter() - t0) * 1e3
+        h, w = rgb.shape[:2]
+        lms = res.pose_landmarks.landmark
+        kp = {name: np.array([lms[i].x * w, lms[i].y * h]) for i, name in enumerate(BODY_KEYPOINTS)}
+        vis = {name: float(lms[i].visibility) for i, name in enumerate(BODY_KEYPOINTS)}
+        world = {}
+        if res.pose_world_landmarks is not None:
+            wl = res.pose_world_landmarks.landmark
+            world = {name: np.array([wl[i].x, wl[i].y, wl[i].z]) for i, name in enumerate(BODY_KEYPOINTS)}
+        pts = np.array([kp[n] for n in BODY_KEYPOINTS if vis[n] > 0.3] or list(kp.values()))
+        x0, y0 = pts.min(axis=0)
+        x1, y1 = pts.max(axis=0)
+        pad = 0.08 * max(x1 - x0, y1 - y0)
+        box = Box.from_xyxy((x0 - pad, y0 - pad, x1 + pad, y1 + pad)).clip(w, h)
+        score = float(np.mean([vis[n] for n in ("left_shoulder", "right_shoulder", "nose")]))
+        return (PersonDetection(box, score, kp, vis, world),), (time.perf_counter() - t0) * 1e3
+
+    def detect(self, rgb: np.ndarray) -> Detections:
+        """Detect hands and people in an (H, W, 3) uint8 RGB image.
+
+        Returns:
+            :class:`Detections` with per-stage ``timing_ms`` (``hands``, ``pose``, ``mask``,
+            ``total``). An image with nobody in it gives empty tuples.
+        """
+        check_color(rgb, "image")
+        img = np.ascontiguousarray(rgb)
+        t0 = time.perf_counter()
+        with self._lock:  # a MediaPipe graph must not run two frames at once
+            if self._pool is not None:
+                fut = self._pool.submit(self._run_pose, img)
+                hands, t_h = self._run_hands(img)
+                people, t_p = fut.result()
+            else:
+                hands, t_h = self._run_hands(img)
+                people, t_p = self._run_pose(img)
+            t_m = 0.0
+            if self._seg is not None and people:
+                t1 = time.perf_counter()
+                mask = self._seg.process(img).segmentation_mask > 0.5
+                t_m = (time.perf_counter() - t1) * 1e3
+                people = tuple(PersonDetection(p.box, p.score, p.keypoints_px, p.visibility,
+                                               p.keypoints_world, mask) for p in people)
+        return Detections(hands, people, {"hands": t_h, "pose": t_p, "mask": t_m,
+                                          "total": (time.perf_counter() - t0) * 1e3})
