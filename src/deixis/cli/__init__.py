@@ -9,8 +9,10 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import sys
 import traceback
+import warnings
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -53,7 +55,7 @@ def dumps(obj: Any) -> str:
 
 def _load_commands() -> None:
     # each module registers its commands on import
-    from deixis.cli import data, demo, estimate  # noqa: F401
+    from deixis.cli import data, demo, estimate, perception  # noqa: F401
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -79,6 +81,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse exits 2 on bad usage, 0 on --help
         return int(exc.code or 0)
+    if not args.debug:
+        # MediaPipe's C++ core logs through glog/absl to stderr; the CLI keeps its output clean
+        os.environ.setdefault("GLOG_minloglevel", "2")
+        os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "2")
+        warnings.filterwarnings("ignore", message=r"SymbolDatabase\.GetPrototype")
     logging.basicConfig(
         level=logging.DEBUG if args.debug else (logging.INFO if args.verbose else logging.WARNING),
         format="%(levelname)s %(name)s: %(message)s",

@@ -16,12 +16,18 @@ def _build_estimate(p: argparse.ArgumentParser) -> None:
     p.add_argument("--depth", required=True, type=Path,
                    help="depth image: 16-bit PNG (units of the camera's depth_scale), float TIFF or .npy metres")
     p.add_argument("--camera", required=True, type=Path, help="camera file (JSON or YAML)")
-    p.add_argument("--hand-box", help="x0,y0,x1,y1 of the hand in pixels (omit to detect hands)")
+    p.add_argument("--hand-box", help="x0,y0,x1,y1 of the hand in pixels (omit to detect hands, "
+                   "classify their gesture and estimate every pointing hand)")
     p.add_argument("--human-box", help="x0,y0,x1,y1 of the person (the sign reference)")
     p.add_argument("--method", default=None,
                    help="direction method: plane_sweep (default), plane_sweep_ref, pca, distal_line")
     p.add_argument("--noise", default="kinect", help="noise model for the bound: kinect, realsense_d4xx, constant")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--overlay", type=Path, default=None,
+                   help="write the colour image with boxes, landmarks and the projected directions")
+    from deixis.cli.perception import add_detector_args
+
+    add_detector_args(p)
 
 
 def _run_estimate(args: argparse.Namespace) -> int:
@@ -40,12 +46,14 @@ def _run_estimate(args: argparse.Namespace) -> int:
         )
     frame = RGBDFrame(color, depth, camera)
     if args.hand_box is None:
-        raise InputError("--hand-box is required (x0,y0,x1,y1 in pixels)")
+        return _run_detected(args, frame)
     hand_box = Box.parse(args.hand_box)
     human_box = Box.parse(args.human_box) if args.human_box else None
     res = estimate_hand_direction(frame, hand_box, human_box=human_box, method=args.method,
                                   noise=args.noise)
     out = res.to_dict()
+    if args.overlay is not None:
+        _write_overlay(args.overlay, frame, [(hand_box, res, "hand")])
     if args.json:
         print(dumps(out))
     else:
@@ -53,24 +61,71 @@ def _run_estimate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _write_overlay(path: Path, frame: Any, items: list[tuple[Any, Any, str]], draw: Any = None) -> None:
+    import cv2
+
+    from deixis.viz.overlay import draw_box, draw_direction
+
+    img = frame.color.copy() if draw is None else draw
+    for box, res, label in items:
+        draw_box(img, box, (0, 255, 0), label)
+        if res is not None and res.estimate.ok:
+            draw_direction(img, frame.camera.intrinsics, res.estimate.origin, res.estimate.direction,
+                           0.3, (255, 40, 40), 3)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    cv2.imwrite(str(path), cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
+
+
+def _run_detected(args: argparse.Namespace, frame: Any) -> int:
+    from deixis.cli.perception import _draw, make_classifier, make_detector
+    from deixis.pointing import find_pointing_hands
+
+    detector = make_detector(args, static=True)
+    try:
+        rep = find_pointing_hands(frame, detector, make_classifier(args), method=args.method,
+                                  noise=args.noise)
+    finally:
+        detector.close()
+    out = {"hands": [h.to_dict() for h in rep.hands],
+           "people": [p.to_dict() for p in rep.detections.people],
+           "timing_ms": {k: round(v, 3) for k, v in rep.timing_ms.items()}}
+    if args.overlay is not None:
+        base = _draw(frame.color, rep.detections, [h.gesture for h in rep.hands])
+        _write_overlay(args.overlay, frame, [(h.detection.box, h.direction, "") for h in rep.hands
+                                             if h.direction is not None], base)
+    if args.json:
+        print(dumps(out))
+        return 0
+    print(f"{len(rep.hands)} hand(s), {len(rep.pointing)} pointing, {len(rep.detections.people)} person(s)")
+    for i, h in enumerate(rep.hands):
+        d = h.detection
+        print(f"hand {i}: box {list(d.box.xyxy)} {d.handedness} {h.gesture.label} ({h.gesture.score:.2f})")
+        if h.direction is not None:
+            _print_estimate(h.direction.to_dict(), indent="  ")
+    t = rep.timing_ms
+    print(f"time: {t['total']:.1f} ms (detect {t['detect']:.1f}, classify {t['classify']:.1f}, "
+          f"direction {t['direction']:.1f})")
+    return 0
+
+
 def _fmt_vec(v: Sequence[float] | None, nd: int = 3) -> str:
     return "-" if v is None else "[" + ", ".join(f"{x:+.{nd}f}" for x in v) + "]"
 
 
-def _print_estimate(out: dict[str, Any]) -> None:
+def _print_estimate(out: dict[str, Any], indent: str = "") -> None:
     if out["status"] != "ok":
-        print(f"failed: {out['reason']}")
-        print(f"time: {out['time_ms']:.2f} ms")
+        print(f"{indent}failed: {out['reason']}")
+        print(f"{indent}time: {out['time_ms']:.2f} ms")
         return
     sign = ("resolved" if out["sign_resolved"] else "unresolved") + f" ({out['sign_source']})"
     bound = f"{out['bound_deg']:.2f} deg" + ("" if out["bound_informative"] else " (uninformative)")
-    print(f"direction (camera frame): {_fmt_vec(out['direction'])}  sign {sign}")
-    print(f"origin (m):               {_fmt_vec(out['origin'])}")
-    print(f"noise bound (Davis-Kahan): {bound}  (seed's eq. 5: {out['bound_seed_deg']:.2f} deg)  "
+    print(f"{indent}direction (camera frame): {_fmt_vec(out['direction'])}  sign {sign}")
+    print(f"{indent}origin (m):               {_fmt_vec(out['origin'])}")
+    print(f"{indent}noise bound (Davis-Kahan): {bound}  (seed's eq. 5: {out['bound_seed_deg']:.2f} deg)  "
           f"sigma* = {1000 * out['sigma_star_m']:.1f} mm")
-    print(f"points used: {out['points']} of {out['segment_points']}  method: {out['method']}")
+    print(f"{indent}points used: {out['points']} of {out['segment_points']}  method: {out['method']}")
     t = out["timing_ms"]
-    print(f"time: {out['time_ms']:.2f} ms (segment {t['segment']:.2f}, human {t['human']:.2f}, "
+    print(f"{indent}time: {out['time_ms']:.2f} ms (segment {t['segment']:.2f}, human {t['human']:.2f}, "
           f"direction {t['direction']:.2f})")
 
 

@@ -51,7 +51,7 @@ def _normalise(lm: np.ndarray) -> np.ndarray:
     scale = np.where(scale > 1e-9, scale, 1.0)
     u = up / scale[:, None]
     # rotate so that the wrist -> middle knuckle vector points along -y (image "up")
-    cos, sin = -u[:, 1], u[:, 0]
+    cos, sin = -u[:, 1], -u[:, 0]
     x = p[..., 0] * cos[:, None] - p[..., 1] * sin[:, None]
     y = p[..., 0] * sin[:, None] + p[..., 1] * cos[:, None]
     q = np.stack([x, y], axis=-1) / scale[:, None, None]

@@ -90,7 +90,7 @@ def close_fingers(lm: np.ndarray, rng: np.random.Generator) -> np.ndarray:
 
 
 def train_mlp(x_tr: np.ndarray, y_tr: np.ndarray, x_va: np.ndarray, y_va: np.ndarray, *,
-              hidden: int = 32, epochs: int = 300, lr: float = 3e-3, weight_decay: float = 1e-4,
+              hidden: int = 24, epochs: int = 300, lr: float = 3e-3, weight_decay: float = 1e-4,
               batch: int = 128, patience: int = 25, seed: int = 0) -> tuple[MLP, list[dict[str, float]]]:
     """Train a 2-layer MLP (softmax over 2 classes) with Adam; early stopping on val loss."""
     rng = np.random.default_rng(seed)

@@ -1,0 +1,182 @@
+"""``deixis detect`` (hands, people and gestures in colour images) and ``deixis train-gesture``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from deixis.cli import dumps, register
+from deixis.errors import InputError
+
+
+def add_detector_args(p: argparse.ArgumentParser) -> None:
+    """The detector and gesture options shared by detect / estimate / run."""
+    p.add_argument("--detector", default="mediapipe", choices=["mediapipe", "onnx", "darknet"],
+                   help="hand and person detector (default: the embedded MediaPipe)")
+    p.add_argument("--model", type=Path, default=None, help="ONNX model (--detector onnx)")
+    p.add_argument("--darknet", nargs=2, type=Path, metavar=("CFG", "WEIGHTS"), default=None,
+                   help="Darknet cfg and weights (--detector darknet)")
+    p.add_argument("--detector-config", type=Path, default=None, help="YOLO class/input config (JSON/YAML)")
+    p.add_argument("--gesture", default="landmarks", choices=["landmarks", "cnn"],
+                   help="pointing-gesture classifier")
+    p.add_argument("--gesture-model", type=Path, default=None,
+                   help="gesture model file (ONNX for cnn; JSON for landmarks, default: shipped)")
+
+
+def make_detector(args: argparse.Namespace, static: bool = True) -> Any:
+    from deixis.perception import get_detector
+
+    if args.detector == "mediapipe":
+        return get_detector("mediapipe", static_image_mode=static)
+    if args.detector == "onnx":
+        if args.model is None:
+            raise InputError("--detector onnx needs --model PATH.onnx")
+        return get_detector("onnx", model=str(args.model), config=args.detector_config)
+    if args.darknet is None:
+        raise InputError("--detector darknet needs --darknet CFG WEIGHTS")
+    return get_detector("darknet", cfg=str(args.darknet[0]), weights=str(args.darknet[1]),
+                        config=args.detector_config)
+
+
+def make_classifier(args: argparse.Namespace) -> Any:
+    from deixis.perception import get_gesture_classifier
+
+    if args.gesture == "cnn":
+        if args.gesture_model is None:
+            raise InputError("--gesture cnn needs --gesture-model PATH.onnx (train one with deixis train-gesture)")
+        return get_gesture_classifier("cnn", model_path=args.gesture_model)
+    return get_gesture_classifier("landmarks", path=args.gesture_model)
+
+
+def _build_detect(p: argparse.ArgumentParser) -> None:
+    p.add_argument("images", nargs="+", type=Path, help="colour images (PNG/JPEG)")
+    add_detector_args(p)
+    p.add_argument("--json", action="store_true", help="one JSON object per image")
+    p.add_argument("--overlay", type=Path, default=None,
+                   help="overlay image to write (a folder when several images are given)")
+
+
+def _draw(img: Any, det: Any, gestures: list[Any]) -> Any:
+    from deixis.perception.keypoints import BODY_EDGES, HAND_EDGES
+    from deixis.viz.overlay import draw_box, draw_landmarks
+
+    out = img.copy()
+    for p in det.people:
+        draw_box(out, p.box, (255, 255, 0), f"person {p.score:.2f}")
+        if p.keypoints_px:
+            names = list(p.keypoints_px)
+            pts = [p.keypoints_px[n] for n in names]
+            edges = [(names.index(a), names.index(b)) for a, b in BODY_EDGES if a in names and b in names]
+            draw_landmarks(out, pts, (0, 200, 255), edges)
+    for h, g in zip(det.hands, gestures, strict=True):
+        color = (255, 40, 40) if g.label == "pointing" else (0, 255, 0)
+        draw_box(out, h.box, color, f"{h.handedness} {g.label} {g.score:.2f}")
+        if h.landmarks_px is not None:
+            draw_landmarks(out, h.landmarks_px, color, HAND_EDGES)
+    return out
+
+
+def _run_detect(args: argparse.Namespace) -> int:
+    import cv2
+
+    from deixis.io.images import read_color
+    from deixis.perception import associate
+
+    if args.overlay is not None and len(args.images) > 1:
+        args.overlay.mkdir(parents=True, exist_ok=True)
+    detector = make_detector(args, static=True)
+    clf = make_classifier(args)
+    try:
+        for path in args.images:
+            img = read_color(path)
+            det = associate(detector.detect(img))
+            gestures = [clf(img, h) for h in det.hands]
+            hands = []
+            for h, g in zip(det.hands, gestures, strict=True):
+                d = h.to_dict()
+                d.update(gesture=g.label, gesture_score=round(g.score, 4))
+                hands.append(d)
+            out: dict[str, Any] = {"image": str(path), "hands": hands,
+                                   "people": [p.to_dict() for p in det.people],
+                                   "timing_ms": {k: round(v, 2) for k, v in det.timing_ms.items()}}
+            if args.json:
+                print(dumps(out))
+            else:
+                print(f"{path}: {len(hands)} hand(s), {len(out['people'])} person(s) "
+                      f"in {det.timing_ms.get('total', 0):.1f} ms")
+                for i, h in enumerate(hands):
+                    print(f"  hand {i}: box {h['box']} {h['handedness']} {h['gesture']} "
+                          f"({h['gesture_score']:.2f}) score {h['score']:.2f}")
+                for i, p in enumerate(out["people"]):
+                    print(f"  person {i}: box {p['box']} {len(p['keypoints_px'])} keypoints")
+            if args.overlay is not None:
+                target = args.overlay / f"{path.stem}_overlay.png" if len(args.images) > 1 else args.overlay
+                target.parent.mkdir(parents=True, exist_ok=True)
+                cv2.imwrite(str(target), cv2.cvtColor(_draw(img, det, gestures), cv2.COLOR_RGB2BGR))
+    finally:
+        detector.close()
+    return 0
+
+
+def _build_train(p: argparse.ArgumentParser) -> None:
+    p.add_argument("data", type=Path, help="cnn: a folder of pointing/ and non_pointing/ crops; "
+                   "landmarks: a CSV of label + 42 landmark values")
+    p.add_argument("--model", dest="kind", default="cnn", choices=["cnn", "landmarks"],
+                   help="what to train (default: the seed's CNN)")
+    p.add_argument("--out", type=Path, default=None, help="output (default gesture.onnx / gesture_landmarks.json)")
+    p.add_argument("--epochs", type=int, default=20)
+    p.add_argument("--patience", type=int, default=5, help="early stopping patience (epochs)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--overwrite", action="store_true")
+
+
+def _table(table: dict[str, Any]) -> str:
+    lines = [f"{'split':<11}{'pointing':>9}{'acc':>8}{'non-pointing':>14}{'acc':>8}{'total':>7}{'acc':>8}"]
+    for name, r in table.items():
+        def pct(x: float | None) -> str:
+            return "-" if x is None else f"{100 * x:.1f}%"
+        lines.append(f"{name:<11}{r['pointing']:>9}{pct(r.get('pointing_accuracy')):>8}"
+                     f"{r['non_pointing']:>14}{pct(r.get('non_pointing_accuracy')):>8}"
+                     f"{r.get('total', 0):>7}{pct(r.get('accuracy')):>8}"
+                     + (f"   flat hands {r['flat_hands']}: {pct(r['flat_hand_accuracy'])}" if "flat_hands" in r else ""))
+    return "\n".join(lines)
+
+
+def _run_train(args: argparse.Namespace) -> int:
+    from deixis.errors import OutputExistsError
+
+    out = args.out or Path("gesture.onnx" if args.kind == "cnn" else "gesture_landmarks.json")
+    if out.exists() and not args.overwrite:
+        raise OutputExistsError(f"{out} exists; pass --overwrite to replace it")
+    if args.epochs < 1:
+        raise InputError(f"--epochs must be >= 1, got {args.epochs}")
+    if args.kind == "landmarks":
+        from deixis.perception.train_landmarks import train_landmark_classifier
+
+        model, report = train_landmark_classifier(args.data, seed=args.seed)
+        out.write_text(json.dumps(model, separators=(",", ":")))
+        print(f"trained on {args.data} ({report['epochs']} epochs)")
+        print(_table(report["table"]))
+        print(f"wrote {out}")
+        return 0
+    from deixis._progress import progress
+    from deixis.perception.train_cnn import train_gesture_cnn
+
+    def show(e: dict[str, float]) -> None:
+        print(f"epoch {int(e['epoch']):>3}: train loss {e['train_loss']:.4f}  "
+              f"validation accuracy {100 * e['val_accuracy']:.1f}%  ({e['seconds']:.1f} s)", flush=True)
+
+    del progress
+    report = train_gesture_cnn(args.data, out, epochs=args.epochs, patience=args.patience,
+                               seed=args.seed, on_epoch=show)
+    print(f"best validation accuracy {100 * report['best_val_accuracy']:.1f}% after "
+          f"{report['epochs_run']} epochs")
+    print(_table(report["table"]))
+    print(f"wrote {out} (run it with --gesture cnn --gesture-model {out})")
+    return 0
+
+
+register("detect", _run_detect, _build_detect, "detect hands, people and pointing gestures in colour images")
+register("train-gesture", _run_train, _build_train, "train a pointing-gesture classifier (CNN or landmarks)")

@@ -1,0 +1,83 @@
+"""The embedded MediaPipe detector on real photos and video, against the reference keypoints."""
+
+import numpy as np
+import pytest
+
+from deixis.errors import InputError
+from deixis.perception.keypoints import BODY_KEYPOINTS
+from tests.perception.conftest import video_frames
+
+pytest.importorskip("mediapipe")
+
+
+def test_two_hands_on_real_photo(static_detector, hands_img, expected):
+    found = static_detector.detect(hands_img)
+    assert len(found.hands) == 2
+    ref = np.asarray(expected["hands.jpg"]["keypoints_px_21x2_per_hand"], float)
+    for h in found.hands:
+        err = min(np.linalg.norm(h.landmarks_px - r, axis=1).mean() for r in ref)
+        assert err < 12.0  # the tfjs tests' tolerance is 12 px per keypoint
+        assert h.handedness in ("left", "right") and h.score > 0.8
+        assert h.box.contains(*h.landmarks_px[8])
+
+
+def test_pose_on_real_photo(static_detector, pose_img, expected):
+    found = static_detector.detect(pose_img)
+    assert len(found.people) == 1
+    p = found.people[0]
+    ref = np.asarray(expected["pose.jpg"]["landmarks_px_33x2"], float)
+    got = np.array([p.keypoints_px[n] for n in BODY_KEYPOINTS])
+    err = np.linalg.norm(got - ref, axis=1)
+    assert err.mean() < 8.0 and np.median(err) < 6.0
+    # anatomical sides: the person faces the camera, so the left shoulder is on the image right
+    assert p.keypoints_px["left_shoulder"][0] > p.keypoints_px["right_shoulder"][0]
+    assert p.mask is not None and p.mask.shape == pose_img.shape[:2] and 0.05 < p.mask.mean() < 0.8
+
+
+def test_video_mode_tracks_the_reference(tfjs, asl_refs):
+    from deixis.perception.mediapipe_backend import MediaPipeDetector
+
+    idx = list(range(0, 60, 3))
+    frames = video_frames(tfjs / "asl_hand.25fps.mp4", range(60))
+    errs = []
+    with MediaPipeDetector(static_image_mode=False, pose=False) as det:
+        for i in range(60):
+            found = det.detect(frames[i])
+            if i in idx:
+                assert found.hands, f"no hand in frame {i}"
+                errs.append(np.linalg.norm(found.hands[0].landmarks_px - asl_refs[i, :, :2], axis=1).mean())
+    assert np.median(errs) < 22.0  # tfjs accepts 22 px on this video
+
+
+def test_handedness_follows_mirroring(hands_img):
+    from deixis.perception.mediapipe_backend import MediaPipeDetector
+
+    with MediaPipeDetector(static_image_mode=True, pose=False) as a, \
+         MediaPipeDetector(static_image_mode=True, pose=False, mirrored=True) as b:
+        ha = sorted((h.box.x0, h.handedness) for h in a.detect(hands_img).hands)
+        hb = sorted((h.box.x0, h.handedness) for h in b.detect(hands_img).hands)
+    swap = {"left": "right", "right": "left"}
+    assert [swap[x[1]] for x in ha] == [x[1] for x in hb]
+
+
+def test_empty_image_gives_empty_lists(static_detector):
+    found = static_detector.detect(np.full((480, 640, 3), 200, np.uint8))
+    assert found.hands == () and found.people == ()
+    assert found.timing_ms["total"] > 0
+
+
+@pytest.mark.parametrize("complexity", [0, 2])
+def test_pose_complexity_refused(complexity):
+    from deixis.perception.mediapipe_backend import MediaPipeDetector
+
+    with pytest.raises(InputError, match="pose_model_complexity must be 1"):
+        MediaPipeDetector(pose_model_complexity=complexity)
+
+
+def test_bad_image_type(static_detector):
+    from deixis.errors import InputTypeError
+
+    with pytest.raises(InputTypeError, match="uint8"):
+        static_detector.detect(np.zeros((10, 10, 3), np.float32))
+    with pytest.raises(InputError, match=r"\(H, W, 3\)"):
+        static_detector.detect(np.zeros((10, 10), np.uint8))
