@@ -17,7 +17,6 @@ import time
 from pathlib import Path
 
 from _common import machine
-
 from deixis.evaluation import evaluate_isl
 from deixis.evaluation.report import format_direction_report
 from deixis.synth.dataset import write_synth_dataset

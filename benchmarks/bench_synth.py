@@ -17,8 +17,8 @@ import statistics
 import time
 
 import numpy as np
-from _common import machine
 
+from _common import machine
 from deixis.synth import render, sample_scene
 from deixis.synth.dataset import band_plan
 

@@ -2,10 +2,18 @@ import numpy as np
 import pytest
 
 from deixis.errors import InputError
-from deixis.perception.gesture import LandmarkGestureClassifier, get_gesture_classifier, hand_features
-from deixis.perception.train_landmarks import close_fingers, load_keypoint_csv, train_landmark_classifier
-from deixis.perception.types import HandDetection
 from deixis.frame import Box
+from deixis.perception.gesture import (
+    LandmarkGestureClassifier,
+    get_gesture_classifier,
+    hand_features,
+)
+from deixis.perception.train_landmarks import (
+    close_fingers,
+    load_keypoint_csv,
+    train_landmark_classifier,
+)
+from deixis.perception.types import HandDetection
 
 
 @pytest.fixture(scope="module")
