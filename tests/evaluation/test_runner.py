@@ -71,3 +71,12 @@ def test_cli_synth_and_eval(tmp_path, capsys):
     assert (tmp_path / "p" / "cumulative_accuracy.png").stat().st_size > 1000
     assert main(["eval", str(tmp_path / "missing")]) == 2
     assert "does not exist" in capsys.readouterr().err
+
+
+def test_detector_boxes_are_used_and_misses_counted(dataset, capsys):
+    """MediaPipe finds no hands in the generator's cartoon renders: every sample is a counted
+    failure with its reason, and the run completes."""
+    pytest.importorskip("mediapipe")
+    assert main(["eval", str(dataset), "--boxes", "detector", "--limit", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "failed: 2" in out and "the detector found no hand" in out

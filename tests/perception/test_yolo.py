@@ -94,3 +94,38 @@ def test_darknet_loader_available():
     import cv2
 
     assert hasattr(cv2.dnn, "readNetFromDarknet")  # OpenCV 4.13 keeps it (pinned for this)
+
+
+def _tiny_darknet(tmp_path, hand_bias=6.0):
+    """A real Darknet model: one 1x1 convolution and a YOLO layer (2 classes, 3 anchors)."""
+    import struct
+
+    cfg = tmp_path / "tiny.cfg"
+    cfg.write_text("[net]\nwidth=64\nheight=64\nchannels=3\n\n[convolutional]\nsize=1\nstride=1\n"
+                   "pad=0\nfilters=21\nactivation=linear\n\n[yolo]\nmask=0,1,2\n"
+                   "anchors=10,14, 23,27, 37,58\nclasses=2\nnum=3\n")
+    bias = np.zeros(21, np.float32)
+    for a in range(3):
+        bias[a * 7 + 4] = 6.0  # objectness
+        bias[a * 7 + 5] = hand_bias  # class 0: hand
+        bias[a * 7 + 6] = -6.0
+    weights = tmp_path / "tiny.weights"
+    with weights.open("wb") as f:
+        f.write(struct.pack("<iii", 0, 2, 0))
+        f.write(struct.pack("<q", 0))
+        bias.tofile(f)
+        np.zeros(21 * 3, np.float32).tofile(f)
+    return cfg, weights
+
+
+def test_darknet_detector_runs_a_real_darknet_model(tmp_path):
+    from deixis.perception.yolo import DarknetDetector
+
+    cfg, weights = _tiny_darknet(tmp_path)
+    det = DarknetDetector(cfg, weights, {"input_size": [64, 64], "iou_threshold": 0.3})
+    found = det.detect(np.zeros((48, 64, 3), np.uint8))
+    assert found.hands and not found.people
+    assert all(0.9 < h.score <= 1.0 for h in found.hands)
+    assert all(h.box.x1 <= 64 and h.box.y1 <= 48 for h in found.hands)
+    with pytest.raises(InputError, match="does not exist"):
+        DarknetDetector(tmp_path / "nope.cfg", weights)

@@ -54,6 +54,11 @@ def _build_eval(p: argparse.ArgumentParser) -> None:
     p.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
                    help="method parameter, e.g. n2=3 (repeatable)")
     p.add_argument("--limit", type=int, default=None, help="only the first N samples")
+    p.add_argument("--boxes", default="truth", choices=["truth", "detector"],
+                   help="hand boxes from the annotation (default, as the seed's evaluation) or the detector")
+    from deixis.cli.perception import add_detector_args
+
+    add_detector_args(p)
     p.add_argument("--sweep", action="store_true", help="also run the seed's Table VII parameter sweep")
     p.add_argument("--json", type=Path, default=None, help="write the full report as JSON")
     p.add_argument("--plots", type=Path, default=None, help="write PNG plots to this folder")
@@ -83,8 +88,17 @@ def _run_eval(args: argparse.Namespace) -> int:
     params = _parse_params(args.param)
     if args.score:
         params["score"] = args.score
-    rep = evaluate_isl(args.dir, method=args.method, camera=args.camera, method_params=params,
-                       limit=args.limit, show_progress=True)
+    detector = None
+    if args.boxes == "detector":
+        from deixis.cli.perception import make_detector
+
+        detector = make_detector(args, static=True)
+    try:
+        rep = evaluate_isl(args.dir, method=args.method, camera=args.camera, method_params=params,
+                           limit=args.limit, show_progress=True, detector=detector)
+    finally:
+        if detector is not None:
+            detector.close()
     print(format_direction_report(rep))
     if args.sweep:
         rows = sweep_plane_params(args.dir, camera=args.camera, limit=args.limit)

@@ -37,12 +37,35 @@ def _sample_row(sample_id: int, status: str, reason: str, **kw: Any) -> dict[str
     return row
 
 
+def _detected_boxes(detector: Any, s: Any) -> tuple[Any, Any, str]:
+    """The detected hand box that best overlaps the annotated one, and its person's box."""
+    from deixis.perception import associate
+
+    det = associate(detector.detect(s.frame.color))
+    best, best_iou = None, 0.0
+    for h in det.hands:
+        b, g = h.box, s.hand_box
+        ix = max(0, min(b.x1, g.x1) - max(b.x0, g.x0))
+        iy = max(0, min(b.y1, g.y1) - max(b.y0, g.y0))
+        inter = ix * iy
+        iou = inter / max(b.area + g.area - inter, 1)
+        if iou > best_iou:
+            best, best_iou = h, iou
+    if best is None or best_iou < 0.1:
+        return None, None, f"the detector found no hand at the annotated box ({len(det.hands)} hand(s) found)"
+    person = det.people[best.person].box if best.person is not None else None
+    return best.box, person, ""
+
+
 def evaluate_samples(folder: str | Path, ids: Sequence[int], *, method: str | None = None,
                      camera: Camera | str | Path | None = None,
                      method_params: dict[str, Any] | None = None,
-                     show_progress: bool = False) -> list[dict[str, Any]]:
+                     show_progress: bool = False, detector: Any = None) -> list[dict[str, Any]]:
     """Per-sample rows for the given sample ids of an isl folder (the unit of work that an
-    engine can split across processes or a cluster)."""
+    engine can split across processes or a cluster).
+
+    With ``detector`` the hand (and person) boxes come from it instead of the annotation: the
+    detected hand that overlaps the annotated box most is evaluated; none is a failure."""
     rows: list[dict[str, Any]] = []
     params = dict(method_params or {})
     for i in progress_bar(ids, total=len(ids), desc="eval", enabled=show_progress):
@@ -54,8 +77,14 @@ def evaluate_samples(folder: str | Path, ids: Sequence[int], *, method: str | No
             continue
         band = s.meta.get("band") or distance_band(float(np.linalg.norm(s.hand_point)))
         form = s.meta.get("form", "unknown")
+        hand_box, person_box = s.hand_box, s.person_box
+        if detector is not None:
+            hand_box, person_box, why = _detected_boxes(detector, s)
+            if hand_box is None:
+                rows.append(_sample_row(i, "failed", why, band=band, form=form, truth=s.direction.tolist()))
+                continue
         try:
-            res = estimate_hand_direction(s.frame, s.hand_box, human_box=s.person_box,
+            res = estimate_hand_direction(s.frame, hand_box, human_box=person_box,
                                           method=method, **params)
         except (DeixisError, ValueError) as exc:
             rows.append(_sample_row(i, "failed", f"bad sample: {exc}", band=band, form=form,
@@ -107,7 +136,7 @@ def summarise_rows(rows: list[dict[str, Any]]) -> dict[str, Any]:
 def evaluate_isl(folder: str | Path, *, method: str | None = None,
                  camera: Camera | str | Path | None = None,
                  method_params: dict[str, Any] | None = None, limit: int | None = None,
-                 show_progress: bool = False) -> dict[str, Any]:
+                 show_progress: bool = False, detector: Any = None) -> dict[str, Any]:
     """Evaluate a direction method on an isl data set with its ground-truth hand boxes.
 
     Args:
@@ -117,6 +146,7 @@ def evaluate_isl(folder: str | Path, *, method: str | None = None,
         method_params: parameters for the method (e.g. ``{"n2": 3, "eps2": 0.5}``).
         limit: evaluate only the first ``limit`` samples.
         show_progress: a progress bar on stderr.
+        detector: take hand and person boxes from this detector instead of the annotation.
 
     Returns:
         The report: ``count``, ``failed``, errors, accuracies, ``per_band``, ``per_form``,
@@ -126,11 +156,12 @@ def evaluate_isl(folder: str | Path, *, method: str | None = None,
     if limit is not None:
         ids = ids[:limit]
     rows = evaluate_samples(folder, ids, method=method, camera=camera, method_params=method_params,
-                            show_progress=show_progress)
+                            show_progress=show_progress, detector=detector)
     report = summarise_rows(rows)
     from deixis.direction.hand_geometry import DEFAULT_METHOD
 
     report["method"] = method or DEFAULT_METHOD
     report["method_params"] = dict(method_params or {})
     report["dataset"] = str(folder)
+    report["boxes"] = "truth" if detector is None else f"detector:{getattr(detector, 'name', 'custom')}"
     return report

@@ -194,7 +194,7 @@ def train_landmark_classifier(csv_path: str | Path, *, seed: int = 0, flat_hands
     y_va = np.concatenate([parts["validation"][1], parts["validation"][3]])
     model, history = train_mlp(x_tr, y_tr, x_va, y_va, seed=seed, **mlp_kwargs)
     table: dict[str, Any] = {}
-    for name, (x, y, xf, yf) in parts.items():
+    for name, (x, y, xf, _yf) in parts.items():
         pred = model.proba(x).argmax(axis=1)
         row = {
             "pointing": int((y == 1).sum()),
