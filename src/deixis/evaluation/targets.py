@@ -87,7 +87,10 @@ def deviation_components(hit: np.ndarray, center: np.ndarray, plane: Plane,
 def deviation_summary(total: Sequence[float], horizontal: Sequence[float], vertical: Sequence[float]) -> dict[str, float]:
     """Mean and SD of the deviation and its components (m)."""
     t, h, v = (np.asarray(x, float) for x in (total, horizontal, vertical))
-    sd = (lambda a: float(a.std(ddof=1)) if len(a) > 1 else 0.0)
+
+    def sd(a: np.ndarray) -> float:
+        return float(a.std(ddof=1)) if len(a) > 1 else 0.0
+
     return {"mean": float(t.mean()) if len(t) else float("nan"), "sd": sd(t),
             "horizontal_mean": float(h.mean()) if len(h) else float("nan"), "horizontal_sd": sd(h),
             "vertical_mean": float(v.mean()) if len(v) else float("nan"), "vertical_sd": sd(v),

@@ -30,12 +30,13 @@ def format_experiment(res: dict[str, Any], focus: str = "shoulder_wrist") -> str
     r = res["ray_models"].get(focus) or next(iter(res["ray_models"].values()))
     lines.append("")
     if res["experiment"] == "e1":
-        lines.append(f"Table 4-2 ({focus}, calibrated): F1 score and deviation from target [m] (mean ± SD)")
-        lines.append(f"{'panel':<7}{'F1':>7}{'deviation':>18}")
+        lines.append(f"Table 4-2 ({focus}): F1 score and deviation from target [m] (mean ± SD)")
+        lines.append(f"{'panel':<7}{'F1 raw':>8}{'deviation raw':>18}{'F1 cal':>8}{'deviation cal':>18}")
         for tid in res["targets"]:
-            f1 = r["calibrated"]["per_target"][tid]["f1"]
-            dv = r["per_target_deviation"].get(tid)
-            lines.append(f"{tid:<7}{f1:>7.3f}{(_ms(dv) if dv else '-'):>18}")
+            dr = r["per_target_deviation"]["raw"].get(tid)
+            dc = r["per_target_deviation"]["calibrated"].get(tid)
+            lines.append(f"{tid:<7}{r['per_target'][tid]['f1']:>8.3f}{(_ms(dr) if dr else '-'):>18}"
+                         f"{r['calibrated']['per_target'][tid]['f1']:>8.3f}{(_ms(dc) if dc else '-'):>18}")
         for kind, a in r.get("anova", {}).items():
             for k, v in a.items():
                 if v.get("p") is not None:
@@ -48,6 +49,12 @@ def format_experiment(res: dict[str, Any], focus: str = "shoulder_wrist") -> str
                      f"{r['precision_sd']:.3f}   recall {r['recall_mean']:.3f} ± {r['recall_sd']:.3f}   (raw)")
         lines.append(f"  F1 {r['calibrated']['f1_mean']:.3f}   precision {r['calibrated']['precision_mean']:.3f}   "
                      f"recall {r['calibrated']['recall_mean']:.3f}   (calibrated)")
+        lines.append("")
+        lines.append(f"F1 by observation position ({focus}; raw / calibrated):")
+        for c, v in r.get("f1_by_condition", {}).items():
+            lines.append(f"  {c:<10} {v['raw']:.3f} / {v['calibrated']:.3f}   deviation "
+                         f"{r['deviation_by_condition']['raw'].get(c, float('nan')):.3f} / "
+                         f"{r['deviation_by_condition']['calibrated'].get(c, float('nan')):.3f} m")
         lines.append("")
         lines.append(f"Table 5-4 / 6-1 ({focus}): deviation from target [m] (mean ± SD)")
         lines.append(f"{'':<26}{'no calibration':>20}{'with calibration':>20}")

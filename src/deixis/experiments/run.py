@@ -169,7 +169,8 @@ def _evaluate_model(layout: Layout, trials: list[Trial], rays: list[tuple[Ray | 
         plane = scene.plane(res.plane)  # type: ignore[arg-type]
 
         def nearest(p: np.ndarray, cands: list[str] = main_targets) -> str:
-            return min(cands, key=lambda x: float(np.linalg.norm(p - scene.target(x).center)))
+            dist = [float(np.linalg.norm(p - scene.target(x).center)) for x in cands]
+            return cands[int(np.argmin(dist))]
 
         pred_raw.append(nearest(res.hit))
         cal = cals.get((t.subject, t.condition, res.plane))
@@ -191,6 +192,14 @@ def _evaluate_model(layout: Layout, trials: list[Trial], rays: list[tuple[Ray | 
                      "hit": res.hit.tolist(), "hit_calibrated": hit_c.tolist(), "plane": res.plane})
     raw = classification_metrics(true_l, pred_raw, layout.targets)
     calm = classification_metrics(true_l, pred_cal, layout.targets)
+    conds = [trials[i].condition for i in main]
+    f1_by_cond = {}
+    for c in dict.fromkeys(conds):
+        sel = [k for k, x in enumerate(conds) if x == c]
+        f1_by_cond[c] = {
+            "raw": classification_metrics([true_l[k] for k in sel], [pred_raw[k] for k in sel], layout.targets)["f1_mean"],
+            "calibrated": classification_metrics([true_l[k] for k in sel], [pred_cal[k] for k in sel], layout.targets)["f1_mean"],
+        }
     out: dict[str, Any] = {
         "trials": len(main), "failed": failed,
         "f1_mean": raw["f1_mean"], "precision_mean": raw["precision_mean"], "recall_mean": raw["recall_mean"],
@@ -203,19 +212,23 @@ def _evaluate_model(layout: Layout, trials: list[Trial], rays: list[tuple[Ray | 
                                       for k, v in calm["per_target"].items()}},
         "deviation_m": {k: deviation_summary(*v) for k, v in dev.items()},
         "deviation_by_condition": {k: {c: float(np.mean(v)) for c, v in d.items()} for k, d in by_cond.items()},
+        "f1_by_condition": f1_by_cond,
         "per_target_deviation": _per_target_dev(rows, scene),
         "rows": rows,
     }
     return out
 
 
-def _per_target_dev(rows: list[dict[str, Any]], scene: Any) -> dict[str, dict[str, float]]:
-    acc: dict[str, list[float]] = defaultdict(list)
-    for r in rows:
-        if "hit" in r:
-            acc[r["target"]].append(float(np.linalg.norm(np.array(r["hit"]) - scene.target(r["target"]).center)))
-    return {k: {"mean": float(np.mean(v)), "sd": float(np.std(v, ddof=1)) if len(v) > 1 else 0.0}
-            for k, v in acc.items()}
+def _per_target_dev(rows: list[dict[str, Any]], scene: Any) -> dict[str, dict[str, dict[str, float]]]:
+    out: dict[str, dict[str, dict[str, float]]] = {}
+    for kind, key in (("raw", "hit"), ("calibrated", "hit_calibrated")):
+        acc: dict[str, list[float]] = defaultdict(list)
+        for r in rows:
+            if key in r:
+                acc[r["target"]].append(float(np.linalg.norm(np.array(r[key]) - scene.target(r["target"]).center)))
+        out[kind] = {k: {"mean": float(np.mean(v)), "sd": float(np.std(v, ddof=1)) if len(v) > 1 else 0.0}
+                     for k, v in acc.items()}
+    return out
 
 
 def run_experiment(name: str, *, models: list[str] | None = None, n_iterations: int | None = None,
