@@ -113,6 +113,10 @@ def plot_experiment(res: dict[str, Any], out_dir: str | Path, focus: str = "shou
                         if "hit" in row and row["plane"] == pname])
         if len(pts):
             ax.scatter(pts[:, 0], pts[:, 1], s=4, color="tab:red", alpha=0.4, label="estimated hits (raw)")
+        cal = np.array([plane.to_plane_coords(np.array(row["hit_calibrated"])) for row in r["rows"]
+                        if "hit_calibrated" in row and row["plane"] == pname])
+        if len(cal):
+            ax.scatter(cal[:, 0], cal[:, 1], s=4, color="tab:green", alpha=0.4, label="calibrated hits")
         ax.set_aspect("equal")
         ax.set_title(f"{pname}: hit points over the panels")
         ax.legend(loc="upper right", fontsize=7)
