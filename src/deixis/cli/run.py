@@ -1,0 +1,162 @@
+"""``deixis run SOURCE``: the live pipeline from a folder, a bag, a RealSense or synthetic frames
+to events, recordings and visualisation."""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from deixis.cli import register
+from deixis.errors import InputError
+
+
+def _build(p: argparse.ArgumentParser) -> None:
+    p.add_argument("source", help="an image folder (color/ depth/ camera.json), a data set in the seed's layout, "
+                   "a ROS bag (.bag, .db3, .mcap or a rosbag2 folder), 'realsense' (a live camera), "
+                   "'realsense:REC.bag' (a RealSense recording) or 'synth' (synthetic people pointing)")
+    p.add_argument("--config", type=Path, default=None, help="pipeline YAML")
+    p.add_argument("--scene", type=Path, default=None, help="scene YAML (planes and targets)")
+    p.add_argument("--calibration", type=Path, default=None, help="calibration profiles (JSON)")
+    p.add_argument("--camera", type=Path, default=None, help="camera file (image folders, seed data sets)")
+    p.add_argument("--ray-models", default=None, help="comma-separated ray models (e.g. fused,hand_geometry)")
+    p.add_argument("--detector", default=None, choices=["mediapipe", "onnx", "darknet", "truth"])
+    p.add_argument("--gesture", default=None, choices=["landmarks", "cnn", "truth"])
+    p.add_argument("--method", default=None, help="hand direction method")
+    p.add_argument("--events", type=Path, default=None, help="events, JSON Lines (flushed per event)")
+    p.add_argument("--record", type=Path, default=None, help="MCAP recording for Foxglove")
+    p.add_argument("--ros-out", type=Path, default=None, help="ROS 2 bag of results")
+    p.add_argument("--foxglove", action="store_true", help="serve live visualisation (Foxglove WebSocket)")
+    p.add_argument("--host", default="127.0.0.1", help="interface of the Foxglove server (default loopback)")
+    p.add_argument("--port", type=int, default=8765)
+    p.add_argument("--overlay", type=Path, default=None, help="folder for annotated frames")
+    p.add_argument("--frames", type=int, default=None, help="synth: number of frames (default 120); others: at most N")
+    p.add_argument("--color-topic", default=None)
+    p.add_argument("--depth-topic", default=None)
+    p.add_argument("--info-topic", default=None)
+    p.add_argument("--overwrite", action="store_true", help="replace existing output files")
+    p.add_argument("--quiet", action="store_true", help="no progress or status line")
+
+
+def open_source(spec: str, args: argparse.Namespace) -> Any:
+    """The source named on the command line (see ``deixis run --help``)."""
+    if spec == "synth":
+        from deixis.sources.synthetic import SyntheticSequenceSource
+
+        scene = None
+        if args.scene is not None:
+            from deixis.targets import load_scene
+
+            scene = load_scene(args.scene)
+        return SyntheticSequenceSource(scene, frames=args.frames or 120)
+    if spec == "realsense" or spec.startswith("realsense:"):
+        from deixis.sources.realsense import RealSenseSource
+
+        bag = spec.split(":", 1)[1] if ":" in spec else None
+        return RealSenseSource(bag=bag) if bag else RealSenseSource()
+    path = Path(spec)
+    if not path.exists():
+        raise InputError(f"source {spec!r}: no such file or folder (or use realsense / synth)")
+    if path.is_dir() and (path / "annot").is_dir():
+        from deixis.sources.files import IslSource
+
+        return IslSource(path, args.camera)
+    if path.is_dir() and (path / "color").is_dir():
+        from deixis.sources.files import ImageFolderSource
+
+        return ImageFolderSource(path, args.camera)
+    if path.suffix.lower() in (".bag", ".db3", ".mcap") or (path.is_dir() and (path / "metadata.yaml").is_file()):
+        from deixis.sources.rosbag import RosbagSource
+
+        return RosbagSource(path, color_topic=args.color_topic, depth_topic=args.depth_topic,
+                            info_topic=args.info_topic)
+    raise InputError(f"source {spec!r}: expected an image folder (color/, depth/), a data set (annot/), "
+                     f"a ROS bag (.bag, .db3, .mcap), 'realsense' or 'synth'")
+
+
+def _sinks(args: argparse.Namespace, scene: Any) -> list[Any]:
+    sinks: list[Any] = []
+    if args.events is not None:
+        from deixis.outputs.jsonl import JsonlEventSink
+
+        sinks.append(JsonlEventSink(args.events, overwrite=args.overwrite))
+    if args.overlay is not None:
+        from deixis.outputs.overlay import OverlaySink
+
+        sinks.append(OverlaySink(args.overlay, overwrite=args.overwrite))
+    if args.ros_out is not None:
+        from deixis.outputs.rosbag import Ros2BagSink
+
+        sinks.append(Ros2BagSink(args.ros_out, overwrite=args.overwrite))
+    if args.record is not None or args.foxglove:
+        from deixis.outputs.foxglove import FoxgloveSink
+
+        sinks.append(FoxgloveSink(serve=args.foxglove, host=args.host, port=args.port, mcap_path=args.record,
+                                  overwrite=args.overwrite, scene=scene))
+    return sinks
+
+
+def _run(args: argparse.Namespace) -> int:
+    from deixis._progress import progress
+    from deixis.pipeline import Pipeline, load_config
+
+    cfg = load_config(args.config)
+    over: dict[str, Any] = {"scene": str(args.scene) if args.scene else None,
+                            "calibration": str(args.calibration) if args.calibration else None,
+                            "detector": args.detector, "gesture": args.gesture, "method": args.method,
+                            "ray_models": [m.strip() for m in args.ray_models.split(",")] if args.ray_models else None}
+    if args.source == "synth":
+        over["detector"] = over["detector"] or "truth"
+        over["gesture"] = over["gesture"] or "truth"
+    cfg = cfg.override(**over)
+    source = open_source(args.source, args)
+    pipe = Pipeline(cfg)
+    sinks = _sinks(args, pipe.scene)
+    stop = {"flag": False}
+
+    def on_signal(signum: int, _frame: Any) -> None:
+        stop["flag"] = True
+
+    old = signal.signal(signal.SIGTERM, on_signal)
+    n, pointing_frames, t0, last = 0, 0, time.perf_counter(), 0.0
+    episodes = []
+    try:
+        total = source.length
+        if args.frames is not None and args.source != "synth" and total is not None:
+            total = min(total, args.frames)
+        it = pipe.run(source, sinks, stop=lambda: stop["flag"] or (args.frames is not None and n >= args.frames))
+        bar = progress(it, total=total, desc="run", enabled=not args.quiet and not source.live)
+        for res in bar:
+            n += 1
+            pointing_frames += bool(res.rays)
+            episodes += [e for e in res.events if e.kind == "episode_ended"]
+            if source.live and not args.quiet and time.perf_counter() - last > 1.0:
+                last = time.perf_counter()
+                fps = n / max(last - t0, 1e-9)
+                print(f"\r{fps:5.1f} fps  people {len(res.people)}  pointing {len(res.rays) > 0}  "
+                      f"dropped {pipe.frames_dropped}   ", end="", file=sys.stderr, flush=True)
+    except KeyboardInterrupt:
+        print("\ninterrupted: closing outputs", file=sys.stderr)
+    finally:
+        signal.signal(signal.SIGTERM, old)
+        for s in sinks:
+            try:
+                s.close()
+            except Exception as exc:  # closing one output must not keep the others open
+                print(f"could not close {getattr(s, 'name', s)}: {exc}", file=sys.stderr)
+        source.close()
+        pipe.close()
+    dt = time.perf_counter() - t0
+    print(f"{n} frames in {dt:.1f} s ({n / max(dt, 1e-9):.1f} fps), {pipe.frames_dropped} dropped, "
+          f"{pointing_frames} with pointing, {len(episodes)} episode(s)")
+    for e in episodes:
+        d = e.data
+        print(f"  episode {d['episode']}: person {d['person']} {d['arm']} {d['t_start']:.2f}-{d.get('t_end', 0):.2f} s "
+              f"-> {d['target']} ({d['plane']})")
+    return 0
+
+
+register("run", _run, _build, "run the pointing pipeline on a camera, a recording or synthetic frames")

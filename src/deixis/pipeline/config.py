@@ -1,0 +1,120 @@
+"""Pipeline configuration: a YAML file, overridable from the command line.
+
+Example ``pipeline.yaml`` (every key optional)::
+
+    detector: mediapipe          # mediapipe | onnx | darknet | truth (the source's annotations)
+    detector_options: {}         # e.g. {model: hands.onnx, config: hands.yaml}
+    gesture: landmarks           # landmarks | cnn | truth
+    gesture_model: null          # a model file for the classifier
+    method: null                 # hand direction method (default distal_line)
+    ray_models: [hand_geometry]  # any of hand_geometry, shoulder_wrist, elbow_wrist, head_wrist,
+                                 # eye_fingertip, wrist_fingertip, fused
+    primary_ray: null            # the ray that makes episodes (default: the first of ray_models)
+    scene: null                  # scene YAML (planes, targets)
+    calibration: null            # calibration profiles (JSON)
+    smoothing: {min_cutoff_hz: 1.0, beta: 0.5}   # One Euro on running directions; null: off
+    max_gap: 3                   # non-pointing frames tolerated inside an episode
+    min_frames: 3                # frames before an episode starts
+    max_elbow_angle_deg: 30
+    heartbeat_every: 1           # a heartbeat event every N frames
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any
+
+from deixis.errors import InputError
+
+__all__ = ["PipelineConfig", "load_config"]
+
+RAY_MODEL_NAMES = ("hand_geometry", "shoulder_wrist", "elbow_wrist", "head_wrist", "eye_fingertip",
+                   "wrist_fingertip", "fused")
+
+
+@dataclass(frozen=True)
+class PipelineConfig:
+    detector: str = "mediapipe"
+    detector_options: dict[str, Any] = field(default_factory=dict)
+    gesture: str = "landmarks"
+    gesture_model: str | None = None
+    method: str | None = None
+    ray_models: tuple[str, ...] = ("hand_geometry",)
+    primary_ray: str | None = None
+    scene: str | None = None
+    calibration: str | None = None
+    smoothing: dict[str, float] | None = field(default_factory=lambda: {"min_cutoff_hz": 1.0, "beta": 0.5})
+    max_gap: int = 3
+    min_frames: int = 3
+    max_elbow_angle_deg: float = 30.0
+    heartbeat_every: int = 1
+    max_episode_frames: int = 900
+
+    def __post_init__(self) -> None:
+        bad = sorted(set(self.ray_models) - set(RAY_MODEL_NAMES))
+        if bad or not self.ray_models:
+            raise InputError(f"pipeline config: ray_models must be a non-empty list of {list(RAY_MODEL_NAMES)}, "
+                             f"got {list(self.ray_models)}")
+        if self.primary_ray is not None and self.primary_ray not in self.ray_models:
+            raise InputError(f"pipeline config: primary_ray {self.primary_ray!r} is not in ray_models {list(self.ray_models)}")
+        if self.detector not in ("mediapipe", "onnx", "darknet", "truth"):
+            raise InputError(f"pipeline config: detector must be mediapipe, onnx, darknet or truth, got {self.detector!r}")
+        if self.gesture not in ("landmarks", "cnn", "truth"):
+            raise InputError(f"pipeline config: gesture must be landmarks, cnn or truth, got {self.gesture!r}")
+        for k in ("max_gap", "min_frames", "heartbeat_every", "max_episode_frames"):
+            v = getattr(self, k)
+            if isinstance(v, bool) or not isinstance(v, int) or v < (0 if k == "max_gap" else 1):
+                raise InputError(f"pipeline config: {k} must be a whole number >= {0 if k == 'max_gap' else 1}, got {v!r}")
+
+    @property
+    def primary(self) -> str:
+        return self.primary_ray or self.ray_models[0]
+
+    @property
+    def needs_pose(self) -> bool:
+        return any(m not in ("hand_geometry",) for m in self.ray_models)
+
+    def override(self, **kw: Any) -> PipelineConfig:
+        """A copy with the given (non-None) keys replaced."""
+        kw = {k: (tuple(v) if k == "ray_models" and v is not None else v) for k, v in kw.items() if v is not None}
+        return replace(self, **kw)
+
+
+def load_config(path: str | Path | None) -> PipelineConfig:
+    """Read a pipeline YAML (safe loading); unknown keys and bad values name the key and line."""
+    if path is None:
+        return PipelineConfig()
+    import yaml
+
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"pipeline config {p} does not exist or is not a file")
+    try:
+        text = p.read_text(encoding="utf-8")
+        data = yaml.safe_load(text)
+    except UnicodeDecodeError:
+        raise InputError(f"pipeline config {p} is not UTF-8 text") from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        raise InputError(f"pipeline config {p}{f' line {mark.line + 1}' if mark else ''}: not valid YAML") from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise InputError(f"pipeline config {p}: expected a mapping of keys")
+    known = {f.name for f in fields(PipelineConfig)}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        line = next((i + 1 for i, ln in enumerate(text.splitlines()) if ln.split(":")[0].strip() == unknown[0]), None)
+        raise InputError(f"pipeline config {p}{f' line {line}' if line else ''}: unknown key {unknown[0]!r}; "
+                         f"expected {sorted(known)}")
+    if "ray_models" in data:
+        if not isinstance(data["ray_models"], list):
+            raise InputError(f"pipeline config {p}: ray_models must be a list")
+        data["ray_models"] = tuple(data["ray_models"])
+    try:
+        return PipelineConfig(**data)
+    except InputError as exc:
+        raise InputError(f"{p}: {exc}") from None
+    except TypeError as exc:
+        raise InputError(f"pipeline config {p}: {exc}") from None

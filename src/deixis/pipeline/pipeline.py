@@ -1,0 +1,379 @@
+"""The pipeline: one object from frames to pointing events.
+
+    source -> RGBDFrame -> detect -> classify -> lift -> rays -> resolve -> episodes -> events
+
+``Pipeline.process(frame)`` returns a :class:`FrameResult` (per-stage timing in
+``timing_ms``); ``Pipeline.run(source, sinks)`` streams a source through it. Stages that are not
+needed are skipped: no pose model or 3D lift when only ``hand_geometry`` rays are asked for, no
+3D hand work for hands that are not pointing. Every frame produces a heartbeat event (every
+``heartbeat_every`` frames), so consumers know the system is alive when nobody points.
+
+Example:
+    >>> from deixis.sources.synthetic import SyntheticSequenceSource
+    >>> p = Pipeline(PipelineConfig(detector="truth", gesture="truth"))
+    >>> results = list(p.run(SyntheticSequenceSource(frames=3)))  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable, Iterable, Iterator
+from typing import Any
+
+import numpy as np
+
+from deixis.camera import transform_points
+from deixis.direction.skeleton import Ray, arm_is_pointing, fuse_rays, hand_ray, joint_sigma_m, skeleton_ray
+from deixis.errors import DeixisError, InputError
+from deixis.frame import RGBDFrame
+from deixis.pipeline.config import PipelineConfig
+from deixis.pipeline.types import Event, FrameResult, PointingRay
+from deixis.sources.base import SourceItem
+from deixis.temporal import EpisodeTracker, OneEuroFilter, PersonTracker
+
+__all__ = ["Pipeline"]
+
+log = logging.getLogger(__name__)
+
+SKELETON_MODELS = ("shoulder_wrist", "elbow_wrist", "head_wrist", "eye_fingertip", "wrist_fingertip")
+
+
+class Pipeline:
+    """Frames to pointing rays, targets and episode events (see the module docstring).
+
+    Args:
+        config: a :class:`PipelineConfig` (or None for the defaults).
+        detector, classifier: objects to use instead of building them from the config.
+    """
+
+    def __init__(self, config: PipelineConfig | None = None, *, detector: Any = None, classifier: Any = None) -> None:
+        self.config = config or PipelineConfig()
+        self._detector = detector
+        self._classifier = classifier
+        self.scene = None
+        if self.config.scene:
+            from deixis.targets import load_scene
+
+            self.scene = load_scene(self.config.scene)
+        self.profiles = None
+        if self.config.calibration:
+            from deixis.calibration import load_profiles
+
+            self.profiles = load_profiles(self.config.calibration)
+        self.persons = PersonTracker(gate_m=0.8)
+        self.episodes: dict[tuple[int, str], EpisodeTracker] = {}
+        self._episode_ids: dict[tuple[int, str], int] = {}
+        self._next_episode = 0
+        self.frames_seen = 0
+        self.frames_dropped = 0
+        self._last_t = 0.0
+
+    # ----------------------------------------------------------------------------------------
+    @property
+    def detector(self) -> Any:
+        if self._detector is None and self.config.detector != "truth":
+            from deixis.perception import get_detector
+
+            opts = dict(self.config.detector_options)
+            if self.config.detector == "mediapipe":
+                opts.setdefault("pose", self.config.needs_pose)
+                opts.setdefault("static_image_mode", False)
+            self._detector = get_detector(self.config.detector, **opts)
+        return self._detector
+
+    @property
+    def classifier(self) -> Any:
+        if self._classifier is None and self.config.gesture != "truth":
+            from deixis.perception import get_gesture_classifier
+
+            kw: dict[str, Any] = {}
+            if self.config.gesture_model:
+                kw["model_path" if self.config.gesture == "cnn" else "path"] = self.config.gesture_model
+            self._classifier = get_gesture_classifier(self.config.gesture, **kw)
+        return self._classifier
+
+    def close(self) -> None:
+        if self._detector is not None and hasattr(self._detector, "close"):
+            self._detector.close()
+
+    def __enter__(self) -> Pipeline:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # ----------------------------------------------------------------------------------------
+    def _tracker(self, key: tuple[int, str]) -> EpisodeTracker:
+        tr = self.episodes.get(key)
+        if tr is None:
+            sm = OneEuroFilter(**self.config.smoothing) if self.config.smoothing else None
+            tr = EpisodeTracker(key[0], key[1], max_gap=self.config.max_gap, min_frames=self.config.min_frames,
+                                smoother=sm)
+            self.episodes[key] = tr
+        return tr
+
+    def _resolve(self, ray: Ray, person: int) -> tuple[np.ndarray | None, str | None, str | None, dict[str, float]]:
+        if self.scene is None:
+            return None, None, None, {}
+        from deixis.targets import resolve_ray
+
+        d = ray.direction
+        prof = self.profiles.get(str(person)) if self.profiles else None
+        if prof is not None and prof.direction_offset is not None and not prof.planes:
+            d = prof.direction_offset.apply(d)
+        res = resolve_ray(self.scene, ray.origin, d, ray.sigma_rad)
+        hit, target = res.hit, res.target
+        if prof is not None and hit is not None and res.plane in prof.planes:
+            hit = prof.planes[res.plane].apply_world(hit, self.scene.plane(res.plane))
+            cands = [t for t in self.scene.targets if t.plane == res.plane]
+            if cands:
+                target = min(cands, key=lambda t: float(np.linalg.norm(hit - t.center))).id
+        return hit, res.plane, target, res.probabilities
+
+    def _episode_event(self, kind: str, key: tuple[int, str], ep: Any, t: float, index: int,
+                       direction: np.ndarray, origin: np.ndarray, sigma: float) -> Event:
+        if kind == "episode_started":
+            self._episode_ids[key] = self._next_episode
+            self._next_episode += 1
+        ray = Ray(origin, direction, self.config.primary, key[1], sigma)
+        hit, plane, target, probs = self._resolve(ray, key[0])
+        data = {"episode": self._episode_ids.get(key, -1), "person": key[0], "arm": key[1],
+                "ray_model": self.config.primary, "t_start": round(ep.t_start, 6),
+                "origin": [round(float(x), 5) for x in origin], "direction": [round(float(x), 6) for x in direction],
+                "hit": None if hit is None else [round(float(x), 5) for x in hit], "plane": plane, "target": target,
+                "probabilities": {k: round(v, 5) for k, v in probs.items()}, "frames": len(ep.t)}
+        if kind == "episode_ended":
+            data["t_end"] = round(ep.t_end, 6)
+            self._episode_ids.pop(key, None)
+        return Event(kind, t, index, data)
+
+    @staticmethod
+    def _person_position(p: Any, depth_z: np.ndarray, cam: Any, k: int) -> np.ndarray:
+        """A stable 3D point of a person for tracking: the shoulders' midpoint, else the nearest
+        surface around the box centre."""
+        from deixis.lift import keypoint_depth
+
+        intr = cam.intrinsics
+        pts = []
+        for name in ("left_shoulder", "right_shoulder"):
+            uv = p.keypoints_px.get(name)
+            if uv is not None:
+                z = keypoint_depth(depth_z, float(uv[0]), float(uv[1]))
+                if z is not None:
+                    pts.append([(uv[0] - intr.cx) / intr.fx * z, (uv[1] - intr.cy) / intr.fy * z, z])
+        if not pts:
+            u, v = p.box.center
+            z = keypoint_depth(depth_z, u, v, radius=max(int(min(p.box.width, p.box.height) / 6), 2))
+            if z is None:
+                return np.full(3, 1e3 + k)  # no depth: a far-away placeholder, its own track
+            pts.append([(u - intr.cx) / intr.fx * z, (v - intr.cy) / intr.fy * z, z])
+        return transform_points(np.mean(np.array(pts, float), axis=0), cam.cam2world)
+
+    # ----------------------------------------------------------------------------------------
+    def process(self, frame: RGBDFrame, *, index: int | None = None, detections: Any = None,
+                gestures: Any = None) -> FrameResult:
+        """Run every stage on one frame; episode state carries over between calls."""
+        from deixis.estimate import estimate_hand_direction
+        from deixis.lift import lift_keypoints
+        from deixis.perception import associate
+        from deixis.pointing import HandReport, lift_pixel
+
+        cfg = self.config
+        idx = self.frames_seen if index is None else index
+        self.frames_seen += 1
+        t = frame.timestamp
+        self._last_t = t
+        timing: dict[str, float] = {}
+        t0 = time.perf_counter()
+        if detections is None:
+            if self.detector is None:
+                raise InputError("detector 'truth' needs a source that provides detections")
+            detections = self.detector.detect(frame.color)
+        det = associate(detections)
+        t1 = time.perf_counter()
+        timing["detect"] = (t1 - t0) * 1e3
+        if gestures is None:
+            if self.classifier is None:
+                raise InputError("gesture 'truth' needs a source that provides gestures")
+            gestures = [self.classifier(frame.color, h) for h in det.hands]
+        t2 = time.perf_counter()
+        timing["classify"] = (t2 - t1) * 1e3
+        cam = frame.camera
+        depth_z = frame.depth_z
+        # people: 3D skeletons (only when a skeleton ray model is asked for) and track ids
+        skeletons: dict[int, Any] = {}
+        centres = [self._person_position(p, depth_z, cam, k) for k, p in enumerate(det.people)]
+        ids = self.persons.update(t, centres)
+        if cfg.needs_pose:
+            for pid, p in zip(ids, det.people, strict=True):
+                if p.keypoints_px:
+                    skeletons[pid] = lift_keypoints(p.keypoints_px, depth_z, cam, visibility=p.visibility or None,
+                                                    mask=p.mask)
+        t3 = time.perf_counter()
+        timing["lift"] = (t3 - t2) * 1e3
+        # hands: 3D direction for the pointing ones
+        hand_reports = []
+        hand_rays: dict[tuple[int, str], tuple[Ray, Any]] = {}
+        for h, g in zip(det.hands, gestures, strict=True):
+            hd = None
+            if g.label == "pointing" and ("hand_geometry" in cfg.ray_models or "fused" in cfg.ray_models):
+                person = det.people[h.person] if h.person is not None else None
+                arm_pt = lift_pixel(depth_z, cam.intrinsics, h.landmarks_px[0]) if h.landmarks_px is not None else None
+                try:
+                    hd = estimate_hand_direction(frame, h.box, human_box=person.box if person else None,
+                                                 human_mask=person.mask if person else None,
+                                                 method=cfg.method, arm_point=arm_pt)
+                except (DeixisError, ValueError) as exc:
+                    log.debug("hand estimate failed: %s", exc)
+                if hd is not None and hd.estimate.ok:
+                    e = hd.estimate
+                    pid = ids[h.person] if h.person is not None else -1
+                    arm = h.handedness if h.handedness in ("left", "right") else "unknown"
+                    r = hand_ray(e.direction, e.tip if e.tip is not None else e.origin, cam.cam2world, arm, e.bound_deg)
+                    hand_rays[(pid, arm)] = (r, hd)
+            hand_reports.append(HandReport(h, g, hd))
+        t4 = time.perf_counter()
+        timing["direction"] = (t4 - t3) * 1e3
+        # rays per (person, arm) for every requested model
+        gesture_by_arm: dict[tuple[int, str], str] = {}
+        for h, g in zip(det.hands, gestures, strict=True):
+            if h.person is not None and h.handedness in ("left", "right"):
+                gesture_by_arm[(ids[h.person], h.handedness)] = g.label
+        cam_pos = cam.cam2world[:3, 3]
+
+        def jsig(p: np.ndarray) -> float:
+            return joint_sigma_m(float(np.linalg.norm(p - cam_pos)), focal_px=cam.intrinsics.fx)
+
+        rays: list[PointingRay] = []
+        primary: dict[tuple[int, str], Ray] = {}
+        keys = set(hand_rays)
+        for pid, sk in skeletons.items():
+            for arm in ("left", "right"):
+                ok, _ = arm_is_pointing(sk.joints_world, arm, max_elbow_angle_deg=cfg.max_elbow_angle_deg)
+                g = gesture_by_arm.get((pid, arm))
+                if ok and g != "not_pointing":
+                    keys.add((pid, arm))
+        w2c = np.linalg.inv(cam.cam2world)
+        for key in sorted(keys, key=str):
+            pid, arm = key
+            sk = skeletons.get(pid)
+            per_model: dict[str, Ray] = {}
+            if key in hand_rays:
+                per_model["hand_geometry"] = hand_rays[key][0]
+            if sk is not None and arm in ("left", "right"):
+                ok, _ = arm_is_pointing(sk.joints_world, arm, max_elbow_angle_deg=cfg.max_elbow_angle_deg)
+                if ok or key in hand_rays:
+                    for m in SKELETON_MODELS:
+                        if m in cfg.ray_models or (m == "shoulder_wrist" and "fused" in cfg.ray_models):
+                            r = skeleton_ray(sk.joints_world, m, arm, joint_sigma=jsig)
+                            if r is not None:
+                                per_model[m] = r
+            if "fused" in cfg.ray_models:
+                parts = [per_model[m] for m in ("hand_geometry", "shoulder_wrist") if m in per_model]
+                if len(parts) == 2 and float(parts[0].direction @ parts[1].direction) < 0:
+                    h0 = parts[0]
+                    parts[0] = Ray(h0.origin, -h0.direction, h0.model, h0.arm, h0.sigma_rad)
+                if parts:
+                    per_model["fused"] = fuse_rays(parts, origin=parts[0].origin)
+            hbox = hand_rays[key][1].hand_box.xyxy if key in hand_rays else None
+            for m, r in per_model.items():
+                if m not in cfg.ray_models:
+                    continue
+                hit, plane, target, probs = self._resolve(r, pid)
+                rays.append(PointingRay(pid, arm, m, r.origin, r.direction, r.sigma_rad, hit, plane, target, probs,
+                                        hbox, transform_points(r.origin, w2c), w2c[:3, :3] @ r.direction))
+            if cfg.primary in per_model:
+                primary[key] = per_model[cfg.primary]
+        t5 = time.perf_counter()
+        timing["resolve"] = (t5 - t4) * 1e3
+        events = self._update_episodes(t, idx, primary)
+        if cfg.heartbeat_every and idx % cfg.heartbeat_every == 0:
+            events.append(Event("heartbeat", t, idx, {
+                "people": len(det.people), "hands": len(det.hands), "pointing": len(primary),
+                "episodes_open": sum(1 for tr in self.episodes.values() if tr.active is not None),
+                "frames_seen": self.frames_seen, "frames_dropped": self.frames_dropped}))
+        timing["episodes"] = (time.perf_counter() - t5) * 1e3
+        timing["total"] = (time.perf_counter() - t0) * 1e3
+        return FrameResult(idx, t, frame, tuple(hand_reports), det.people, skeletons, tuple(rays), tuple(events), timing)
+
+    def _update_episodes(self, t: float, idx: int, primary: dict[tuple[int, str], Ray]) -> list[Event]:
+        events: list[Event] = []
+        for key in set(primary) | set(self.episodes):
+            r = primary.get(key)
+            tr = self._tracker(key)
+            if r is not None and tr.active is not None and len(tr.active.t) >= self.config.max_episode_frames:
+                r = None  # cap: an endless "episode" is closed and a new one starts
+            for ev in tr.update(t, None if r is None else r.direction, None if r is None else r.origin):
+                ep = ev.episode
+                if ev.kind == "ended":
+                    o, d = ep.stabilised()
+                    events.append(self._episode_event("episode_ended", key, ep, t, idx, d, o, 0.05))
+                else:
+                    d = ev.smoothed if ev.smoothed is not None else ep.directions[-1]
+                    events.append(self._episode_event(f"episode_{ev.kind}", key, ep, t, idx, d, ep.origins[-1],
+                                                      r.sigma_rad if r is not None else 0.1))
+        # forget idle trackers (flat memory over long runs)
+        for key in [k for k, tr in self.episodes.items() if tr.active is None and k not in primary and tr._ep is None]:
+            del self.episodes[key]
+        return events
+
+    def finish(self) -> list[Event]:
+        """End open episodes (at the end of a finite source)."""
+        events: list[Event] = []
+        for key, tr in list(self.episodes.items()):
+            for ev in tr.flush(self._last_t):
+                o, d = ev.episode.stabilised()
+                events.append(self._episode_event("episode_ended", key, ev.episode, self._last_t,
+                                                  self.frames_seen, d, o, 0.05))
+        self.episodes.clear()
+        return events
+
+    # ----------------------------------------------------------------------------------------
+    def run(self, source: Iterable[SourceItem], sinks: Iterable[Any] = (), *,
+            on_result: Callable[[FrameResult], None] | None = None, stop: Callable[[], bool] | None = None) -> Iterator[FrameResult]:
+        """Stream a source through the pipeline, writing each result to every sink.
+
+        Unreadable frames are counted (``frames_dropped``) and skipped; a frame that fails inside
+        the pipeline is logged and reported as an error result; the run goes on. At the end (or
+        when ``stop()`` returns True) open episodes are ended and a final result carries their
+        events.
+        """
+        sinks = list(sinks)
+        for item in source:
+            if stop is not None and stop():
+                break
+            if item.frame is None:
+                self.frames_dropped += 1
+                log.warning("frame %d dropped: %s", item.index, item.error)
+                res = FrameResult(item.index, item.timestamp, None, error=item.error or "no frame",
+                                  events=(Event("heartbeat", item.timestamp, item.index,
+                                                {"frames_seen": self.frames_seen, "frames_dropped": self.frames_dropped,
+                                                 "error": item.error}),))
+            else:
+                try:
+                    res = self.process(item.frame, index=item.index, detections=item.detections,
+                                       gestures=item.gestures)
+                except (DeixisError, ValueError) as exc:
+                    self.frames_dropped += 1
+                    log.warning("frame %d failed: %s", item.index, exc)
+                    res = FrameResult(item.index, item.timestamp, item.frame, error=str(exc))
+                res.meta.update(item.meta)
+            self._emit(res, sinks, on_result)
+            yield res
+        final = self.finish()
+        if final:
+            res = FrameResult(self.frames_seen, self._last_t, None, events=tuple(final), meta={"final": True})
+            self._emit(res, sinks, on_result)
+            yield res
+
+    @staticmethod
+    def _emit(res: FrameResult, sinks: list[Any], on_result: Callable[[FrameResult], None] | None) -> None:
+        for s in sinks:
+            try:
+                s.write(res)
+            except Exception as exc:  # an output must not end the run
+                log.error("output %s failed on frame %d: %s", getattr(s, "name", s), res.index, exc)
+        if on_result is not None:
+            on_result(res)
+

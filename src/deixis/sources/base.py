@@ -1,0 +1,67 @@
+"""The frame-source protocol: everything the pipeline reads frames from.
+
+A source is iterable and yields :class:`SourceItem` in time order; a frame that cannot be read
+comes as an item with ``frame=None`` and an ``error`` (the pipeline logs and counts it and goes
+on). Finite sources know their ``length``; live ones have ``length=None`` and ``live=True``.
+``close()`` releases files and devices; sources are context managers.
+
+An item may carry annotations the source knows (a synthetic source's ground truth): ready
+``detections`` (:class:`deixis.perception.Detections`) and per-hand ``gestures``; the pipeline
+then skips its own detector and classifier for that frame.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from typing import Any
+
+from deixis.frame import RGBDFrame
+
+__all__ = ["FrameSource", "SourceItem"]
+
+
+@dataclass(frozen=True, eq=False)
+class SourceItem:
+    """One frame from a source (or the reason it is missing).
+
+    Attributes:
+        index: position in the source (0-based, counting unreadable frames too).
+        timestamp: seconds (the source's clock; monotonic within a source).
+        frame: the RGB-D frame, or None when it could not be read.
+        error: why the frame is missing (empty when it is there).
+        detections: annotations the source provides instead of running a detector.
+        gestures: per hand of ``detections``, a ``GestureResult``.
+        meta: anything else (ground truth, file names).
+    """
+
+    index: int
+    timestamp: float
+    frame: RGBDFrame | None
+    error: str = ""
+    detections: Any = None
+    gestures: Any = None
+    meta: dict[str, Any] = field(default_factory=dict)
+
+
+class FrameSource:
+    """Base class of sources: iterate, ``length`` (None when live), ``close()``."""
+
+    live: bool = False
+    name: str = "source"
+
+    @property
+    def length(self) -> int | None:
+        return None
+
+    def __iter__(self) -> Iterator[SourceItem]:
+        raise NotImplementedError
+
+    def close(self) -> None:
+        """Release files or devices (idempotent)."""
+
+    def __enter__(self) -> FrameSource:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

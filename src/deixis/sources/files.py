@@ -1,0 +1,156 @@
+"""Sources from files: image-folder sequences and the seed's data-set layout.
+
+**Image folders**::
+
+    DIR/color/<name>.png|jpg     colour frames
+    DIR/depth/<name>.png|npy     depth frames (16-bit in the camera's depth_scale, or metres)
+    DIR/camera.json|yaml         the camera (or camera=...)
+    DIR/timestamps.txt           optional: "<name> <seconds>" per line
+
+Frames pair by name (file stem); sorted by name. Timestamps come from ``timestamps.txt``, else
+from a number in the name (``frame_000123_1699999999.123456`` takes the last number with a
+decimal point, else the index at ``fps``). A frame that cannot be read is an error item; the
+run goes on. File names are read inside the folder only.
+
+Example:
+    >>> for item in ImageFolderSource("recording/"):  # doctest: +SKIP
+    ...     print(item.index, item.timestamp, item.frame is not None)
+"""
+
+from __future__ import annotations
+
+import logging
+import re
+from collections.abc import Iterator
+from pathlib import Path
+
+from deixis.camera import Camera, load_camera
+from deixis.errors import DeixisError, InputError
+from deixis.frame import RGBDFrame
+from deixis.io.images import read_color, read_depth
+from deixis.sources.base import FrameSource, SourceItem
+
+__all__ = ["ImageFolderSource", "IslSource"]
+
+log = logging.getLogger(__name__)
+
+_COLOR_EXT = {".png", ".jpg", ".jpeg", ".bmp"}
+_DEPTH_EXT = {".png", ".npy", ".tif", ".tiff"}
+_TS_RE = re.compile(r"(\d+\.\d+)")
+
+
+class ImageFolderSource(FrameSource):
+    """A recorded sequence of colour and depth images (see the module docstring)."""
+
+    name = "folder"
+
+    def __init__(self, folder: str | Path, camera: Camera | str | Path | None = None, fps: float = 30.0,
+                 start: int = 0) -> None:
+        self.folder = Path(folder)
+        if not self.folder.is_dir():
+            raise InputError(f"image folder {self.folder} does not exist or is not a folder")
+        cdir, ddir = self.folder / "color", self.folder / "depth"
+        if not cdir.is_dir() or not ddir.is_dir():
+            raise InputError(f"image folder {self.folder}: expected color/ and depth/ sub-folders")
+        if isinstance(camera, Camera):
+            self.camera = camera
+        elif camera is not None:
+            self.camera = load_camera(camera)
+        else:
+            cam = next((self.folder / n for n in ("camera.json", "camera.yaml", "camera.yml")
+                        if (self.folder / n).is_file()), None)
+            if cam is None:
+                raise InputError(f"image folder {self.folder}: no camera.json (or pass camera=...)")
+            self.camera = load_camera(cam)
+        colors = {p.stem: p for p in sorted(cdir.iterdir()) if p.suffix.lower() in _COLOR_EXT}
+        depths = {p.stem: p for p in sorted(ddir.iterdir()) if p.suffix.lower() in _DEPTH_EXT}
+        names = sorted(set(colors) & set(depths))
+        if not names:
+            raise InputError(f"image folder {self.folder}: no colour and depth images with matching names")
+        unpaired = sorted(set(colors) ^ set(depths))
+        if unpaired:
+            log.warning("%d images without a partner are skipped (e.g. %s)", len(unpaired), unpaired[0])
+        self.names = names
+        self.colors, self.depths = colors, depths
+        self.fps = fps
+        self.start = start
+        self.timestamps = self._timestamps()
+
+    def _timestamps(self) -> list[float]:
+        f = self.folder / "timestamps.txt"
+        if f.is_file():
+            table: dict[str, float] = {}
+            for lineno, line in enumerate(f.read_text(encoding="utf-8").splitlines(), start=1):
+                if not line.strip() or line.startswith("#"):
+                    continue
+                parts = line.split()
+                try:
+                    table[parts[0]] = float(parts[1])
+                except (IndexError, ValueError):
+                    raise InputError(f"{f} line {lineno}: expected '<name> <seconds>', got {line!r}") from None
+            missing = [n for n in self.names if n not in table]
+            if missing:
+                raise InputError(f"{f}: no timestamp for {missing[0]} (and {len(missing) - 1} more)")
+            ts = [table[n] for n in self.names]
+        else:
+            ts = []
+            for i, n in enumerate(self.names):
+                m = _TS_RE.findall(n)
+                ts.append(float(m[-1]) if m else i / self.fps)
+        for a, b in zip(ts, ts[1:], strict=False):
+            if b < a:
+                raise InputError(f"image folder {self.folder}: timestamps out of order ({b} after {a})")
+        return ts
+
+    @property
+    def length(self) -> int:
+        return len(self.names) - self.start
+
+    def __iter__(self) -> Iterator[SourceItem]:
+        for i in range(self.start, len(self.names)):
+            name = self.names[i]
+            try:
+                color = read_color(self.colors[name])
+                depth = read_depth(self.depths[name], self.camera.depth_scale)
+                frame = RGBDFrame(color, depth, self.camera, self.timestamps[i], name)
+            except (DeixisError, ValueError, OSError) as exc:
+                yield SourceItem(i, self.timestamps[i], None, f"{name}: {exc}", meta={"name": name})
+                continue
+            yield SourceItem(i, self.timestamps[i], frame, meta={"name": name})
+
+
+class IslSource(FrameSource):
+    """The seed's data-set layout as a sequence (one item per sample, annotated hand boxes)."""
+
+    name = "isl"
+
+    def __init__(self, folder: str | Path, camera: Camera | str | Path | None = None, fps: float = 30.0,
+                 start: int = 0) -> None:
+        from deixis.io.isl import list_isl_ids
+
+        self.folder = Path(folder)
+        self.ids = list_isl_ids(self.folder)
+        if not self.ids:
+            raise InputError(f"{self.folder}: the annot/ folder holds no img{{N}}.txt")
+        self.camera = camera
+        self.fps = fps
+        self.start = start
+
+    @property
+    def length(self) -> int:
+        return len(self.ids) - self.start
+
+    def __iter__(self) -> Iterator[SourceItem]:
+        from deixis.io.isl import read_isl_sample
+
+        for k in range(self.start, len(self.ids)):
+            i = self.ids[k]
+            t = k / self.fps
+            try:
+                s = read_isl_sample(self.folder, i, self.camera)
+            except (DeixisError, ValueError, OSError) as exc:
+                yield SourceItem(k, t, None, f"sample {i}: {exc}")
+                continue
+            frame = RGBDFrame(s.frame.color, s.frame.depth, s.frame.camera, t, str(i))
+            yield SourceItem(k, t, frame, meta={"sample": i, "hand_box": s.hand_box, "direction": s.direction,
+                                                "person_box": s.person_box})
