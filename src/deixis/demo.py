@@ -1,17 +1,23 @@
 """The demo: the main job on the embedded default, with no camera and no downloads.
 
-It renders a short synthetic sequence of people pointing (seeded), runs the estimation chain on
-every frame and reports per-frame results, an accuracy summary against the generator's ground
-truth and an overlay image. Later stages of the pipeline add themselves here as they land.
+1. The embedded MediaPipe detector and the landmark gesture classifier run on the real sample
+   photos (``hands.jpg``, ``pose.jpg`` from ``../shared/data/tfjs-hands-pose`` or
+   ``$DEIXIS_SAMPLE_DATA``) when they are present.
+2. A synthetic sequence of a person pointing at wall and ceiling panels and at a cup is rendered
+   and streamed through the full pipeline (the generator's boxes and keypoints stand in for the
+   detector, which finds nothing in these renders): hand geometry, skeleton and fused rays, the
+   scene, episodes and events.
+3. It prints the events and an accuracy summary against the generator's truth, and writes an
+   overlay image, an error plot, the events (JSON Lines) and an MCAP recording for Foxglove.
 
 Example:
-    >>> report = run_demo("demo-out", frames=4)  # doctest: +SKIP
-    >>> report.summary["mean_axis_error_deg"]  # doctest: +SKIP
+    >>> report = run_demo("demo-out")  # doctest: +SKIP
 """
 
 from __future__ import annotations
 
 import logging
+import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,97 +26,170 @@ from typing import Any
 import cv2
 import numpy as np
 
-from deixis.estimate import estimate_hand_direction
-from deixis.synth import render_pointing_scene
-from deixis.viz.overlay import draw_box, draw_direction, put_label
-
 __all__ = ["DemoReport", "run_demo"]
 
 log = logging.getLogger(__name__)
 
+RAY_MODELS = ("fused", "hand_geometry", "shoulder_wrist", "eye_fingertip")
+
 
 @dataclass
 class DemoReport:
-    """What the demo did: per-frame rows, a summary and the files it wrote."""
+    """What the demo did."""
 
-    rows: list[dict[str, Any]] = field(default_factory=list)
+    photos: list[dict[str, Any]] = field(default_factory=list)
+    events: list[dict[str, Any]] = field(default_factory=list)
     summary: dict[str, Any] = field(default_factory=dict)
     files: dict[str, Path] = field(default_factory=dict)
 
 
-def _axis_error_deg(a: np.ndarray, b: np.ndarray) -> float:
-    return float(np.degrees(np.arccos(np.clip(abs(float(a @ b)), 0.0, 1.0))))
+def _sample_data() -> Path:
+    env = os.environ.get("DEIXIS_SAMPLE_DATA")
+    if env:
+        return Path(env)
+    here = Path(__file__).resolve()
+    for up in here.parents:
+        cand = up.parent / "shared" / "data"
+        if cand.is_dir():
+            return cand
+    return Path.cwd().parent / "shared" / "data"
 
 
-def _signed_error_deg(a: np.ndarray, b: np.ndarray) -> float:
-    return float(np.degrees(np.arccos(np.clip(float(a @ b), -1.0, 1.0))))
+def _photos(report: DemoReport) -> None:
+    folder = _sample_data() / "tfjs-hands-pose"
+    photos = [folder / n for n in ("hands.jpg", "pose.jpg") if (folder / n).is_file()]
+    if not photos:
+        report.photos.append({"note": f"no sample photos at {folder}; skipped the MediaPipe step"})
+        return
+    try:
+        from deixis.perception import associate, get_detector, get_gesture_classifier
+    except ImportError as exc:  # pragma: no cover - mediapipe is in the demo extra
+        report.photos.append({"note": f"MediaPipe not available ({exc})"})
+        return
+    from deixis.io.images import read_color
+
+    det = get_detector("mediapipe", static_image_mode=True)
+    clf = get_gesture_classifier("landmarks")
+    try:
+        for p in photos:
+            img = read_color(p)
+            d = associate(det.detect(img))
+            report.photos.append({
+                "image": p.name, "hands": [(h.handedness, clf(img, h).label) for h in d.hands],
+                "people": len(d.people), "keypoints": sum(len(x.keypoints_px) for x in d.people),
+                "ms": round(d.timing_ms.get("total", 0.0), 1)})
+    finally:
+        det.close()
 
 
-def run_demo(out_dir: str | Path = "deixis-demo", frames: int = 12, seed: int = 2024,
-             method: str | None = None) -> DemoReport:
-    """Render ``frames`` synthetic frames, estimate every pointing hand, write an overlay.
+def _angle(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.degrees(np.arccos(np.clip(a @ b, -1.0, 1.0))))
 
-    Args:
-        out_dir: folder for the outputs (created).
-        frames: number of frames (bands cycle close / far / distant).
-        seed: the generator's seed.
-        method: direction method name (default: the library default).
-    """
+
+def run_demo(out_dir: str | Path = "deixis-demo", frames: int = 170, seed: int = 2024,
+             mcap: bool = True) -> DemoReport:
+    """Run the demo (see the module docstring); returns a report and writes into ``out_dir``."""
+    from deixis.outputs.jsonl import JsonlEventSink
+    from deixis.outputs.overlay import draw_result
+    from deixis.pipeline import Pipeline, PipelineConfig
+    from deixis.sources.synthetic import SyntheticSequenceSource, demo_scene
+
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     report = DemoReport()
-    bands = ("close", "far", "distant")
-    best_overlay = None
     t_start = time.perf_counter()
-    for i in range(frames):
-        band = bands[i % 3]
-        sample = render_pointing_scene(seed=seed + i, band=band)
-        truth = sample.truth
-        hand = truth.hand
-        row: dict[str, Any] = {"frame": i, "band": band, "form": hand.form,
-                               "distance_m": round(hand.distance_m, 3)}
-        if hand.hand_box is None:
-            row.update(status="failed", reason="the pointing hand is not visible")
-            report.rows.append(row)
-            continue
-        res = estimate_hand_direction(sample.frame, hand.hand_box, human_box=truth.person_box,
-                                      method=method)
-        est = res.estimate
-        row.update(status=est.status, reason=est.reason, time_ms=round(res.timing_ms["total"], 3))
-        if est.ok:
-            row.update(
-                direction=[round(float(x), 4) for x in est.direction],
-                axis_error_deg=round(_axis_error_deg(est.direction, hand.direction), 2),
-                error_deg=round(_signed_error_deg(est.direction, hand.direction), 2),
-                bound_deg=round(float(est.bound_deg), 2),
-            )
-            if best_overlay is None and band == "close":
-                img = sample.frame.color.copy()
-                draw_box(img, hand.hand_box, (0, 255, 0), "hand")
-                if truth.person_box is not None:
-                    draw_box(img, truth.person_box, (255, 255, 0), "person")
-                intr = sample.frame.camera.intrinsics
-                draw_direction(img, intr, est.origin, hand.direction, 0.3, (40, 40, 255))
-                draw_direction(img, intr, est.origin, est.direction, 0.3, (255, 40, 40))
-                put_label(img, f"estimate (red) vs truth (blue): {row['axis_error_deg']:.1f} deg",
-                          (10, 20))
-                best_overlay = img
-        report.rows.append(row)
-    ok = [r for r in report.rows if r["status"] == "ok"]
-    errs = np.array([r["axis_error_deg"] for r in ok]) if ok else np.zeros(0)
+    _photos(report)
+    scene = demo_scene()
+    scene_file = out / "scene.yaml"
+    _write_scene(scene, scene_file)
+    source = SyntheticSequenceSource(scene, frames=frames, seed=seed)
+    cfg = PipelineConfig(detector="truth", gesture="truth", ray_models=RAY_MODELS, scene=str(scene_file))
+    sinks: list[Any] = [JsonlEventSink(out / "events.jsonl", overwrite=True)]
+    report.files["events"] = out / "events.jsonl"
+    if mcap:
+        try:
+            from deixis.outputs.foxglove import FoxgloveSink
+
+            sinks.append(FoxgloveSink(mcap_path=out / "demo.mcap", overwrite=True, scene=scene))
+            report.files["mcap"] = out / "demo.mcap"
+        except ImportError as exc:
+            log.warning("no MCAP recording: %s", exc)
+    errors: dict[str, list[tuple[float, float]]] = {m: [] for m in RAY_MODELS}
+    best, best_score = None, -1
+    timings: list[float] = []
+    with Pipeline(cfg) as pipe:
+        for res in pipe.run(source, sinks):
+            for ev in res.events:
+                if ev.kind != "heartbeat" and ev.kind != "episode_updated":
+                    report.events.append(ev.to_dict())
+            if res.frame is None:
+                continue
+            timings.append(res.timing_ms.get("total", 0.0))
+            hands_truth = res.meta.get("hands_truth", ())
+            for r in res.rays:
+                truth = next((h for h in hands_truth if h.arm == r.arm), None)
+                if truth is not None:
+                    errors[r.model].append((res.timestamp, _angle(r.direction, truth.direction_world)))
+            score = len(res.rays) + (1 if any(r.target for r in res.rays) else 0)
+            if score > best_score and res.rays:
+                best, best_score = draw_result(res), score
+    for s in sinks:
+        s.close()
+    # accuracy: episodes against the schedule, ray directions against the finger
+    ended = [e for e in report.events if e["event"] == "episode_ended"]
+    correct = 0
+    for e in ended:
+        mid = int(round(0.5 * (e["t_start"] + e.get("t_end", e["t_start"])) * source.fps))
+        truth = [t["target"] for t in source.truth_at(mid)]
+        e["true_target"] = truth[0] if truth else None
+        correct += e["target"] == e["true_target"]
     report.summary = {
-        "frames": frames,
-        "estimated": len(ok),
-        "failed": frames - len(ok),
-        "mean_axis_error_deg": round(float(errs.mean()), 2) if ok else None,
-        "median_axis_error_deg": round(float(np.median(errs)), 2) if ok else None,
-        "within_20_deg": round(float(np.mean(errs <= 20)), 3) if ok else None,
-        "median_time_ms": round(float(np.median([r["time_ms"] for r in ok])), 3) if ok else None,
-        "wall_time_s": round(time.perf_counter() - t_start, 2),
+        "frames": frames, "gestures": len(source.gestures), "episodes": len(ended),
+        "episodes_correct_target": correct,
+        "median_ray_error_deg": {m: (round(float(np.median([x for _, x in v])), 2) if v else None)
+                                 for m, v in errors.items()},
+        "median_pipeline_ms": round(float(np.median(timings)), 2) if timings else None,
+        "wall_time_s": 0.0,
     }
-    if best_overlay is not None:
-        path = out / "overlay.png"
-        cv2.imwrite(str(path), cv2.cvtColor(best_overlay, cv2.COLOR_RGB2BGR))
-        report.files["overlay"] = path
-    log.info("demo finished: %s", report.summary)
+    if best is not None:
+        report.files["overlay"] = out / "overlay.png"
+        cv2.imwrite(str(report.files["overlay"]), cv2.cvtColor(best, cv2.COLOR_RGB2BGR))
+    plot = _plot(errors, out / "ray_errors.png")
+    if plot is not None:
+        report.files["plot"] = plot
+    report.summary["wall_time_s"] = round(time.perf_counter() - t_start, 1)
     return report
+
+
+def _write_scene(scene: Any, path: Path) -> None:
+    import yaml
+
+    data = {"planes": [{"name": p.name, "point": p.point.tolist(), "normal": p.normal.tolist()} for p in scene.planes],
+            "targets": [{"id": t.id, "center": t.center.tolist(),
+                         **({"plane": t.plane, "size": list(t.size)} if t.plane else {})} for t in scene.targets]}
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+
+
+def _plot(errors: dict[str, list[tuple[float, float]]], path: Path) -> Path | None:
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return None
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for m, v in errors.items():
+        if v:
+            t, e = zip(*v, strict=True)
+            ax.plot(t, e, ".", ms=3, label=m)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("angle to the true finger direction (deg)")
+    ax.set_ylim(0, 60)
+    ax.set_title("deixis demo: per-frame ray error")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

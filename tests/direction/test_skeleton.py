@@ -62,4 +62,6 @@ def test_hand_ray_to_world():
     cam2world[:3, 3] = [0, 0, 0.7]
     r = hand_ray(np.array([0, 0, 1.0]), np.array([0, 0, 2.0]), cam2world, "right", 3.0)
     assert r.direction == pytest.approx([1.0, 0, 0]) and r.origin == pytest.approx([2.0, 0, 0.7])
-    assert r.sigma_rad == pytest.approx(math.radians(math.hypot(3.0, 6.0)))
+    assert r.sigma_rad == pytest.approx(math.radians(math.hypot(1.0, 6.0)))
+    assert hand_ray(np.array([0, 0, 1.0]), np.zeros(3), cam2world, "right", 90.0).sigma_rad == pytest.approx(
+        math.radians(math.hypot(30.0, 6.0)))

@@ -10,9 +10,9 @@ from deixis.cli import dumps, register
 
 def _build(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, default=Path("deixis-demo"), help="output folder")
-    p.add_argument("--frames", type=int, default=12, help="synthetic frames to render")
+    p.add_argument("--frames", type=int, default=170, help="synthetic frames to render")
     p.add_argument("--seed", type=int, default=2024)
-    p.add_argument("--method", default=None, help="direction method")
+    p.add_argument("--no-mcap", action="store_true", help="skip the MCAP recording")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
 
 
@@ -21,27 +21,33 @@ def _run(args: argparse.Namespace) -> int:
 
     if args.frames < 1:
         raise ValueError(f"--frames must be >= 1, got {args.frames}")
-    report = run_demo(args.out, frames=args.frames, seed=args.seed, method=args.method)
+    rep = run_demo(args.out, frames=args.frames, seed=args.seed, mcap=not args.no_mcap)
     if args.json:
-        print(dumps({"rows": report.rows, "summary": report.summary,
-                     "files": {k: str(v) for k, v in report.files.items()}}))
+        print(dumps({"photos": rep.photos, "events": rep.events, "summary": rep.summary,
+                     "files": {k: str(v) for k, v in rep.files.items()}}))
         return 0
-    print(f"{'frame':>5} {'band':>8} {'form':>10} {'dist m':>7} {'status':>7} {'axis err':>9} {'bound':>7} {'ms':>7}")
-    for r in report.rows:
-        if r["status"] == "ok":
-            print(f"{r['frame']:>5} {r['band']:>8} {r['form']:>10} {r['distance_m']:>7.2f} {'ok':>7} "
-                  f"{r['axis_error_deg']:>8.1f}° {r['bound_deg']:>6.1f}° {r['time_ms']:>7.2f}")
+    print("1. MediaPipe (embedded) on the real sample photos")
+    for p in rep.photos:
+        if "note" in p:
+            print(f"   {p['note']}")
         else:
-            print(f"{r['frame']:>5} {r['band']:>8} {r['form']:>10} {r['distance_m']:>7.2f} "
-                  f"{'failed':>7}  {r['reason']}")
-    s = report.summary
-    print(f"\n{s['estimated']}/{s['frames']} hands estimated; mean axis error "
-          f"{s['mean_axis_error_deg']}°, median {s['median_axis_error_deg']}°, "
-          f"{100 * (s['within_20_deg'] or 0):.0f}% within 20°; median {s['median_time_ms']} ms per hand; "
-          f"{s['wall_time_s']} s in all")
-    for name, path in report.files.items():
-        print(f"wrote {name}: {path}")
+            hands = ", ".join(f"{h} hand {g}" for h, g in p["hands"]) or "no hands"
+            print(f"   {p['image']}: {hands}; {p['people']} person(s), {p['keypoints']} keypoints ({p['ms']} ms)")
+    print("\n2. Synthetic person pointing at panels and a cup, through the full pipeline: events")
+    for e in rep.events:
+        if e["event"] == "heartbeat":
+            continue
+        tgt = f"-> {e['target']} on {e['plane']}" if e.get("target") else "-> nothing"
+        truth = f" (truth {e['true_target']})" if "true_target" in e else ""
+        print(f"   t={e['t']:6.2f}s {e['event']:<16} person {e['person']} {e['arm']:<5} {tgt}{truth}")
+    s = rep.summary
+    print(f"\n3. Accuracy: {s['episodes_correct_target']}/{s['episodes']} episodes chose the true target "
+          f"({s['gestures']} gestures); median angle to the true finger direction: "
+          + ", ".join(f"{m} {v}°" for m, v in s["median_ray_error_deg"].items() if v is not None))
+    print(f"   pipeline median {s['median_pipeline_ms']} ms per frame; {s['wall_time_s']} s in all")
+    for name, path in rep.files.items():
+        print(f"   wrote {name}: {path}")
     return 0
 
 
-register("demo", _run, _build, "render a synthetic pointing scene and run deixis on it (no camera needed)")
+register("demo", _run, _build, "run deixis end to end on the embedded default (no camera, no downloads)")

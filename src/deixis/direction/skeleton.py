@@ -17,7 +17,8 @@ Ray models (each for the ``left`` and the ``right`` arm), origin -> through-poin
 
 Each ray carries an angular standard deviation ``sigma_rad``: for joint-pair rays, the joints'
 position noise (from the depth noise model at their distance, plus keypoint pixel noise) over
-the pair's length; for the hand, its Davis-Kahan bound (with a floor for model error).
+the pair's length, combined with the model's own error (:data:`MODEL_ERROR_DEG`); for the
+hand, its Davis-Kahan bound (with a floor for model error).
 
 Pointing recognition (eq. 4-6): the elbow angle ``theta`` between shoulder->elbow and
 shoulder->wrist is small for a stretched arm; an arm points when ``theta`` is below
@@ -125,6 +126,13 @@ _PAIRS: dict[str, PairFn] = {
 #: Ray models by name (``hand_geometry`` and ``fused`` need the hand estimate too).
 RAY_MODELS = (*_PAIRS, "hand_geometry", "fused")
 
+#: Each joint-pair model's own angular error (deg) when the person aligns eye, fingertip and
+#: target: the line it draws is not the one aimed along. Measured as the raw error of each
+#: model in the simulated E1/E2 (``deixis experiment``), rounded; added to the joint noise so
+#: that fusion weighs the skeleton by its real uncertainty.
+MODEL_ERROR_DEG = {"shoulder_wrist": 15.0, "elbow_wrist": 20.0, "head_wrist": 10.0,
+                   "eye_fingertip": 3.0, "wrist_fingertip": 8.0}
+
 
 def skeleton_ray(joints: Mapping[str, np.ndarray], model: str, arm: str, *,
                  joint_sigma: float | Callable[[np.ndarray], float] = 0.02) -> Ray | None:
@@ -149,7 +157,7 @@ def skeleton_ray(joints: Mapping[str, np.ndarray], model: str, arm: str, *,
         return None
     sa = joint_sigma(a) if callable(joint_sigma) else float(joint_sigma)
     sb = joint_sigma(b) if callable(joint_sigma) else float(joint_sigma)
-    sigma = math.atan2(math.hypot(sa, sb), length)
+    sigma = math.hypot(math.atan2(math.hypot(sa, sb), length), math.radians(MODEL_ERROR_DEG[model]))
     return Ray(a, v / length, model, arm, sigma)
 
 
@@ -157,14 +165,17 @@ def hand_ray(direction_cam: np.ndarray, origin_cam: np.ndarray, cam2world: np.nd
              bound_deg: float | None, floor_deg: float = 6.0) -> Ray:
     """The hand-geometry direction lifted to the world frame, as a :class:`Ray`.
 
-    ``sigma`` is the Davis-Kahan bound (a noise bound) combined with ``floor_deg`` for the
-    model's own error (the measured mean error of ``distal_line`` is about 7 deg).
+    ``sigma`` combines the noise part, a third of the Davis-Kahan bound (the bound sits at
+    about three standard deviations; an uninformative bound counts as 30 deg), with
+    ``floor_deg`` for the method's own error (the measured mean error of ``distal_line`` is
+    about 7 deg).
     """
     r, t = cam2world[:3, :3], cam2world[:3, 3]
     d = r @ np.asarray(direction_cam, float)
     o = r @ np.asarray(origin_cam, float) + t
-    b = math.radians(min(bound_deg if bound_deg is not None else 90.0, 90.0))
-    sigma = math.hypot(b, math.radians(floor_deg))
+    b = min(bound_deg if bound_deg is not None else 90.0, 90.0)
+    noise = math.radians(min(b, 90.0) / 3.0) if b < 90.0 else math.radians(30.0)
+    sigma = math.hypot(noise, math.radians(floor_deg))
     return Ray(o, d / np.linalg.norm(d), "hand_geometry", arm, sigma)
 
 

@@ -24,7 +24,14 @@ from typing import Any
 import numpy as np
 
 from deixis.camera import transform_points
-from deixis.direction.skeleton import Ray, arm_is_pointing, fuse_rays, hand_ray, joint_sigma_m, skeleton_ray
+from deixis.direction.skeleton import (
+    Ray,
+    arm_is_pointing,
+    fuse_rays,
+    hand_ray,
+    joint_sigma_m,
+    skeleton_ray,
+)
 from deixis.errors import DeixisError, InputError
 from deixis.frame import RGBDFrame
 from deixis.pipeline.config import PipelineConfig

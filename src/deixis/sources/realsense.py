@@ -1,0 +1,485 @@
+"""Intel RealSense cameras and their recordings as a frame source (extra ``realsense``).
+
+**Live** (``bag=None``): a ``pyrealsense2`` pipeline streams depth ``z16`` and colour ``rgb8``
+at ``width`` x ``height`` and ``fps``; with ``align_to_color`` (the default) ``rs.align`` maps
+the depth into the colour image, so the frame's camera carries the colour stream's intrinsics.
+The device list is checked before anything starts: without a camera the constructor raises
+:class:`~deixis.errors.SourceError` and says how to read a recording instead. A frame that
+does not arrive within ``timeout_ms`` (``wait_for_frames`` raising ``RuntimeError``, also what
+an unplugged camera does) becomes an item with ``frame=None`` and an ``error``, so the pipeline
+counts the drop; the source waits ``backoff_s``, doubling per miss in a row (capped at
+:data:`BACKOFF_CAP_S`), restarts the pipeline from the second miss in a row on, and after
+``max_retries`` retries in a row logs an error and ends the iteration. ``live=True``.
+
+**Recordings** (``bag=PATH``): a RealSense file (ROS 1 ``.bag`` as the RealSense Viewer and
+older SDKs write it, or the ROS 2 ``.db3`` that pyrealsense2 2.59 records) played once
+(``repeat_playback=False``), as fast as it is read (``realtime=False``) or at the recorded
+pace (``realtime=True``); the end of the file ends the iteration. A missing or unreadable file
+is an :class:`~deixis.errors.InputError` naming the path. ``live=False`` and ``length=None``
+(the number of frames is not known before reading them).
+
+Either way each frameset is converted once (:func:`frame_from_arrays`): depth in metres as
+``z16 * depth_scale`` (the device's depth sensor scale; 0 stays 0), colour as (H, W, 3) uint8
+RGB, timestamp the frameset's ``get_timestamp()`` in seconds. A frameset whose depth or colour
+frame was already delivered (the pipeline fills a stream that has no new frame with its last
+one) is skipped, so every frame pairs new depth with new colour.
+
+Example:
+    >>> with RealSenseSource(bag="recording.bag") as src:  # doctest: +SKIP
+    ...     for item in src:
+    ...         print(item.index, item.timestamp, item.frame is not None)
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from deixis._deps import require
+from deixis.camera import Camera, Intrinsics
+from deixis.errors import DeixisError, InputError, SourceError
+from deixis.frame import RGBDFrame
+from deixis.sources.base import FrameSource, SourceItem
+
+__all__ = [
+    "BACKOFF_CAP_S",
+    "COLOR_FORMATS",
+    "RealSenseSource",
+    "frame_from_arrays",
+    "intrinsics_from_realsense",
+]
+
+log = logging.getLogger(__name__)
+
+#: the longest wait between two retries, seconds (unless ``backoff_s`` itself is longer)
+BACKOFF_CAP_S = 8.0
+#: colour formats a recording may hold, and how each becomes RGB
+COLOR_FORMATS = ("rgb8", "bgr8", "rgba8", "bgra8")
+
+_sleep = time.sleep  # module attribute, so tests can record the back-off without waiting
+
+
+def _backoff_delay(miss: int, backoff_s: float) -> float:
+    """Seconds to wait after the ``miss``-th failure in a row (1-based)."""
+    return min(backoff_s * 2.0 ** (miss - 1), max(backoff_s, BACKOFF_CAP_S))
+
+
+def _enum_name(value: Any) -> str:
+    return str(getattr(value, "name", str(value).rsplit(".", 1)[-1]))
+
+
+def intrinsics_from_realsense(intr: Any) -> Intrinsics:
+    """deixis :class:`Intrinsics` from a ``pyrealsense2.intrinsics``.
+
+    ``brown_conrady`` coefficients are OpenCV's ``plumb_bob`` (k1, k2, p1, p2, k3). RealSense's
+    other models (``inverse_brown_conrady``, ``modified_brown_conrady``, ``ftheta``,
+    ``kannala_brandt4``) have no OpenCV equivalent: with all-zero coefficients (as most
+    RealSense streams report) that loses nothing; otherwise a warning says the image is taken
+    as undistorted.
+
+    Args:
+        intr: any object with ``fx, fy, ppx, ppy, width, height, coeffs, model``.
+
+    Example:
+        >>> from types import SimpleNamespace as NS
+        >>> i = intrinsics_from_realsense(NS(fx=600.0, fy=600.0, ppx=319.5, ppy=239.5,
+        ...     width=640, height=480, coeffs=[0.0] * 5, model="distortion.brown_conrady"))
+        >>> i.fx, i.width, i.distortion
+        (600.0, 640, ())
+    """
+    model = _enum_name(intr.model)
+    coeffs = tuple(float(c) for c in intr.coeffs)
+    dist: tuple[float, ...] = ()
+    if any(coeffs):
+        if model == "brown_conrady":
+            dist = coeffs
+        else:
+            log.warning(
+                "RealSense distortion model %s (coefficients %s) has no OpenCV equivalent; "
+                "the image is taken as undistorted", model, list(coeffs),
+            )
+    return Intrinsics(
+        float(intr.fx), float(intr.fy), float(intr.ppx), float(intr.ppy),
+        int(intr.width), int(intr.height), dist, "plumb_bob" if dist else "none",
+    )
+
+
+def _extrinsics_matrix(ext: Any) -> np.ndarray:
+    """(4, 4) from a ``pyrealsense2.extrinsics`` (rotation stored column-major)."""
+    out = np.eye(4)
+    out[:3, :3] = np.asarray(ext.rotation, dtype=np.float64).reshape(3, 3).T
+    out[:3, 3] = np.asarray(ext.translation, dtype=np.float64)
+    return out
+
+
+def frame_from_arrays(depth_z16: np.ndarray, color: np.ndarray, camera: Camera,
+                      timestamp_s: float = 0.0, *, color_format: str = "rgb8",
+                      frame_id: str = "") -> RGBDFrame:
+    """Convert one RealSense depth and colour image to an :class:`RGBDFrame` (copies both).
+
+    Args:
+        depth_z16: (H, W) uint16 raw depth in units of ``camera.depth_scale`` metres; 0 = no
+            reading (stays 0).
+        color: (H, W, 3) or (H, W, 4) uint8 in ``color_format``.
+        camera: the camera of the images (intrinsics (H, W), ``depth_scale``).
+        timestamp_s: seconds.
+        color_format: one of :data:`COLOR_FORMATS`.
+        frame_id: optional name.
+
+    Raises:
+        InputError: a wrong dtype, shape or colour format (the message says which).
+
+    Example:
+        >>> cam = Camera(Intrinsics(50, 50, 1.5, 1.5, 4, 4), depth_scale=0.001)
+        >>> f = frame_from_arrays(np.full((4, 4), 1000, np.uint16), np.zeros((4, 4, 3), np.uint8), cam)
+        >>> float(f.depth[0, 0])
+        1.0
+    """
+    depth_raw = np.asarray(depth_z16)
+    if depth_raw.dtype != np.uint16 or depth_raw.ndim != 2:
+        raise InputError(
+            f"RealSense depth must be (H, W) uint16 (z16), got {depth_raw.shape} {depth_raw.dtype}"
+        )
+    if color_format not in COLOR_FORMATS:
+        raise InputError(f"colour format must be one of {COLOR_FORMATS}, got {color_format!r}")
+    img = np.asarray(color)
+    channels = 4 if color_format.endswith("a8") else 3
+    if img.dtype != np.uint8 or img.ndim != 3 or img.shape[2] != channels:
+        raise InputError(
+            f"RealSense colour in {color_format} must be (H, W, {channels}) uint8, "
+            f"got {img.shape} {img.dtype}"
+        )
+    rgb = img[..., 2::-1] if color_format.startswith("bgr") else img[..., :3]
+    depth = depth_raw.astype(np.float32) * np.float32(camera.depth_scale)
+    return RGBDFrame(np.array(rgb, dtype=np.uint8, order="C", copy=True), depth, camera,
+                     timestamp_s, frame_id)
+
+
+def _positive_int(name: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value <= 0:
+        raise InputError(f"{name} must be a positive integer, got {value!r}")
+    return int(value)
+
+
+def _non_negative_int(name: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 0:
+        raise InputError(f"{name} must be an integer >= 0, got {value!r}")
+    return int(value)
+
+
+def _non_negative(name: str, value: Any) -> float:
+    ok = isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool)
+    if not ok or not np.isfinite(value) or value < 0:
+        raise InputError(f"{name} must be a number >= 0 (seconds), got {value!r}")
+    return float(value)
+
+
+class _EndOfRecording(Exception):
+    """The recording has no more frames."""
+
+
+class RealSenseSource(FrameSource):
+    """A RealSense camera or recording (see the module docstring).
+
+    Args:
+        serial: the camera to use when several are connected (live only).
+        bag: a RealSense recording to read instead of a camera (``.bag`` or ``.db3``).
+        width, height, fps: the live streams' mode (recordings play as recorded).
+        align_to_color: map depth into the colour image (``rs.align``); otherwise depth stays
+            in the depth sensor's image and the camera carries ``color_intrinsics`` and
+            ``depth2color`` (both streams must then have one size).
+        timeout_ms: how long to wait for one frameset.
+        max_retries: missed framesets in a row tolerated before the iteration ends.
+        backoff_s: the wait after the first miss; it doubles per miss in a row.
+        realtime: play a recording at its recorded pace (frames may then be dropped).
+        _pipeline_factory: test hook: a callable returning a pipeline-like object (``start``,
+            ``wait_for_frames``, ``try_wait_for_frames``, ``stop``); the device check is then
+            skipped.
+
+    Raises:
+        SourceError: no camera is connected (or none with ``serial``), or it cannot stream
+            the mode.
+        InputError: a bad argument, or a recording that is missing or unreadable.
+        MissingDependencyError: pyrealsense2 is not installed.
+
+    Example:
+        >>> src = RealSenseSource(width=848, height=480)  # doctest: +SKIP
+        >>> item = next(iter(src))  # doctest: +SKIP
+        >>> src.close()  # doctest: +SKIP
+    """
+
+    name = "realsense"
+
+    def __init__(self, *, serial: str | None = None, bag: str | Path | None = None,
+                 width: int = 640, height: int = 480, fps: int = 30,
+                 align_to_color: bool = True, timeout_ms: int = 1000, max_retries: int = 5,
+                 backoff_s: float = 0.5, realtime: bool = False,
+                 _pipeline_factory: Callable[[], Any] | None = None) -> None:
+        if serial is not None and bag is not None:
+            raise InputError(
+                f"give serial= (a camera) or bag= (a recording), not both; got serial={serial!r}, "
+                f"bag={str(bag)!r}"
+            )
+        self.serial = None if serial is None else str(serial)
+        self.bag = None if bag is None else Path(bag)
+        self.width = _positive_int("width", width)
+        self.height = _positive_int("height", height)
+        self.fps = _positive_int("fps", fps)
+        self.timeout_ms = _positive_int("timeout_ms", timeout_ms)
+        self.max_retries = _non_negative_int("max_retries", max_retries)
+        self.backoff_s = _non_negative("backoff_s", backoff_s)
+        self.align_to_color = bool(align_to_color)
+        self.realtime = bool(realtime)
+        self.live = self.bag is None
+        if self.bag is not None:
+            if not self.bag.exists():
+                raise InputError(f"RealSense recording {self.bag} does not exist")
+            if not self.bag.is_file():
+                raise InputError(f"RealSense recording {self.bag} is not a file (expected .bag or .db3)")
+        self._rs = require("pyrealsense2", "realsense")
+        self._factory = _pipeline_factory
+        self._pipe: Any = None
+        self._playback: Any = None
+        self._align: Any = None
+        self._camera: Camera | None = None
+        self._intr_args: dict[str, Any] = {}
+        self._device_scale: float | None = None
+        self._last_keys: tuple[Any, Any] = (None, None)
+        self._last_ts = 0.0
+        self._index = 0
+        #: framesets skipped because their depth or colour frame had been delivered already
+        self.stale_skipped = 0
+        self._open()
+
+    # ---------------------------------------------------------------------------- opening
+
+    def _where(self) -> str:
+        if self.bag is not None:
+            return f"RealSense recording {self.bag}"
+        return f"RealSense camera {self.serial}" if self.serial else "RealSense camera"
+
+    def _check_devices(self) -> None:
+        rs = self._rs
+        devices = list(rs.context().query_devices())
+        if not devices:
+            raise SourceError(
+                "no RealSense camera found (rs.context().query_devices() is empty); connect one "
+                "or read a recording with bag=PATH"
+            )
+        if self.serial is not None:
+            serials = [d.get_info(rs.camera_info.serial_number) for d in devices
+                       if d.supports(rs.camera_info.serial_number)]
+            if self.serial not in serials:
+                raise SourceError(
+                    f"no RealSense camera with serial {self.serial!r}; connected: {serials}"
+                )
+
+    def _config(self) -> Any:
+        rs = self._rs
+        cfg = rs.config()
+        if self.bag is not None:
+            cfg.enable_device_from_file(str(self.bag), repeat_playback=False)
+            return cfg
+        if self.serial is not None:
+            cfg.enable_device(self.serial)
+        cfg.enable_stream(rs.stream.depth, self.width, self.height, rs.format.z16, self.fps)
+        cfg.enable_stream(rs.stream.color, self.width, self.height, rs.format.rgb8, self.fps)
+        return cfg
+
+    def _start_pipeline(self) -> tuple[Any, Any]:
+        """A started pipeline and its active profile."""
+        rs = self._rs
+        cfg = self._config()
+        if self._factory is not None:
+            pipe = self._factory()
+            return pipe, pipe.start(cfg)
+        if self.bag is None:
+            self._check_devices()
+        pipe = rs.pipeline()
+        try:
+            # resolving first gives the playback device, whose pace must be set before start
+            resolved = cfg.resolve(rs.pipeline_wrapper(pipe))
+            if self.bag is not None:
+                resolved.get_device().as_playback().set_real_time(self.realtime)
+            return pipe, pipe.start(cfg)
+        except RuntimeError as exc:
+            if self.bag is not None:
+                raise InputError(f"cannot read RealSense recording {self.bag}: {exc}") from None
+            raise SourceError(
+                f"{self._where()} cannot stream depth z16 and colour rgb8 at "
+                f"{self.width}x{self.height} @ {self.fps} fps: {exc}"
+            ) from None
+
+    def _open(self) -> None:
+        pipe, profile = self._start_pipeline()
+        self._pipe = pipe
+        if self.bag is not None:  # a recording plays from its start again
+            self._index, self._last_ts = 0, 0.0
+        try:
+            self._setup(profile)
+        except RuntimeError as exc:
+            self.close()
+            err = InputError if self.bag is not None else SourceError
+            raise err(f"{self._where()}: cannot read the stream profiles: {exc}") from None
+        except BaseException:
+            self.close()
+            raise
+
+    def _setup(self, profile: Any) -> None:
+        rs = self._rs
+        streams = {_enum_name(s.stream_type()): s for s in profile.get_streams()}
+        if "depth" not in streams or "color" not in streams:
+            raise InputError(
+                f"{self._where()} has streams {sorted(streams)}; expected depth and color"
+            )
+        depth_p = streams["depth"].as_video_stream_profile()
+        color_p = streams["color"].as_video_stream_profile()
+        if _enum_name(depth_p.format()) != "z16":
+            raise InputError(f"{self._where()}: depth format must be z16, got {_enum_name(depth_p.format())}")
+        fmt = _enum_name(color_p.format())
+        if fmt not in COLOR_FORMATS:
+            raise InputError(f"{self._where()}: colour format must be one of {COLOR_FORMATS}, got {fmt}")
+        device = profile.get_device()
+        self._playback = device.as_playback() if device.is_playback() else None
+        try:
+            self._device_scale = float(device.first_depth_sensor().get_depth_scale())
+        except RuntimeError:
+            self._device_scale = None  # taken from the first depth frame's units instead
+        color_intr = intrinsics_from_realsense(color_p.get_intrinsics())
+        if self.align_to_color:
+            self._align = rs.align(rs.stream.color)
+            self._intr_args = {"intrinsics": color_intr}
+        else:
+            self._align = None
+            depth_intr = intrinsics_from_realsense(depth_p.get_intrinsics())
+            if depth_intr.shape != color_intr.shape:
+                raise InputError(
+                    f"{self._where()}: align_to_color=False needs depth and colour of one size, got "
+                    f"depth {depth_intr.width}x{depth_intr.height} and colour "
+                    f"{color_intr.width}x{color_intr.height}; use align_to_color=True"
+                )
+            self._intr_args = {
+                "intrinsics": depth_intr, "color_intrinsics": color_intr,
+                "depth2color": _extrinsics_matrix(depth_p.get_extrinsics_to(color_p)),
+            }
+        self._camera = None if self._device_scale is None else Camera(
+            depth_scale=self._device_scale, **self._intr_args
+        )
+        self._last_keys = (None, None)
+        log.info("%s: depth %s, colour %s %s, depth scale %s m, %s", self._where(),
+                 depth_p, color_p, fmt, self._device_scale,
+                 "aligned to colour" if self.align_to_color else "not aligned")
+
+    def _restart(self) -> None:
+        """Stop and start the live pipeline again (after a disconnect)."""
+        self._stop_pipeline()
+        self._open()
+        log.info("%s: pipeline restarted", self._where())
+
+    # ---------------------------------------------------------------------------- reading
+
+    def _wait(self) -> Any:
+        if self.bag is None:
+            return self._pipe.wait_for_frames(self.timeout_ms)
+        ok, frames = self._pipe.try_wait_for_frames(self.timeout_ms)
+        if ok:
+            return frames
+        pb = self._playback
+        if pb is None or _enum_name(pb.current_status()) == "stopped":
+            raise _EndOfRecording
+        raise RuntimeError(f"no frameset within {self.timeout_ms} ms while the recording plays")
+
+    def _convert(self, frames: Any) -> SourceItem | None:
+        depth, color = frames.get_depth_frame(), frames.get_color_frame()
+        if not depth or not color:
+            log.debug("%s: frameset without depth or colour skipped", self._where())
+            return None
+        keys = ((depth.get_frame_number(), depth.get_timestamp()),
+                (color.get_frame_number(), color.get_timestamp()))
+        if keys[0] == self._last_keys[0] or keys[1] == self._last_keys[1]:
+            self.stale_skipped += 1
+            return None
+        self._last_keys = keys
+        ts = float(frames.get_timestamp()) / 1000.0
+        meta = {"depth_frame_number": int(keys[0][0]), "color_frame_number": int(keys[1][0]),
+                "timestamp_domain": _enum_name(frames.get_frame_timestamp_domain())}
+        index = self._index
+        self._index += 1
+        try:
+            if self._align is not None:
+                aligned = self._align.process(frames)
+                depth, color = aligned.get_depth_frame(), aligned.get_color_frame()
+            if self._camera is None:
+                self._camera = Camera(depth_scale=float(depth.get_units()), **self._intr_args)
+            frame = frame_from_arrays(
+                np.asanyarray(depth.get_data()), np.asanyarray(color.get_data()), self._camera, ts,
+                color_format=_enum_name(color.get_profile().format()), frame_id=str(index),
+            )
+        except (DeixisError, ValueError, RuntimeError) as exc:
+            return SourceItem(index, ts, None, f"{self._where()}: frameset unreadable: {exc}", meta=meta)
+        self._last_ts = ts
+        return SourceItem(index, ts, frame, meta=meta)
+
+    def _miss(self, error: str, miss: int) -> SourceItem:
+        item = SourceItem(self._index, self._last_ts, None, error,
+                          meta={"miss": miss, "max_retries": self.max_retries})
+        self._index += 1
+        return item
+
+    def __iter__(self) -> Iterator[SourceItem]:
+        if self._pipe is None:
+            self._open()
+        misses = 0
+        restart = False
+        while True:
+            try:
+                if restart:
+                    self._restart()
+                    restart = False
+                frames = self._wait()
+            except _EndOfRecording:
+                log.info("%s: end of recording after %d items", self._where(), self._index)
+                self.close()
+                return
+            except (RuntimeError, SourceError) as exc:
+                misses += 1
+                yield self._miss(
+                    f"{self._where()}: no frameset within {self.timeout_ms} ms "
+                    f"(miss {misses} in a row, {self.max_retries} retries allowed): {exc}", misses,
+                )
+                if misses > self.max_retries:
+                    log.error("%s: %d framesets missed in a row, giving up (last error: %s)",
+                              self._where(), misses, exc)
+                    self.close()
+                    return
+                delay = _backoff_delay(misses, self.backoff_s)
+                log.warning("%s: frameset missed (%s); retry %d of %d in %.2f s",
+                            self._where(), exc, misses, self.max_retries, delay)
+                _sleep(delay)
+                restart = self.bag is None and misses >= 2
+                continue
+            misses = 0
+            item = self._convert(frames)
+            if item is not None:
+                yield item
+
+    # ---------------------------------------------------------------------------- closing
+
+    def _stop_pipeline(self) -> None:
+        pipe, self._pipe = self._pipe, None
+        self._playback = None
+        if pipe is None:
+            return
+        try:
+            pipe.stop()
+        except RuntimeError as exc:  # stopping a pipeline whose camera is gone
+            log.debug("%s: stop failed: %s", self._where(), exc)
+
+    def close(self) -> None:
+        """Stop the pipeline (idempotent); iterating again starts it anew."""
+        self._stop_pipeline()

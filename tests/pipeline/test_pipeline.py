@@ -1,0 +1,90 @@
+import json
+
+import pytest
+
+from deixis.errors import InputError
+from deixis.outputs.jsonl import JsonlEventSink
+from deixis.pipeline import Pipeline, PipelineConfig, load_config
+from deixis.sources.base import SourceItem
+from deixis.sources.synthetic import SyntheticSequenceSource, demo_scene
+
+
+@pytest.fixture(scope="module")
+def scene_file(tmp_path_factory):
+    from deixis.demo import _write_scene
+
+    p = tmp_path_factory.mktemp("sc") / "scene.yaml"
+    _write_scene(demo_scene(), p)
+    return p
+
+
+def test_episodes_targets_and_heartbeats(scene_file, tmp_path):
+    cfg = PipelineConfig(detector="truth", gesture="truth", ray_models=("fused", "hand_geometry", "shoulder_wrist"),
+                         scene=str(scene_file))
+    src = SyntheticSequenceSource(demo_scene(), frames=110)
+    sink = JsonlEventSink(tmp_path / "e.jsonl")
+    with Pipeline(cfg) as p:
+        results = list(p.run(src, [sink]))
+    sink.close()
+    events = [json.loads(x) for x in (tmp_path / "e.jsonl").read_text().splitlines()]
+    kinds = [e["event"] for e in events]
+    assert kinds.count("heartbeat") == 110  # every frame, also those without pointing
+    ended = [e for e in events if e["event"] == "episode_ended"]
+    assert [e["target"] for e in ended] == ["W1", "W2"]  # the schedule: W1 then W2
+    assert kinds.index("episode_started") < kinds.index("episode_ended")
+    quiet = [r for r in results if r.frame is not None and not r.rays]
+    assert quiet and all(any(e.kind == "heartbeat" for e in r.events) for r in quiet)
+    assert {"detect", "classify", "lift", "direction", "resolve", "episodes", "total"} <= set(results[50].timing_ms)
+
+
+def test_stages_not_needed_are_not_run(scene_file):
+    cfg = PipelineConfig(detector="truth", gesture="truth", ray_models=("hand_geometry",))
+    src = SyntheticSequenceSource(demo_scene(), frames=20)
+    with Pipeline(cfg) as p:
+        res = list(p.run(src))
+    assert all(r.skeletons == {} for r in res)  # no 3D lift without a skeleton ray model
+    assert not cfg.needs_pose and PipelineConfig(ray_models=("fused",)).needs_pose
+
+
+def test_bad_frames_are_counted_and_the_run_goes_on():
+    src = list(SyntheticSequenceSource(demo_scene(), frames=12))
+    broken = src[:5] + [SourceItem(5, src[5].timestamp, None, "unreadable depth")] + src[6:]
+    with Pipeline(PipelineConfig(detector="truth", gesture="truth")) as p:
+        res = list(p.run(broken))
+        assert p.frames_dropped == 1
+    assert len([r for r in res if r.frame is not None]) == 11
+    assert res[5].error == "unreadable depth"
+
+
+def test_config_file_and_errors(tmp_path):
+    p = tmp_path / "c.yaml"
+    p.write_text("ray_models: [fused, hand_geometry]\nmax_gap: 5\n")
+    cfg = load_config(p)
+    assert cfg.ray_models == ("fused", "hand_geometry") and cfg.max_gap == 5 and cfg.primary == "fused"
+    assert cfg.override(max_gap=2, method=None).max_gap == 2
+    p.write_text("ray_model: fused\n")
+    with pytest.raises(InputError, match="line 1: unknown key 'ray_model'"):
+        load_config(p)
+    p.write_text("ray_models: [laser]\n")
+    with pytest.raises(InputError, match="ray_models must be a non-empty list"):
+        load_config(p)
+    with pytest.raises(InputError, match="does not exist"):
+        load_config(tmp_path / "none.yaml")
+
+
+def test_truth_detector_needs_annotations():
+    frame = next(iter(SyntheticSequenceSource(demo_scene(), frames=1))).frame
+    with pytest.raises(InputError, match="needs a source that provides detections"):
+        Pipeline(PipelineConfig(detector="truth")).process(frame)
+
+
+def test_memory_stays_bounded_over_a_long_run():
+    """Per-episode buffers are capped and idle trackers dropped: state does not grow."""
+    cfg = PipelineConfig(detector="truth", gesture="truth", max_episode_frames=50)
+    items = list(SyntheticSequenceSource(demo_scene(), frames=45))
+    with Pipeline(cfg) as p:
+        for k in range(6):  # the same frames again and again, a long session
+            for it in items:
+                p.process(it.frame, index=k * 45 + it.index, detections=it.detections, gestures=it.gestures)
+        assert len(p.episodes) <= 2
+        assert all(len(tr.active.t) <= 50 for tr in p.episodes.values() if tr.active is not None)
