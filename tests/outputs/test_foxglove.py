@@ -108,12 +108,12 @@ def read_mcap_summary(path: Path) -> dict:
             for k in range(n // 10):
                 cid, cnt = struct.unpack_from("<HQ", body, 8 + 2 + 16 + 16 + 4 + 10 * k)
                 counts[cid] = cnt
-            stats = {"messages": msg_count, "start": start, "end": end, "counts": counts}
+            stats = {"messages": msg_count, "start": start, "end": end, "by_id": counts}
         i += 9 + length
     for ch in channels.values():
         ch["schema"] = schemas.get(ch.pop("schema_id"))
     assert stats is not None, "no statistics record in the summary"
-    by_topic = {ch["topic"]: stats["counts"].get(cid, 0) for cid, ch in channels.items()}
+    by_topic = {ch["topic"]: stats["by_id"].get(cid, 0) for cid, ch in channels.items()}
     return {"channels": channels, "counts": by_topic, **stats}
 
 
@@ -224,7 +224,7 @@ def test_bad_results_are_logged_not_raised_and_close_is_idempotent(tmp_path, sam
     assert "could not publish image of frame 0" in caplog.text
     counts = read_mcap_summary(path)["counts"]
     assert counts[TOPICS["events"]] == 1 and counts[TOPICS["scene"]] == 1
-    assert counts[TOPICS["image"]] == 0
+    assert TOPICS["image"] not in counts  # the SDK records a channel with its first message
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -284,7 +284,7 @@ def test_live_server_delivers_events(sample):
             assert addrs == {"0100007F"}, f"server must listen on 127.0.0.1 only, got {addrs}"
         with connect(f"ws://127.0.0.1:{port}", subprotocols=SUBPROTOCOLS, open_timeout=5,
                      close_timeout=2, max_size=None) as ws:
-            assert ws.subprotocol == "foxglove.sdk.v1"
+            assert ws.subprotocol in SUBPROTOCOLS  # 0.30 picks foxglove.sdk.v1
             info, channels = None, {}
             deadline = time.monotonic() + 5
             while (info is None or TOPICS["events"] not in channels) and time.monotonic() < deadline:
@@ -297,25 +297,31 @@ def test_live_server_delivers_events(sample):
             assert set(TOPICS.values()) <= set(channels)
             events_ch = channels[TOPICS["events"]]
             assert (events_ch["encoding"], events_ch["schemaName"]) == ("json", "deixis.Event")
+            image_ch = channels[TOPICS["image"]]
             ws.send(json.dumps({"op": "subscribe",
-                                "subscriptions": [{"id": 7, "channelId": events_ch["id"]}]}))
+                                "subscriptions": [{"id": 7, "channelId": events_ch["id"]},
+                                                  {"id": 8, "channelId": image_ch["id"]}]}))
             event = Event("episode_started", T0, 3, {"episode": 4, "target": "W1"})
-            result = FrameResult(3, T0, None, events=(event,))
-            data = None
+            result = FrameResult(3, T0, sample.frame, rays=(make_ray(sample),), events=(event,))
+            got: dict[int, bytes] = {}
             deadline = time.monotonic() + 5
-            while data is None and time.monotonic() < deadline:
-                sink.write(result)  # again until the server has taken the subscription
+            while len(got) < 2 and time.monotonic() < deadline:
+                sink.write(result)  # again until the server has taken the subscriptions
                 try:
-                    msg = ws.recv(timeout=0.2)
+                    while len(got) < 2:
+                        msg = ws.recv(timeout=0.2)
+                        if isinstance(msg, bytes):
+                            got.setdefault(struct.unpack_from("<I", msg, 1)[0], msg)
                 except TimeoutError:
                     continue
-                if isinstance(msg, bytes):
-                    data = msg
-            assert data is not None, "no message data arrived within 5 s"
-            assert data[0] == 0x01  # message data
-            sub_id, log_time = struct.unpack_from("<IQ", data, 1)
-            assert (sub_id, log_time) == (7, round(T0 * 1e9))
+            assert set(got) == {7, 8}, f"message data arrived for subscriptions {set(got)} only"
+            data = got[7]
+            assert data[0] == 0x01  # message data: op, subscription id, log time, payload
+            assert struct.unpack_from("<Q", data, 5)[0] == round(T0 * 1e9)
             assert json.loads(data[13:]) == event.to_dict()
+            image = got[8][13:]
+            jpeg = np.frombuffer(image[image.index(b"\xff\xd8"):], np.uint8)
+            assert cv2.imdecode(jpeg, cv2.IMREAD_COLOR).shape == (480, 640, 3)
     finally:
         sink.close()
     with pytest.raises(OSError):  # the server is gone

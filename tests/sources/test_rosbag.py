@@ -272,7 +272,7 @@ def test_bag_without_depth_names_the_topics_found(tmp_path, scene):
 def test_bag_without_camera_info(tmp_path, scene):
     msgs = rgbd_messages(scene, 1, 2, info=False)
     bag = write_bag(tmp_path / "noinfo.bag", msgs, ros=1)
-    with pytest.raises(InputError, match=r"no camera info topic.*pass info_topic \(or camera=\)"):
+    with pytest.raises(InputError, match=r"has no sensor_msgs/msg/CameraInfo topic; pass camera="):
         RosbagSource(bag)
     src = RosbagSource(bag, camera=Camera(scene.camera.intrinsics))
     assert src.info_topic is None and [it.frame is not None for it in src] == [True, True]
@@ -340,7 +340,7 @@ def test_corrupt_messages_give_error_items_and_the_run_goes_on(tmp_path, scene):
     items = list(src)
     assert [it.frame is not None for it in items] == [True, False, False, True]
     assert [it.index for it in items] == [0, 1, 2, 3]
-    assert DEPTH in items[1].error and "Could not deserialize" in items[1].error
+    assert DEPTH in items[1].error and "could not deserialize sensor_msgs/msg/Image" in items[1].error
     assert COLOR in items[2].error and "expected height * step" in items[2].error
     assert items[1].timestamp == pytest.approx((T0 + DT) / 1e9)
 

@@ -270,7 +270,7 @@ class FoxgloveSink(Sink):
         self.point_stride = int(point_stride)
         self.flush_interval_s = flush_interval_s
         self.mcap_path = None if mcap_path is None else Path(mcap_path)
-        self._lock = threading.Lock()
+        self._lock = threading.RLock()  # re-entrant: close() may run from a signal handler mid-write
         self._closed = False
         self._server: Any = None
         self._writer: Any = None

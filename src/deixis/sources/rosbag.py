@@ -223,10 +223,13 @@ class RosbagSource(FrameSource):
         self._bag = self._resolve(self.path)
         self._closed = False
         self._readers: list[AnyReader] = []
-        with self._open() as reader:
+        reader = self._open()
+        try:
             self._select_topics(reader, color_topic, depth_topic, info_topic)
             self.camera = camera if camera is not None else self._read_camera(reader)
             self._first_pass(reader)
+        finally:
+            reader.close()
 
     # ---------------------------------------------------------------------------- opening
 
@@ -344,8 +347,11 @@ class RosbagSource(FrameSource):
         if info is None:
             cands = {n: (_common_prefix(n, self.depth_topic), _common_prefix(n, self.color_topic))
                      for n, i in topics.items() if i.msgtype == CAMERA_INFO and i.msgcount > 0}
-            info = self._pick("camera info", cands, "info_topic (or camera=)", topics,
-                              "sensor_msgs/msg/CameraInfo")
+            if not cands:
+                raise InputError(f"rosbag {self.path} has no sensor_msgs/msg/CameraInfo topic; pass "
+                                 f"camera= (deixis.camera.load_camera); topics found: "
+                                 f"{self._found(topics)}")
+            info = self._pick("camera info", cands, "info_topic", topics, "sensor_msgs/msg/CameraInfo")
             self.info_topic = info
         where = f"rosbag {self.path} topic {info}"
         last = "it has no messages"
@@ -452,6 +458,12 @@ class RosbagSource(FrameSource):
         rosbag2 = require("rosbags.rosbag2", "ros")
         return (rosbag1.ReaderError, rosbag2.ReaderError)
 
+    def _deserialize(self, reader: AnyReader, msgtype: str, raw: bytes) -> Any:
+        try:
+            return reader.deserialize(raw, msgtype)
+        except self._highlevel.AnyReaderError as exc:
+            raise InputError(f"could not deserialize {msgtype} ({len(raw)} bytes): {exc}") from None
+
     def _item(self, reader: AnyReader, k: int, color: tuple[str, bytes],
               depth: tuple[str, bytes]) -> SourceItem:
         stamp_ns = int(self._pair_ns[k])
@@ -460,14 +472,13 @@ class RosbagSource(FrameSource):
         meta = {"stamp_ns": stamp_ns, "color_stamp_ns": c_ns, "color_topic": self.color_topic,
                 "depth_topic": self.depth_topic, "bag": str(self.path)}
         prefix = f"rosbag {self.path} frame {k} (t={t:.6f} s)"
-        bad = (self._highlevel.AnyReaderError, InputError, ValueError)
         try:
-            rgb = _color_from_msg(reader.deserialize(color[1], color[0]), color[0])
-        except bad as exc:
+            rgb = _color_from_msg(self._deserialize(reader, *color), color[0])
+        except (InputError, ValueError) as exc:
             return SourceItem(k, t, None, error=f"{prefix}: {self.color_topic}: {exc}", meta=meta)
         try:
-            d = _depth_from_msg(reader.deserialize(depth[1], depth[0]), self.depth_scale)
-        except bad as exc:
+            d = _depth_from_msg(self._deserialize(reader, *depth), self.depth_scale)
+        except (InputError, ValueError) as exc:
             return SourceItem(k, t, None, error=f"{prefix}: {self.depth_topic}: {exc}", meta=meta)
         if rgb.shape[:2] != d.shape:
             return SourceItem(k, t, None, meta=meta, error=(
