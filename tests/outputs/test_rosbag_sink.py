@@ -81,14 +81,14 @@ def test_round_trip(tmp_path, storage):
     kinds = [[(m.ns, m.type, m.action) for m in arr.markers] for _, arr, _ in markers]
     clear = ("", 0, 3)  # DELETEALL first in every array
     assert kinds == [
-        [clear, ("deixis/rays", 0, 0), ("deixis/rays", 0, 0), ("deixis/targets", 2, 0)],
+        [clear, ("deixis/rays", 0, 0), ("deixis/targets", 2, 0), ("deixis/rays", 0, 0)],
         [clear],
         [clear, ("deixis/rays", 0, 0)],  # the hit has no target: no sphere
     ]
-    arrow = markers[0][1].markers[2]
+    arrow = markers[0][1].markers[3]
     pts = np.array([[p.x, p.y, p.z] for p in arrow.points])
     np.testing.assert_allclose(pts, [[0.1, 0.2, 1.4], [0.1, 2.2, 1.4]])
-    sphere = markers[0][1].markers[3]
+    sphere = markers[0][1].markers[2]
     assert (sphere.pose.position.x, sphere.pose.position.z) == (2.0, 1.5)
     assert sphere.header.frame_id == "world"
 
@@ -108,7 +108,8 @@ def test_existing_path_and_overwrite(tmp_path):
         Ros2BagSink(path)
     with Ros2BagSink(path, overwrite=True, storage="sqlite3") as sink:
         sink.write(results()[0])
-    assert sum(len(v) for v in read_bag(path).values()) == 4
+    assert {k: len(v) for k, v in read_bag(path).items()} == {
+        "/deixis/hit": 1, "/deixis/markers": 1, "/deixis/events": 1}
     other = tmp_path / "precious"
     other.mkdir()
     (other / "notes.txt").write_text("keep me")

@@ -299,6 +299,16 @@ def test_bad_paths(tmp_path):
         RosbagSource(tmp_path / "folder")
 
 
+@pytest.mark.parametrize(("name", "ros", "storage"), [("t.bag", 1, ""), ("t", 2, "sqlite3"),
+                                                      ("t", 2, "mcap")])
+def test_truncated_bag(tmp_path, scene, name, ros, storage):
+    bag = write_bag(tmp_path / name, rgbd_messages(scene, ros, 2), ros, storage)
+    file = bag if ros == 1 else next(f for f in bag.iterdir() if f.suffix in (".db3", ".mcap"))
+    file.write_bytes(file.read_bytes()[: file.stat().st_size // 2])
+    with pytest.raises(InputError, match=f"could not be read as a ROS {ros} bag"):
+        RosbagSource(bag)
+
+
 # -------------------------------------------------------------------------------- time, errors
 
 

@@ -223,11 +223,16 @@ class RosbagSource(FrameSource):
         self._bag = self._resolve(self.path)
         self._closed = False
         self._readers: list[AnyReader] = []
+        self._read_errors = (self._highlevel.AnyReaderError, OSError,
+                             require("rosbags.rosbag1", "ros").ReaderError,
+                             require("rosbags.rosbag2", "ros").ReaderError)
         reader = self._open()
         try:
             self._select_topics(reader, color_topic, depth_topic, info_topic)
             self.camera = camera if camera is not None else self._read_camera(reader)
             self._first_pass(reader)
+        except self._read_errors as exc:
+            raise InputError(f"rosbag {self.path} could not be read: {exc}") from None
         finally:
             reader.close()
 
@@ -298,14 +303,13 @@ class RosbagSource(FrameSource):
                              f"{winners}; pass {arg}=")
         return winners[0]
 
-    def _check_topic(self, topic: str, role: str, types: tuple[str, ...], topics: dict[str, Any]) -> str:
+    def _check_topic(self, topic: str, role: str, types: tuple[str, ...], topics: dict[str, Any]) -> None:
         if topic not in topics:
             raise InputError(f"rosbag {self.path} has no topic {topic!r} ({role}); topics found: "
                              f"{self._found(topics)}")
         if topics[topic].msgtype not in types:
             raise InputError(f"rosbag {self.path}: {role} topic {topic} is {topics[topic].msgtype}, "
                              f"expected {' or '.join(types)}")
-        return topic
 
     def _select_topics(self, reader: AnyReader, color: str | None, depth: str | None,
                        info: str | None) -> None:
@@ -385,11 +389,10 @@ class RosbagSource(FrameSource):
         self._pair_ns = depth_ns[self._pair_depth]
         self._color_ns, self._n_color = color_ns, color_ns.size
         if self._pair_depth.size < max(depth_ns.size, color_ns.size):
-            log.info("rosbag %s: %d depth and %d colour images, %d pairs within %.3f s",
-                     self.path, depth_ns.size, color_ns.size, self._pair_depth.size, self.max_skew_s)
-        if self._pair_depth.size == 0 and depth_ns.size and color_ns.size:
-            log.warning("rosbag %s: no colour image within %.3f s of any depth image (%s vs %s)",
-                        self.path, self.max_skew_s, self.color_topic, self.depth_topic)
+            (log.warning if self._pair_depth.size == 0 else log.info)(
+                "rosbag %s: %d depth (%s) and %d colour (%s) images, %d pairs within %.3f s",
+                self.path, depth_ns.size, self.depth_topic, color_ns.size, self.color_topic,
+                self._pair_depth.size, self.max_skew_s)
 
     # ---------------------------------------------------------------------------- protocol
 
@@ -424,7 +427,6 @@ class RosbagSource(FrameSource):
         seq = {self.color_topic: 0, self.depth_topic: 0}
         k = 0
         conns = [c for c in reader.connections if c.topic in seq]
-        reasons = (self._highlevel.AnyReaderError, *self._reader_errors(), OSError)
         try:
             for conn, _, raw in reader.messages(connections=conns) if n else ():
                 s = seq[conn.topic]
@@ -446,17 +448,12 @@ class RosbagSource(FrameSource):
                 if k == n:
                     break
             reason = "its messages were not found on the second read (was the bag changed?)"
-        except reasons as exc:  # the storage itself failed: no message after this is readable
+        except self._read_errors as exc:  # the storage itself failed: no message after this is readable
             log.warning("rosbag %s: reading stopped after %d of %d frames: %s", self.path, k, n, exc)
             reason = f"the bag could not be read further: {exc}"
         for j in range(k, n):
             t = int(self._pair_ns[j]) / 1e9
             yield SourceItem(j, t, None, error=f"rosbag {self.path} frame {j} (t={t:.6f} s): {reason}")
-
-    def _reader_errors(self) -> tuple[type[Exception], ...]:
-        rosbag1 = require("rosbags.rosbag1", "ros")
-        rosbag2 = require("rosbags.rosbag2", "ros")
-        return (rosbag1.ReaderError, rosbag2.ReaderError)
 
     def _deserialize(self, reader: AnyReader, msgtype: str, raw: bytes) -> Any:
         try:
@@ -488,7 +485,7 @@ class RosbagSource(FrameSource):
         try:
             frame = RGBDFrame(rgb, d, self.camera, timestamp=t, frame_id=str(k))
         except InputError as exc:
-            return SourceItem(k, t, None, error=f"{prefix}: CameraInfo {self.info_topic}: {exc}", meta=meta)
+            return SourceItem(k, t, None, error=f"{prefix}: camera ({self.info_topic or 'camera='}): {exc}", meta=meta)
         return SourceItem(k, t, frame, meta=meta)
 
     def close(self) -> None:
@@ -499,7 +496,6 @@ class RosbagSource(FrameSource):
             reader.close()
 
     def __repr__(self) -> str:
-        return (f"RosbagSource({str(self.path)!r}, color_topic={self.color_topic!r}, "
-                f"depth_topic={self.depth_topic!r}, info_topic={self.info_topic!r}, "
-                f"length={self.length})")
+        return (f"RosbagSource({str(self.path)!r}, color_topic={self.color_topic!r}, depth_topic="
+                f"{self.depth_topic!r}, info_topic={self.info_topic!r}, length={self.length})")
 
