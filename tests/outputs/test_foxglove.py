@@ -7,6 +7,7 @@ import json
 import math
 import os
 import signal
+import socket
 import struct
 import subprocess
 import sys
@@ -324,8 +325,21 @@ def test_live_server_delivers_events(sample):
             assert cv2.imdecode(jpeg, cv2.IMREAD_COLOR).shape == (480, 640, 3)
     finally:
         sink.close()
-    with pytest.raises(OSError):  # the server is gone
-        connect(f"ws://127.0.0.1:{port}", subprotocols=SUBPROTOCOLS, open_timeout=2)
+    assert _refused_within(port, 3.0), f"port {port} still accepts connections after close()"
+
+
+def _refused_within(port: int, seconds: float) -> bool:
+    """True when connecting to ``port`` on loopback is refused within ``seconds``."""
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        try:
+            socket.create_connection(("127.0.0.1", port), timeout=0.5).close()
+        except ConnectionRefusedError:
+            return True
+        except OSError:
+            pass
+        time.sleep(0.05)
+    return False
 
 
 # --------------------------------------------------------------------------------------------

@@ -22,11 +22,13 @@ refused); subscriptions follow the Foxglove WebSocket protocol's ``subscribe`` o
 
 Durability: the SDK writes MCAP in zstd-compressed chunks of 1 MiB (uncompressed) and keeps the
 open chunk in memory; the summary (indexes, statistics) is only written by :meth:`close`. When
-the process is killed with SIGKILL (or loses power) the file keeps every complete chunk: the
+the process is killed with SIGKILL the file keeps every complete chunk (the SDK does not fsync,
+so a power loss can lose what the OS had not yet written): the
 header, the completed chunks and their message indexes, then a chunk record whose length is
 still the placeholder. Streaming readers (``mcap.stream_reader.StreamReader``) read every
-message of the complete chunks and then stop with an error on the open one; ``mcap recover``
-rewrites such a file with a proper summary. What is lost is the open chunk: at most 1 MiB of
+message of the complete chunks and then stop with an error on the open one; the ``mcap``
+CLI's ``mcap recover`` is made to rewrite such a file with a summary (not tried here). What is
+lost is the open chunk: at most 1 MiB of
 messages, and since the sink also finishes the chunk on the first write after
 ``flush_interval_s`` (1 s by default), at most the results of the last second or so (a 640x480
 frame with ``point_stride=4`` is ~0.23 MB of messages, so a chunk also closes every 4-5
