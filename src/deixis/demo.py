@@ -130,8 +130,10 @@ def run_demo(out_dir: str | Path = "deixis-demo", frames: int = 170, seed: int =
                 truth = next((h for h in hands_truth if h.arm == r.arm), None)
                 if truth is not None:
                     errors[r.model].append((res.timestamp, _angle(r.direction, truth.direction_world)))
-            score = len(res.rays) + (1 if any(r.target for r in res.rays) else 0)
-            if score > best_score and res.rays:
+            # the overlay shows a frame in the middle of a gesture (the arm held up)
+            phases = [t["phase"] for t in res.meta.get("truth", [])]
+            score = (1.0 - min(abs(ph - 0.5) for ph in phases)) if phases and res.rays else -1.0
+            if score > best_score:
                 best, best_score = draw_result(res), score
     for s in sinks:
         s.close()
