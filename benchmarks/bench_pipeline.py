@@ -34,16 +34,17 @@ from bench_detection import to_640x480  # noqa: E402
 from deixis.camera import save_camera  # noqa: E402
 from deixis.perception.mediapipe_backend import MediaPipeDetector  # noqa: E402
 from deixis.pipeline import Pipeline, PipelineConfig  # noqa: E402
+from deixis.sources.base import prefetch  # noqa: E402
 from deixis.sources.files import ImageFolderSource  # noqa: E402
-from tests.hybrid import hybrid_frame  # noqa: E402
+from tests.hybrid import hybrid_frames  # noqa: E402
 
 
 def write_recording(folder: Path, tf: Path, n: int) -> None:
     (folder / "color").mkdir(parents=True)
     (folder / "depth").mkdir()
     lines = []
-    for i in range(n):
-        f = to_640x480(hybrid_frame(tf, i)[0])
+    for i, (f0, _) in enumerate(hybrid_frames(tf, n)):
+        f = to_640x480(f0)
         cv2.imwrite(str(folder / "color" / f"{i:05d}.png"), cv2.cvtColor(f.color, cv2.COLOR_RGB2BGR))
         cv2.imwrite(str(folder / "depth" / f"{i:05d}.png"), np.round(f.depth * 1000).astype(np.uint16))
         lines.append(f"{i:05d} {i / 25.0:.4f}")
@@ -70,7 +71,7 @@ def main() -> None:
         with Pipeline(cfg, detector=det) as pipe:
             src = ImageFolderSource(rec)
             t0 = time.perf_counter()
-            for res in pipe.run(src):
+            for res in pipe.run(prefetch(iter(src))):
                 if res.frame is None:
                     continue
                 n += 1

@@ -11,6 +11,7 @@ reference (MediaPipe's world landmarks, camera-aligned).
 from __future__ import annotations
 
 import json
+from functools import lru_cache
 from pathlib import Path
 
 import cv2
@@ -20,14 +21,36 @@ from deixis.camera import Camera, Intrinsics
 from deixis.frame import RGBDFrame
 
 
-def hybrid_frame(tfjs: Path, index: int, z0: float = 0.9) -> tuple[RGBDFrame, np.ndarray]:
-    ref2 = np.asarray(json.loads((tfjs / "asl_hand.full.json").read_text()))[index]
-    ref3 = np.asarray(json.loads((tfjs / "asl_hand_3d.full.json").read_text()))[index]
+@lru_cache(maxsize=2)
+def _refs(tfjs: Path) -> tuple[np.ndarray, np.ndarray]:
+    return (np.asarray(json.loads((tfjs / "asl_hand.full.json").read_text())),
+            np.asarray(json.loads((tfjs / "asl_hand_3d.full.json").read_text())))
+
+
+def hybrid_frames(tfjs: Path, count: int, z0: float = 0.9):
+    """``hybrid_frame`` for frames 0..count-1, decoding the video once."""
     cap = cv2.VideoCapture(str(tfjs / "asl_hand.25fps.mp4"))
-    for _ in range(index + 1):
-        ok, bgr = cap.read()
+    try:
+        for i in range(count):
+            ok, bgr = cap.read()
+            if not ok:
+                return
+            yield _build(tfjs, i, cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), z0)
+    finally:
+        cap.release()
+
+
+def hybrid_frame(tfjs: Path, index: int, z0: float = 0.9) -> tuple[RGBDFrame, np.ndarray]:
+    cap = cv2.VideoCapture(str(tfjs / "asl_hand.25fps.mp4"))
+    cap.set(cv2.CAP_PROP_POS_FRAMES, index)
+    ok, bgr = cap.read()
     cap.release()
-    rgb = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+    return _build(tfjs, index, cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), z0)
+
+
+def _build(tfjs: Path, index: int, rgb: np.ndarray, z0: float) -> tuple[RGBDFrame, np.ndarray]:
+    ref2_all, ref3_all = _refs(tfjs)
+    ref2, ref3 = ref2_all[index], ref3_all[index]
     h, w = rgb.shape[:2]
     d2 = np.linalg.norm(ref2[:, None, :2] - ref2[None, :, :2], axis=2)
     d3 = np.linalg.norm(ref3[:, None, :2] - ref3[None, :, :2], axis=2)

@@ -60,3 +60,20 @@ def test_isl_source(tmp_path):
     items = list(IslSource(tmp_path))
     assert len(items) == 3 and all(i.frame is not None for i in items)
     assert items[0].meta["hand_box"] is not None
+
+
+def test_prefetch_keeps_order_and_reraises():
+    from deixis.sources.base import SourceItem, prefetch
+
+    items = [SourceItem(i, i * 0.1, None) for i in range(20)]
+    assert [x.index for x in prefetch(iter(items), depth=3)] == list(range(20))
+
+    def broken():
+        yield items[0]
+        raise OSError("disk gone")
+
+    got = []
+    with pytest.raises(OSError, match="disk gone"):
+        for x in prefetch(broken()):
+            got.append(x.index)
+    assert got == [0]

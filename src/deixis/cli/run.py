@@ -127,7 +127,10 @@ def _run(args: argparse.Namespace) -> int:
         total = source.length
         if args.frames is not None and args.source != "synth" and total is not None:
             total = min(total, args.frames)
-        it = pipe.run(source, sinks, stop=lambda: stop["flag"] or (args.frames is not None and n >= args.frames))
+        from deixis.sources.base import prefetch
+
+        feed = source if source.live else prefetch(iter(source))  # files: decode ahead in a thread
+        it = pipe.run(feed, sinks, stop=lambda: stop["flag"] or (args.frames is not None and n >= args.frames))
         bar = progress(it, total=total, desc="run", enabled=not args.quiet and not source.live)
         for res in bar:
             n += 1

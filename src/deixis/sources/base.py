@@ -18,7 +18,7 @@ from typing import Any
 
 from deixis.frame import RGBDFrame
 
-__all__ = ["FrameSource", "SourceItem"]
+__all__ = ["FrameSource", "SourceItem", "prefetch"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -65,3 +65,42 @@ class FrameSource:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def prefetch(items: Iterator[SourceItem] | Any, depth: int = 4) -> Iterator[SourceItem]:
+    """Read items ahead in a background thread (image decoding releases the GIL, so reading
+    overlaps with processing). The order is kept; an exception in the reader is re-raised."""
+    import queue
+    import threading
+
+    q: queue.Queue[Any] = queue.Queue(maxsize=max(depth, 1))
+    done = object()
+    stop = threading.Event()
+
+    def reader() -> None:
+        try:
+            for it in items:
+                while not stop.is_set():
+                    try:
+                        q.put(it, timeout=0.1)
+                        break
+                    except queue.Full:
+                        continue
+                if stop.is_set():
+                    return
+            q.put(done)
+        except BaseException as exc:  # handed to the consumer
+            q.put(exc)
+
+    th = threading.Thread(target=reader, name="deixis-prefetch", daemon=True)
+    th.start()
+    try:
+        while True:
+            it = q.get()
+            if it is done:
+                return
+            if isinstance(it, BaseException):
+                raise it
+            yield it
+    finally:
+        stop.set()
