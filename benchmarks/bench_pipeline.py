@@ -56,15 +56,17 @@ def write_recording(folder: Path, tf: Path, n: int) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=300)
+    ap.add_argument("--pose-every", type=int, default=1, help="run the pose model every N frames")
     args = ap.parse_args()
     data = Path(os.environ.get("DEIXIS_SAMPLE_DATA", Path(__file__).resolve().parents[2] / "shared" / "data"))
     print(f"machine: {machine()}")
+    print(f"hands every frame, pose every {args.pose_every} frame(s), hands and pose in two threads")
     with tempfile.TemporaryDirectory() as tmp:
         rec = Path(tmp) / "rec"
         t0 = time.perf_counter()
         write_recording(rec, data / "tfjs-hands-pose", args.frames)
         print(f"wrote a {args.frames}-frame 640x480 recording in {time.perf_counter() - t0:.1f} s")
-        det = MediaPipeDetector(static_image_mode=False, pose=True, concurrent=True)
+        det = MediaPipeDetector(static_image_mode=False, pose=True, concurrent=True, pose_every=args.pose_every)
         cfg = PipelineConfig(ray_models=("hand_geometry",), heartbeat_every=1)
         stages: dict[str, list[float]] = {}
         n = pointing = 0

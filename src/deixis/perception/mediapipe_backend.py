@@ -65,6 +65,8 @@ class MediaPipeDetector:
         mirrored: True when images are mirrored (selfie view): MediaPipe's handedness is then
             taken as is.
         concurrent: run hands and pose in two threads (MediaPipe releases the GIL).
+        pose_every: run the pose model on every N-th frame only and reuse its last result in
+            between (video mode: a body moves less between frames than a hand changes shape).
     """
 
     name = "mediapipe"
@@ -73,7 +75,7 @@ class MediaPipeDetector:
                  segmentation: bool = False, pose_model_complexity: int = 1,
                  hand_model_complexity: int = 1, min_detection_confidence: float = 0.5,
                  min_tracking_confidence: float = 0.5, mirrored: bool = False,
-                 concurrent: bool = False) -> None:
+                 concurrent: bool = False, pose_every: int = 1) -> None:
         if pose_model_complexity != 1:
             raise InputError(
                 f"pose_model_complexity must be 1: MediaPipe 0.10.14 downloads the models for 0 "
@@ -102,6 +104,11 @@ class MediaPipeDetector:
         self._seg = mp.solutions.selfie_segmentation.SelfieSegmentation(model_selection=0) if segmentation else None
         self._pool = ThreadPoolExecutor(max_workers=2) if concurrent and pose else None
         self._lock = threading.Lock()
+        if isinstance(pose_every, bool) or not isinstance(pose_every, int) or pose_every < 1:
+            raise InputError(f"pose_every must be a whole number >= 1, got {pose_every!r}")
+        self.pose_every = 1 if static_image_mode else pose_every
+        self._frame_no = 0
+        self._last_people: tuple[PersonDetection, ...] = ()
 
     # ----------------------------------------------------------------------------------------
     def close(self) -> None:
@@ -176,13 +183,16 @@ class MediaPipeDetector:
         img = np.ascontiguousarray(rgb)
         t0 = time.perf_counter()
         with self._lock:  # a MediaPipe graph must not run two frames at once
-            if self._pool is not None:
+            run_pose = self._frame_no % self.pose_every == 0
+            self._frame_no += 1
+            if self._pool is not None and run_pose:
                 fut = self._pool.submit(self._run_pose, img)
                 hands, t_h = self._run_hands(img)
                 people, t_p = fut.result()
             else:
                 hands, t_h = self._run_hands(img)
-                people, t_p = self._run_pose(img)
+                people, t_p = self._run_pose(img) if run_pose else (self._last_people, 0.0)
+            self._last_people = people
             t_m = 0.0
             if self._seg is not None and people:
                 t1 = time.perf_counter()

@@ -86,6 +86,7 @@ class Pipeline:
             if self.config.detector == "mediapipe":
                 opts.setdefault("pose", self.config.needs_pose)
                 opts.setdefault("static_image_mode", False)
+                opts.setdefault("concurrent", self.config.needs_pose)
             self._detector = get_detector(self.config.detector, **opts)
         return self._detector
 
