@@ -45,7 +45,9 @@ from deixis.errors import InputError
 from deixis.noise import NoiseModel, get_noise_model
 
 __all__ = [
+    "MODEL_ERROR_DEG",
     "RAY_MODELS",
+    "SKELETON_MODELS",
     "Ray",
     "arm_is_pointing",
     "elbow_angle_deg",
@@ -123,8 +125,10 @@ _PAIRS: dict[str, PairFn] = {
     "wrist_fingertip": lambda j, a: (_get(j, f"{a}_wrist"), _tip(j, a)),
 }
 
+#: The joint-pair ray models (3D skeletons alone suffice for these).
+SKELETON_MODELS: tuple[str, ...] = tuple(_PAIRS)
 #: Ray models by name (``hand_geometry`` and ``fused`` need the hand estimate too).
-RAY_MODELS = (*_PAIRS, "hand_geometry", "fused")
+RAY_MODELS = (*SKELETON_MODELS, "hand_geometry", "fused")
 
 #: Each joint-pair model's own angular error (deg) when the person aligns eye, fingertip and
 #: target: the line it draws is not the one aimed along. Measured as the raw error of each

@@ -23,6 +23,7 @@ import numpy as np
 
 from deixis.calibration import fit_plane_calibration
 from deixis.direction.skeleton import (
+    SKELETON_MODELS,
     Ray,
     arm_is_pointing,
     fuse_rays,
@@ -44,7 +45,6 @@ __all__ = ["SKELETON_MODELS", "episode_ray", "run_experiment"]
 
 log = logging.getLogger(__name__)
 
-SKELETON_MODELS = ("shoulder_wrist", "elbow_wrist", "head_wrist", "eye_fingertip", "wrist_fingertip")
 FACING = np.array([1.0, 0.0, 0.0])
 
 

@@ -25,6 +25,7 @@ import numpy as np
 
 from deixis.camera import transform_points
 from deixis.direction.skeleton import (
+    SKELETON_MODELS,
     Ray,
     arm_is_pointing,
     fuse_rays,
@@ -43,7 +44,6 @@ __all__ = ["Pipeline"]
 
 log = logging.getLogger(__name__)
 
-SKELETON_MODELS = ("shoulder_wrist", "elbow_wrist", "head_wrist", "eye_fingertip", "wrist_fingertip")
 
 
 class Pipeline:
