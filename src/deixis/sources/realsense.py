@@ -105,7 +105,7 @@ def intrinsics_from_realsense(intr: Any) -> Intrinsics:
             )
     return Intrinsics(
         float(intr.fx), float(intr.fy), float(intr.ppx), float(intr.ppy),
-        int(intr.width), int(intr.height), dist, "plumb_bob" if dist else "none",
+        int(intr.width), int(intr.height), dist,
     )
 
 
@@ -403,6 +403,8 @@ class RealSenseSource(FrameSource):
                 (color.get_frame_number(), color.get_timestamp()))
         if keys[0] == self._last_keys[0] or keys[1] == self._last_keys[1]:
             self.stale_skipped += 1
+            log.debug("%s: frameset with depth #%d, colour #%d skipped (one was delivered already)",
+                      self._where(), keys[0][0], keys[1][0])
             return None
         self._last_keys = keys
         ts = float(frames.get_timestamp()) / 1000.0
