@@ -163,7 +163,13 @@ def principal_axes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarr
     cov = q.T @ q / p.shape[0]
     vals, vecs = np.linalg.eigh(cov)
     order = np.argsort(vals)[::-1]
-    return mean, np.maximum(vals[order], 0.0), vecs[:, order]
+    vecs = vecs[:, order]
+    # an eigenvector's sign is arbitrary; fix it by the sign of the third moment along it, so
+    # that everything built on the axes (plane sweeps, ties between planes) rotates with the
+    # points
+    skew = ((q @ vecs) ** 3).sum(axis=0)
+    vecs = vecs * np.where(skew < 0, -1.0, 1.0)
+    return mean, np.maximum(vals[order], 0.0), vecs
 
 
 def _fullest_plane(s: np.ndarray, positions: np.ndarray, half_width: float) -> np.ndarray:
