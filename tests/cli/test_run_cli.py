@@ -42,3 +42,23 @@ def test_ctrl_c_closes_every_file(tmp_path):
     assert "interrupted: closing outputs" in err and "frames in" in out
     lines = ev.read_text().splitlines()
     assert lines and all(json.loads(x)["event"] for x in lines)  # every line complete JSON
+
+
+def test_sigkill_loses_little_and_resume_does_not_duplicate(tmp_path):
+    ev = tmp_path / "e.jsonl"
+    cmd = [sys.executable, "-m", "deixis", "run", "synth", "--frames", "200", "--events", str(ev), "--quiet"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.time() + 60
+    while time.time() < deadline and (not ev.exists() or ev.stat().st_size < 6000):
+        time.sleep(0.1)
+    proc.kill()  # SIGKILL: no clean-up at all
+    proc.communicate(timeout=30)
+    raw = ev.read_bytes().decode()
+    complete = raw.splitlines()[: raw.count("\n")]
+    assert complete and all(json.loads(x)["event"] for x in complete)  # valid JSON Lines up to the last line
+    frames_before = [json.loads(x)["frame"] for x in complete if json.loads(x)["event"] == "heartbeat"]
+    assert frames_before == list(range(len(frames_before)))  # nothing lost before the kill point
+    rc = subprocess.run(cmd + ["--resume"], capture_output=True, text=True, timeout=300)
+    assert rc.returncode == 0, rc.stderr
+    beats = [json.loads(x)["frame"] for x in ev.read_text().splitlines() if json.loads(x)["event"] == "heartbeat"]
+    assert beats == list(range(200))  # every frame exactly once

@@ -38,6 +38,8 @@ def _build(p: argparse.ArgumentParser) -> None:
     p.add_argument("--depth-topic", default=None)
     p.add_argument("--info-topic", default=None)
     p.add_argument("--overwrite", action="store_true", help="replace existing output files")
+    p.add_argument("--resume", action="store_true",
+                   help="continue a finite source after the last frame the --events file records")
     p.add_argument("--quiet", action="store_true", help="no progress or status line")
 
 
@@ -51,7 +53,7 @@ def open_source(spec: str, args: argparse.Namespace) -> Any:
             from deixis.targets import load_scene
 
             scene = load_scene(args.scene)
-        return SyntheticSequenceSource(scene, frames=args.frames or 120)
+        return SyntheticSequenceSource(scene, frames=args.frames or 120, start=getattr(args, "start", 0))
     if spec == "realsense" or spec.startswith("realsense:"):
         from deixis.sources.realsense import RealSenseSource
 
@@ -63,11 +65,11 @@ def open_source(spec: str, args: argparse.Namespace) -> Any:
     if path.is_dir() and (path / "annot").is_dir():
         from deixis.sources.files import IslSource
 
-        return IslSource(path, args.camera)
+        return IslSource(path, args.camera, start=getattr(args, "start", 0))
     if path.is_dir() and (path / "color").is_dir():
         from deixis.sources.files import ImageFolderSource
 
-        return ImageFolderSource(path, args.camera)
+        return ImageFolderSource(path, args.camera, start=getattr(args, "start", 0))
     if path.suffix.lower() in (".bag", ".db3", ".mcap") or (path.is_dir() and (path / "metadata.yaml").is_file()):
         from deixis.sources.rosbag import RosbagSource
 
@@ -77,12 +79,39 @@ def open_source(spec: str, args: argparse.Namespace) -> Any:
                      f"a ROS bag (.bag, .db3, .mcap), 'realsense' or 'synth'")
 
 
+def _resume_point(args: argparse.Namespace) -> int:
+    """The first frame not yet processed: one after the last heartbeat in the events file.
+
+    A heartbeat is written after a frame's other events, so every frame up to it is complete;
+    a torn last line (the process was killed while writing it) is cut off first.
+    """
+    import json
+
+    if args.events is None or not args.events.is_file():
+        raise InputError("--resume needs the --events file of the interrupted run")
+    if args.source in ("realsense",) or args.source.startswith("realsense:"):
+        raise InputError("--resume works with finite sources (folders, data sets, bags, synth)")
+    raw = args.events.read_bytes()
+    keep = raw[: raw.rfind(b"\n") + 1] if not raw.endswith(b"\n") else raw
+    if len(keep) != len(raw):
+        args.events.write_bytes(keep)  # drop the torn line
+    last = -1
+    for line in keep.decode("utf-8").splitlines():
+        try:
+            e = json.loads(line)
+        except json.JSONDecodeError:
+            continue
+        if e.get("event") == "heartbeat" and isinstance(e.get("frame"), int):
+            last = max(last, e["frame"])
+    return last + 1
+
+
 def _sinks(args: argparse.Namespace, scene: Any) -> list[Any]:
     sinks: list[Any] = []
     if args.events is not None:
         from deixis.outputs.jsonl import JsonlEventSink
 
-        sinks.append(JsonlEventSink(args.events, overwrite=args.overwrite))
+        sinks.append(JsonlEventSink(args.events, overwrite=args.overwrite, append=args.resume))
     if args.overlay is not None:
         from deixis.outputs.overlay import OverlaySink
 
@@ -112,6 +141,10 @@ def _run(args: argparse.Namespace) -> int:
         over["detector"] = over["detector"] or "truth"
         over["gesture"] = over["gesture"] or "truth"
     cfg = cfg.override(**over)
+    args.start = 0
+    if args.resume:
+        args.start = _resume_point(args)
+        print(f"resuming after frame {args.start - 1}", file=sys.stderr)
     source = open_source(args.source, args)
     pipe = Pipeline(cfg)
     sinks = _sinks(args, pipe.scene)

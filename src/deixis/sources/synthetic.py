@@ -79,9 +79,10 @@ class SyntheticSequenceSource(FrameSource):
                  people: list[tuple[float, float]] | None = None, gestures: list[Gesture] | None = None,
                  camera_xy: tuple[float, float] = (-0.8, 0.0), camera_height_m: float = 0.9,
                  fps: float = 30.0, seed: int = 0, noise: bool = True, both_hands: bool = False,
-                 gesture_frames: int = 40, rest_frames: int = 15) -> None:
+                 gesture_frames: int = 40, rest_frames: int = 15, start: int = 0) -> None:
         self.scene = scene or demo_scene()
         self.frames = int(frames)
+        self.start = int(start)
         self.people = people or [(2.2, 0.0)]
         self.fps = fps
         self.seed = seed
@@ -107,7 +108,7 @@ class SyntheticSequenceSource(FrameSource):
 
     @property
     def length(self) -> int:
-        return self.frames
+        return self.frames - self.start
 
     def _arm(self, pid: int, arm: str, target: str, phase: float, rng: np.random.Generator) -> PointingArm:
         px, py = self.people[pid]
@@ -136,7 +137,7 @@ class SyntheticSequenceSource(FrameSource):
         return out
 
     def __iter__(self) -> Iterator[SourceItem]:
-        for i in range(self.frames):
+        for i in range(self.start, self.frames):
             rng = np.random.default_rng([self.seed, i])
             truth = self.truth_at(i)
             specs = []
