@@ -1,11 +1,12 @@
-"""Memory over a long run: 10,000 synthetic frames through the pipeline.
+"""Memory and latency over a long run: 10,000 (or, for the soak, 54,000) synthetic frames.
 
 A 100-frame synthetic sequence (a person pointing at panels, the generator's boxes as
 detections) is rendered once and replayed with increasing timestamps, so the run measures the
 pipeline (tracks, episodes, events) rather than the renderer. Peak resident memory (ru_maxrss)
-and the Python heap (tracemalloc) are reported at 1,000 and at 10,000 frames.
+and the Python heap (tracemalloc) are reported at 1,000 frames and at the end, with the per-frame
+pipeline latency (median and p99) over the first and the last 1,000 frames.
 
-Run: python benchmarks/bench_memory.py [--frames 10000]
+Run: python benchmarks/bench_memory.py [--frames 10000]   (the 30-minute soak: --frames 54000)
 """
 
 from __future__ import annotations
@@ -42,9 +43,12 @@ def main() -> None:
     marks = {}
     t0 = time.perf_counter()
     events = 0
+    lat: list[float] = []
     with Pipeline(cfg) as p:
         for n, res in enumerate(p.run(replay()), start=1):
             events += len(res.events)
+            if res.frame is not None:
+                lat.append(res.timing_ms.get("total", 0.0))
             if n in (1_000, args.frames):
                 cur, peak = tracemalloc.get_traced_memory()
                 marks[n] = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, cur / 2**20, peak / 2**20,
@@ -54,6 +58,11 @@ def main() -> None:
     print(f"{'frames':>8}{'peak RSS MB':>13}{'heap now MB':>13}{'heap peak MB':>14}{'trackers':>10}")
     for n, (rss, cur, peak, tr) in marks.items():
         print(f"{n:>8}{rss:>13.1f}{cur:>13.1f}{peak:>14.1f}{tr:>10}")
+    import numpy as np
+
+    for name, part in (("first 1000", lat[:1000]), ("last 1000", lat[-1000:])):
+        a = np.array(part)
+        print(f"latency {name:<11} median {np.median(a):.2f} ms, p99 {np.percentile(a, 99):.2f} ms")
 
 
 if __name__ == "__main__":

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import logging
 import math
+import re
 import sys
 from types import SimpleNamespace
 
@@ -21,6 +22,7 @@ from deixis.sources import realsense as rsmod
 from deixis.sources.realsense import (
     RealSenseSource,
     _backoff_delay,
+    _unpaired_reason,
     frame_from_arrays,
     intrinsics_from_realsense,
 )
@@ -31,6 +33,7 @@ DEPTH_FX, COLOR_FX = 50.0, 60.0
 BASELINE_M = 0.01  # depth -> colour translation along x
 SQUARE = (slice(16, 32), slice(24, 40))  # rows, cols of the nearer square in the depth image
 FRAME_MS = 1000.0 / 30
+EOF_MS = 500  # a recording ends when no frameset comes within this (keeps the tests fast)
 
 
 @pytest.fixture(scope="module")
@@ -169,7 +172,7 @@ def test_unreadable_recording(rs, tmp_path, name):
 
 
 def test_recording_not_aligned_round_trips(recording):
-    with RealSenseSource(bag=recording, align_to_color=False) as src:
+    with RealSenseSource(bag=recording, align_to_color=False, timeout_ms=EOF_MS) as src:
         assert src.live is False and src.length is None
         items = list(src)
     assert [it.index for it in items] == list(range(N_FRAMES))
@@ -194,7 +197,7 @@ def test_recording_not_aligned_round_trips(recording):
 
 
 def test_recording_aligned_to_colour(recording):
-    with RealSenseSource(bag=recording) as src:
+    with RealSenseSource(bag=recording, timeout_ms=EOF_MS) as src:
         items = list(src)
     assert len(items) == N_FRAMES
     for i, it in enumerate(items):
@@ -212,7 +215,7 @@ def test_recording_aligned_to_colour(recording):
 
 
 def test_recording_plays_again_after_close(recording):
-    src = RealSenseSource(bag=recording, align_to_color=False)
+    src = RealSenseSource(bag=recording, align_to_color=False, timeout_ms=EOF_MS)
     first = [it.index for it in src]
     again = [it.index for it in src]
     assert first == again == list(range(N_FRAMES))
@@ -222,7 +225,7 @@ def test_recording_plays_again_after_close(recording):
 def test_depth_scale_comes_from_the_device(rs, tmp_path):
     path = tmp_path / "d405.db3"
     record(rs, path, depth_units=0.0001, frames=1)  # a D405-like 0.1 mm unit
-    with RealSenseSource(bag=path, align_to_color=False) as src:
+    with RealSenseSource(bag=path, align_to_color=False, timeout_ms=EOF_MS) as src:
         (item,) = list(src)
     assert item.frame.camera.depth_scale == pytest.approx(0.0001)
     assert item.frame.depth[5, 5] == pytest.approx(0.1, abs=1e-6)
@@ -244,8 +247,12 @@ class FlakyPipeline:
         rs = self.rs
         cfg = rs.config()
         cfg.enable_device_from_file(str(self.bag), repeat_playback=False)
-        cfg.resolve(rs.pipeline_wrapper(self.inner)).get_device().as_playback().set_real_time(False)
-        return self.inner.start(cfg)
+        playback = cfg.resolve(rs.pipeline_wrapper(self.inner)).get_device().as_playback()
+        playback.set_real_time(False)
+        playback.pause()  # as RealSenseSource does: play once both sensors listen
+        profile = self.inner.start(cfg)
+        playback.resume()
+        return profile
 
     def wait_for_frames(self, timeout_ms):
         self.calls += 1
@@ -332,6 +339,19 @@ def test_backoff_delay(miss, base, expected):
     assert _backoff_delay(miss, base) == expected
 
 
+@pytest.mark.parametrize(("keys", "last", "skew", "why"), [
+    (((0, 1000.0), (0, 1000.0)), (None, None), 16.7, ""),  # the first pair
+    (((1, 1033.3), (1, 1040.0)), ((0, 1000.0), (0, 1000.0)), 16.7, ""),
+    (((2, 1066.7), (1, 1033.3)), ((1, 1033.3), (1, 1033.3)), 16.7, "delivered already"),
+    (((2, 1066.7), (2, 1066.7)), ((2, 1066.7), (1, 1033.3)), 16.7, "delivered already"),
+    (((2, 1066.7), (0, 1000.0)), (None, None), 16.7, r"66\.7 ms apart"),  # depth 0, 1 lost
+    (((2, 1066.7), (0, 1000.0)), (None, None), None, ""),  # other clocks: not compared
+])
+def test_unpaired_reason(keys, last, skew, why):
+    got = _unpaired_reason(keys, last, skew)
+    assert (got == "") if why == "" else re.search(why, got)
+
+
 # -------------------------------------------------------------------------------- conversion
 
 
@@ -390,3 +410,10 @@ def test_intrinsics_from_real_pyrealsense2_object(rs):
     intr.width, intr.height, intr.ppx, intr.ppy, intr.fx, intr.fy = 8, 6, 3.5, 2.5, 10.0, 11.0
     intr.model, intr.coeffs = rs.distortion.brown_conrady, [0.0] * 5
     assert intrinsics_from_realsense(intr) == Intrinsics(10.0, 11.0, 3.5, 2.5, 8, 6)
+
+
+def test_public_surface():
+    assert set(rsmod.__all__) == {"BACKOFF_CAP_S", "COLOR_FORMATS", "RealSenseSource",
+                                  "frame_from_arrays", "intrinsics_from_realsense"}
+    assert all(hasattr(rsmod, n) for n in rsmod.__all__)
+    assert issubclass(RealSenseSource, rsmod.FrameSource)

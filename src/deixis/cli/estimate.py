@@ -25,6 +25,7 @@ def _build_estimate(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--overlay", type=Path, default=None,
                    help="write the colour image with boxes, landmarks and the projected directions")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing overlay image")
     from deixis.cli.perception import add_detector_args
 
     add_detector_args(p)
@@ -45,6 +46,10 @@ def _run_estimate(args: argparse.Namespace) -> int:
             f"{color.shape[1]}x{color.shape[0]}; expected registered images of the same size"
         )
     frame = RGBDFrame(color, depth, camera)
+    if args.overlay is not None and args.overlay.exists() and not args.overwrite:
+        from deixis.errors import OutputExistsError
+
+        raise OutputExistsError(f"{args.overlay} exists; pass --overwrite to replace it")
     if args.hand_box is None:
         return _run_detected(args, frame)
     hand_box = Box.parse(args.hand_box)

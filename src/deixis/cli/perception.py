@@ -56,6 +56,7 @@ def _build_detect(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="one JSON object per image")
     p.add_argument("--overlay", type=Path, default=None,
                    help="overlay image to write (a folder when several images are given)")
+    p.add_argument("--overwrite", action="store_true", help="replace existing overlay images")
 
 
 def _draw(img: Any, det: Any, gestures: list[Any]) -> Any:
@@ -113,6 +114,10 @@ def _run_detect(args: argparse.Namespace) -> int:
                     print(f"  person {i}: box {p['box']} {len(p['keypoints_px'])} keypoints")
             if args.overlay is not None:
                 target = args.overlay / f"{path.stem}_overlay.png" if len(args.images) > 1 else args.overlay
+                if target.exists() and not args.overwrite:
+                    from deixis.errors import OutputExistsError
+
+                    raise OutputExistsError(f"{target} exists; pass --overwrite to replace it")
                 target.parent.mkdir(parents=True, exist_ok=True)
                 cv2.imwrite(str(target), cv2.cvtColor(_draw(img, det, gestures), cv2.COLOR_RGB2BGR))
     finally:

@@ -14,7 +14,8 @@ counts the drop; the source waits ``backoff_s``, doubling per miss in a row (cap
 **Recordings** (``bag=PATH``): a RealSense file (ROS 1 ``.bag`` as the RealSense Viewer and
 older SDKs write it, or the ROS 2 ``.db3`` that pyrealsense2 2.59 records) played once
 (``repeat_playback=False``), as fast as it is read (``realtime=False``) or at the recorded
-pace (``realtime=True``); the end of the file ends the iteration. A missing or unreadable file
+pace (``realtime=True``); the end of the file (no frameset within ``timeout_ms`` once the
+playback has stopped) ends the iteration. A missing or unreadable file
 is an :class:`~deixis.errors.InputError` naming the path. ``live=False`` and ``length=None``
 (the number of frames is not known before reading them).
 
@@ -22,7 +23,8 @@ Either way each frameset is converted once (:func:`frame_from_arrays`): depth in
 ``z16 * depth_scale`` (the device's depth sensor scale; 0 stays 0), colour as (H, W, 3) uint8
 RGB, timestamp the frameset's ``get_timestamp()`` in seconds. A frameset whose depth or colour
 frame was already delivered (the pipeline fills a stream that has no new frame with its last
-one) is skipped, so every frame pairs new depth with new colour.
+one), or whose two frames lie more than half a frame period apart, is skipped (and counted in
+``skipped_framesets``), so every frame pairs new depth with colour of the same instant.
 
 Example:
     >>> with RealSenseSource(bag="recording.bag") as src:  # doctest: +SKIP
@@ -160,6 +162,27 @@ def frame_from_arrays(depth_z16: np.ndarray, color: np.ndarray, camera: Camera,
                      timestamp_s, frame_id)
 
 
+_FrameKey = tuple[int, float]  # (frame number, timestamp in ms) of one frame
+
+
+def _unpaired_reason(keys: tuple[_FrameKey, _FrameKey], last: tuple[Any, Any],
+                     max_skew_ms: float | None) -> str:
+    """Why a frameset's (depth, colour) frames are not a new pair; empty when they are.
+
+    Args:
+        keys: (depth, colour) keys of the frameset.
+        last: the keys of the last pair delivered ((None, None) before the first).
+        max_skew_ms: the most the two timestamps may differ (None: not checked, e.g. when the
+            frames run on different clocks).
+    """
+    if keys[0] == last[0] or keys[1] == last[1]:
+        return "one of them was delivered already"
+    skew = abs(keys[0][1] - keys[1][1])
+    if max_skew_ms is not None and skew > max_skew_ms:
+        return f"they are {skew:.1f} ms apart, more than half a frame ({max_skew_ms:.1f} ms)"
+    return ""
+
+
 def _positive_int(name: str, value: Any) -> int:
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or value <= 0:
         raise InputError(f"{name} must be a positive integer, got {value!r}")
@@ -252,8 +275,9 @@ class RealSenseSource(FrameSource):
         self._last_keys: tuple[Any, Any] = (None, None)
         self._last_ts = 0.0
         self._index = 0
-        #: framesets skipped because their depth or colour frame had been delivered already
-        self.stale_skipped = 0
+        self._max_skew_ms: float | None = None
+        #: framesets skipped: depth or colour delivered already, or the two too far apart
+        self.skipped_framesets = 0
         self._open()
 
     # ---------------------------------------------------------------------------- opening
@@ -302,11 +326,19 @@ class RealSenseSource(FrameSource):
             self._check_devices()
         pipe = rs.pipeline()
         try:
-            # resolving first gives the playback device, whose pace must be set before start
+            # resolving first gives the playback device: its pace is set before start, and it
+            # stays paused until every sensor has started (else the first sensor's frames can
+            # play before the other one listens, and the pipeline pairs them with stale ones)
             resolved = cfg.resolve(rs.pipeline_wrapper(pipe))
+            playback = None
             if self.bag is not None:
-                resolved.get_device().as_playback().set_real_time(self.realtime)
-            return pipe, pipe.start(cfg)
+                playback = resolved.get_device().as_playback()
+                playback.set_real_time(self.realtime)
+                playback.pause()
+            profile = pipe.start(cfg)
+            if playback is not None:
+                playback.resume()
+            return pipe, profile
         except RuntimeError as exc:
             if self.bag is not None:
                 raise InputError(f"cannot read RealSense recording {self.bag}: {exc}") from None
@@ -371,6 +403,8 @@ class RealSenseSource(FrameSource):
             depth_scale=self._device_scale, **self._intr_args
         )
         self._last_keys = (None, None)
+        slower_fps = min(depth_p.fps(), color_p.fps())
+        self._max_skew_ms = 500.0 / slower_fps if slower_fps > 0 else None
         log.info("%s: depth %s, colour %s %s, depth scale %s m, %s", self._where(),
                  depth_p, color_p, fmt, self._device_scale,
                  "aligned to colour" if self.align_to_color else "not aligned")
@@ -392,7 +426,7 @@ class RealSenseSource(FrameSource):
         pb = self._playback
         if pb is None or _enum_name(pb.current_status()) == "stopped":
             raise _EndOfRecording
-        raise RuntimeError(f"no frameset within {self.timeout_ms} ms while the recording plays")
+        raise RuntimeError("the playback has not ended")
 
     def _convert(self, frames: Any) -> SourceItem | None:
         depth, color = frames.get_depth_frame(), frames.get_color_frame()
@@ -401,10 +435,12 @@ class RealSenseSource(FrameSource):
             return None
         keys = ((depth.get_frame_number(), depth.get_timestamp()),
                 (color.get_frame_number(), color.get_timestamp()))
-        if keys[0] == self._last_keys[0] or keys[1] == self._last_keys[1]:
-            self.stale_skipped += 1
-            log.debug("%s: frameset with depth #%d, colour #%d skipped (one was delivered already)",
-                      self._where(), keys[0][0], keys[1][0])
+        same_clock = depth.get_frame_timestamp_domain() == color.get_frame_timestamp_domain()
+        why = _unpaired_reason(keys, self._last_keys, self._max_skew_ms if same_clock else None)
+        if why:
+            self.skipped_framesets += 1
+            log.debug("%s: frameset of depth #%d and colour #%d skipped: %s", self._where(),
+                      keys[0][0], keys[1][0], why)
             return None
         self._last_keys = keys
         ts = float(frames.get_timestamp()) / 1000.0
