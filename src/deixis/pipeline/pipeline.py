@@ -75,6 +75,9 @@ class Pipeline:
         self.frames_seen = 0
         self.frames_dropped = 0
         self._last_t = 0.0
+        #: seconds without a good frame after which heartbeats report the source as stalled
+        self.stall_s = 1.0
+        self._last_good = time.monotonic()
 
     # ----------------------------------------------------------------------------------------
     @property
@@ -354,11 +357,13 @@ class Pipeline:
             if item.frame is None:
                 self.frames_dropped += 1
                 log.warning("frame %d dropped: %s", item.index, item.error)
+                stalled = time.monotonic() - self._last_good > self.stall_s
                 res = FrameResult(item.index, item.timestamp, None, error=item.error or "no frame",
                                   events=(Event("heartbeat", item.timestamp, item.index,
                                                 {"frames_seen": self.frames_seen, "frames_dropped": self.frames_dropped,
-                                                 "error": item.error}),))
+                                                 "stalled": stalled, "error": item.error}),))
             else:
+                self._last_good = time.monotonic()
                 try:
                     res = self.process(item.frame, index=item.index, detections=item.detections,
                                        gestures=item.gestures)
