@@ -54,6 +54,9 @@ def _build_eval(p: argparse.ArgumentParser) -> None:
     p.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
                    help="method parameter, e.g. n2=3 (repeatable)")
     p.add_argument("--limit", type=int, default=None, help="only the first N samples")
+    p.add_argument("--engine", default=None, choices=["local", "ray"],
+                   help="split the samples over a process pool or a Ray cluster (same results)")
+    p.add_argument("--workers", type=int, default=None)
     p.add_argument("--boxes", default="truth", choices=["truth", "detector"],
                    help="hand boxes from the annotation (default, as the seed's evaluation) or the detector")
     from deixis.cli.perception import add_detector_args
@@ -95,7 +98,8 @@ def _run_eval(args: argparse.Namespace) -> int:
         detector = make_detector(args, static=True)
     try:
         rep = evaluate_isl(args.dir, method=args.method, camera=args.camera, method_params=params,
-                           limit=args.limit, show_progress=True, detector=detector)
+                           limit=args.limit, show_progress=True, detector=detector,
+                           engine=args.engine, workers=args.workers)
     finally:
         if detector is not None:
             detector.close()

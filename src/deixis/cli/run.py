@@ -45,38 +45,15 @@ def _build(p: argparse.ArgumentParser) -> None:
 
 def open_source(spec: str, args: argparse.Namespace) -> Any:
     """The source named on the command line (see ``deixis run --help``)."""
-    if spec == "synth":
-        from deixis.sources.synthetic import SyntheticSequenceSource
+    from deixis.batch.recordings import open_source as _open
 
-        scene = None
-        if args.scene is not None:
-            from deixis.targets import load_scene
+    scene = None
+    if spec == "synth" and args.scene is not None:
+        from deixis.targets import load_scene
 
-            scene = load_scene(args.scene)
-        return SyntheticSequenceSource(scene, frames=args.frames or 120, start=getattr(args, "start", 0))
-    if spec == "realsense" or spec.startswith("realsense:"):
-        from deixis.sources.realsense import RealSenseSource
-
-        bag = spec.split(":", 1)[1] if ":" in spec else None
-        return RealSenseSource(bag=bag) if bag else RealSenseSource()
-    path = Path(spec)
-    if not path.exists():
-        raise InputError(f"source {spec!r}: no such file or folder (or use realsense / synth)")
-    if path.is_dir() and (path / "annot").is_dir():
-        from deixis.sources.files import IslSource
-
-        return IslSource(path, args.camera, start=getattr(args, "start", 0))
-    if path.is_dir() and (path / "color").is_dir():
-        from deixis.sources.files import ImageFolderSource
-
-        return ImageFolderSource(path, args.camera, start=getattr(args, "start", 0))
-    if path.suffix.lower() in (".bag", ".db3", ".mcap") or (path.is_dir() and (path / "metadata.yaml").is_file()):
-        from deixis.sources.rosbag import RosbagSource
-
-        return RosbagSource(path, color_topic=args.color_topic, depth_topic=args.depth_topic,
-                            info_topic=args.info_topic)
-    raise InputError(f"source {spec!r}: expected an image folder (color/, depth/), a data set (annot/), "
-                     f"a ROS bag (.bag, .db3, .mcap), 'realsense' or 'synth'")
+        scene = load_scene(args.scene)
+    return _open(spec, args.camera, start=getattr(args, "start", 0), frames=args.frames, scene=scene,
+                 topics={"color": args.color_topic, "depth": args.depth_topic, "info": args.info_topic})
 
 
 def _resume_point(args: argparse.Namespace) -> int:

@@ -133,10 +133,16 @@ def summarise_rows(rows: list[dict[str, Any]]) -> dict[str, Any]:
     return out
 
 
+def _eval_chunk(task: tuple[Any, ...]) -> list[dict[str, Any]]:
+    folder, ids, method, camera, params = task
+    return evaluate_samples(folder, ids, method=method, camera=camera, method_params=params)
+
+
 def evaluate_isl(folder: str | Path, *, method: str | None = None,
                  camera: Camera | str | Path | None = None,
                  method_params: dict[str, Any] | None = None, limit: int | None = None,
-                 show_progress: bool = False, detector: Any = None) -> dict[str, Any]:
+                 show_progress: bool = False, detector: Any = None, engine: str | None = None,
+                 workers: int | None = None, address: str | None = None) -> dict[str, Any]:
     """Evaluate a direction method on an isl data set with its ground-truth hand boxes.
 
     Args:
@@ -147,6 +153,9 @@ def evaluate_isl(folder: str | Path, *, method: str | None = None,
         limit: evaluate only the first ``limit`` samples.
         show_progress: a progress bar on stderr.
         detector: take hand and person boxes from this detector instead of the annotation.
+        engine: ``local`` or ``ray``: split the samples into chunks run in parallel (results
+            are identical to a serial run); None runs here.
+        workers, address: see :func:`deixis.batch.map_tasks`.
 
     Returns:
         The report: ``count``, ``failed``, errors, accuracies, ``per_band``, ``per_form``,
@@ -155,8 +164,23 @@ def evaluate_isl(folder: str | Path, *, method: str | None = None,
     ids = list_isl_ids(folder)
     if limit is not None:
         ids = ids[:limit]
-    rows = evaluate_samples(folder, ids, method=method, camera=camera, method_params=method_params,
-                            show_progress=show_progress, detector=detector)
+    if engine is not None and detector is None:
+        from deixis.batch.engine import map_tasks
+
+        n_chunks = max(1, min(len(ids), 4 * (workers or 2)))
+        chunks = [ids[k::n_chunks] for k in range(n_chunks)]
+        out = map_tasks(_eval_chunk, [(str(folder), c, method, camera, method_params) for c in chunks],
+                        engine=engine, workers=workers, address=address)
+        by_id = {}
+        for (rows_c, why), c in zip(out, chunks, strict=True):
+            if rows_c is None:
+                rows_c = [_sample_row(i, "failed", f"task failed: {why}", band="unknown", form="unknown", truth=None)
+                          for i in c]
+            by_id.update({r["id"]: r for r in rows_c})
+        rows = [by_id[i] for i in ids]
+    else:
+        rows = evaluate_samples(folder, ids, method=method, camera=camera, method_params=method_params,
+                                show_progress=show_progress, detector=detector)
     report = summarise_rows(rows)
     from deixis.direction.hand_geometry import DEFAULT_METHOD
 

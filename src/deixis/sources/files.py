@@ -152,5 +152,13 @@ class IslSource(FrameSource):
                 yield SourceItem(k, t, None, f"sample {i}: {exc}")
                 continue
             frame = RGBDFrame(s.frame.color, s.frame.depth, s.frame.camera, t, str(i))
-            yield SourceItem(k, t, frame, meta={"sample": i, "hand_box": s.hand_box, "direction": s.direction,
-                                                "person_box": s.person_box})
+            # the annotated pointing hand (and person) as detections, as the seed's evaluation uses
+            from deixis.perception.gesture import GestureResult
+            from deixis.perception.types import Detections, HandDetection, PersonDetection
+
+            people = (PersonDetection(s.person_box, 1.0),) if s.person_box is not None else ()
+            arm = s.meta.get("arm", "unknown")
+            det = Detections((HandDetection(s.hand_box, 1.0, arm, person=0 if people else None),), people)
+            yield SourceItem(k, t, frame, detections=det, gestures=(GestureResult("pointing", 1.0),),
+                             meta={"sample": i, "hand_box": s.hand_box, "direction": s.direction.tolist(),
+                                   "person_box": s.person_box})

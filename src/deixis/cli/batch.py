@@ -1,0 +1,50 @@
+"""``deixis batch INPUTS... --out RESULTS``: many recordings, one results table."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from deixis.cli import register
+
+
+def _build(p: argparse.ArgumentParser) -> None:
+    p.add_argument("inputs", nargs="+", help="recordings: image folders, data sets in the seed's layout, ROS bags")
+    p.add_argument("--out", required=True, type=Path, help="results folder")
+    p.add_argument("--engine", default="local", choices=["local", "ray"],
+                   help="local: a process pool; ray: one task per recording on a Ray cluster")
+    p.add_argument("--address", default=None, help="Ray cluster address (default RAY_ADDRESS, else a local Ray)")
+    p.add_argument("--workers", type=int, default=None, help="processes / CPUs")
+    p.add_argument("--retries", type=int, default=1, help="extra attempts for a failed recording")
+    p.add_argument("--config", type=Path, default=None, help="pipeline YAML")
+    p.add_argument("--detector", default=None, choices=["mediapipe", "onnx", "darknet", "truth"])
+    p.add_argument("--overwrite", action="store_true")
+
+
+def _run(args: argparse.Namespace) -> int:
+    from dataclasses import asdict
+
+    from deixis._progress import progress
+    from deixis.batch import run_batch
+    from deixis.pipeline import load_config
+
+    cfg = load_config(args.config)
+    if args.detector:
+        cfg = cfg.override(detector=args.detector)
+    d = asdict(cfg)
+    d["ray_models"] = list(d["ray_models"])
+    bar = iter(progress(range(len(args.inputs)), total=len(args.inputs), desc="batch"))
+    summary = run_batch(list(args.inputs), args.out, config=d, engine=args.engine, workers=args.workers,
+                        retries=args.retries, address=args.address, overwrite=args.overwrite,
+                        progress=lambda done, total: next(bar, None))
+    print(f"{summary['inputs']} recording(s), {summary['failed']} failed, {summary['rows']} ray rows in "
+          f"{summary['seconds']:.1f} s ({summary['engine']}); wrote {args.out}/results.parquet, results.jsonl, summary.json")
+    for r in summary["recordings"]:
+        if r["status"] == "ok":
+            print(f"  {r['recording']}: {r['frames']} frames, {r['rays']} rays, {r['episodes']} episodes, {r['seconds']} s")
+        else:
+            print(f"  {r['recording']}: FAILED: {r['reason']}")
+    return 0 if not summary["failed"] else 1
+
+
+register("batch", _run, _build, "process many recordings (local process pool or Ray) into one results table")
