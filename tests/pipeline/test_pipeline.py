@@ -88,3 +88,15 @@ def test_memory_stays_bounded_over_a_long_run():
                 p.process(it.frame, index=k * 45 + it.index, detections=it.detections, gestures=it.gestures)
         assert len(p.episodes) <= 2
         assert all(len(tr.active.t) <= 50 for tr in p.episodes.values() if tr.active is not None)
+
+
+def test_four_people_both_hands_each_get_their_own_tracks_and_events(scene_file):
+    people = [(2.4, 1.3), (2.6, 0.45), (2.5, -0.45), (2.4, -1.3)]
+    src = SyntheticSequenceSource(demo_scene(), frames=64, people=people, both_hands=True, camera_xy=(-1.2, 0.0),
+                                  gesture_frames=16, rest_frames=4)
+    cfg = PipelineConfig(detector="truth", gesture="truth", ray_models=("hand_geometry",), scene=str(scene_file))
+    with Pipeline(cfg) as p:
+        events = [e for r in p.run(src) for e in r.events if e.kind == "episode_ended"]
+    keys = {(e.data["person"], e.data["arm"]) for e in events}
+    assert {k[0] for k in keys} == {0, 1, 2, 3}
+    assert {"left", "right"} <= {k[1] for k in keys}
