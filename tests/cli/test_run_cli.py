@@ -62,3 +62,26 @@ def test_sigkill_loses_little_and_resume_does_not_duplicate(tmp_path):
     assert rc.returncode == 0, rc.stderr
     beats = [json.loads(x)["frame"] for x in ev.read_text().splitlines() if json.loads(x)["event"] == "heartbeat"]
     assert beats == list(range(200))  # every frame exactly once
+
+
+def test_sigterm_closes_bag_and_mcap_cleanly(tmp_path):
+    from pathlib import Path
+
+    from mcap.reader import make_reader
+    from rosbags.highlevel import AnyReader
+
+    bag, mc, ev = tmp_path / "bag", tmp_path / "r.mcap", tmp_path / "e.jsonl"
+    proc = subprocess.Popen([sys.executable, "-m", "deixis", "run", "synth", "--frames", "2000", "--ros-out", str(bag),
+                             "--record", str(mc), "--events", str(ev), "--quiet"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 90
+    while time.time() < deadline and (not ev.exists() or ev.stat().st_size < 3000):
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGTERM)
+    proc.communicate(timeout=60)
+    assert proc.returncode == 0
+    with AnyReader([Path(bag)]) as r:
+        counts = {c.topic: c.msgcount for c in r.connections}
+    assert counts["/deixis/events"] > 0 and counts["/deixis/markers"] > 0
+    summary = make_reader(mc.open("rb")).get_summary()
+    assert summary is not None and summary.statistics.message_count > 0
