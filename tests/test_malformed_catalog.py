@@ -211,6 +211,20 @@ CATALOG = [
     ("onnx: missing gesture model", _onnx(None), "does not exist"),
     ("onnx: not a model", _onnx(b"\x08\x01garbage"), "not a loadable ONNX model"),
     ("onnx: detector not a model", _onnx(b"junk", gesture=False), "not a loadable ONNX model"),
+    # the other commands
+    ("calibrate: no true targets", lambda d: (
+        (d / "s.yaml").write_text(GOOD_SCENE), (d / "k.jsonl").write_text('{"t": 0, "people": []}\n'),
+        ["calibrate", "--keypoints", str(d / "k.jsonl"), "--scene", str(d / "s.yaml"), "--out", str(d / "p.json")])[-1],
+     "no calibration could be fitted"),
+    ("experiment: bad iterations", lambda d: ["experiment", "e1", "--iterations", "0"], "--iterations must be >= 1"),
+    ("experiment: unknown ray model", lambda d: ["experiment", "e2", "--models", "laser", "--iterations", "1"],
+     "unknown ray model"),
+    ("batch: input does not exist", lambda d: ["batch", str(d / "nothing"), "--out", str(d / "o")], "does not exist"),
+    ("run: resume without events", lambda d: ["run", "synth", "--resume"], "--resume needs the --events file"),
+    ("targets: hand model on skeletons", lambda d: (
+        (d / "s.yaml").write_text(GOOD_SCENE), (d / "k.jsonl").write_text('{"t": 0, "people": []}\n'),
+        ["targets", "--keypoints", str(d / "k.jsonl"), "--scene", str(d / "s.yaml"), "--out", str(d / "o.jsonl"),
+         "--ray-model", "fused"])[-1], "invalid choice"),
     # arguments
     ("demo: zero frames", lambda d: ["demo", "--out", str(d), "--frames", "0"], "--frames must be >= 1"),
     ("synth: zero count", lambda d: ["synth", str(d / "o"), "--count", "0"], "--count must be >= 1"),

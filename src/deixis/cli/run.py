@@ -38,6 +38,8 @@ def _build(p: argparse.ArgumentParser) -> None:
     p.add_argument("--depth-topic", default=None)
     p.add_argument("--info-topic", default=None)
     p.add_argument("--overwrite", action="store_true", help="replace existing output files")
+    p.add_argument("--fsync-interval", type=float, default=1.0,
+                   help="seconds between fsyncs of the event log (0: after every event)")
     p.add_argument("--resume", action="store_true",
                    help="continue a finite source after the last frame the --events file records")
     p.add_argument("--quiet", action="store_true", help="no progress or status line")
@@ -88,7 +90,8 @@ def _sinks(args: argparse.Namespace, scene: Any) -> list[Any]:
     if args.events is not None:
         from deixis.outputs.jsonl import JsonlEventSink
 
-        sinks.append(JsonlEventSink(args.events, overwrite=args.overwrite, append=args.resume))
+        sinks.append(JsonlEventSink(args.events, overwrite=args.overwrite, append=args.resume,
+                                    fsync_interval_s=args.fsync_interval))
     if args.overlay is not None:
         from deixis.outputs.overlay import OverlaySink
 
