@@ -14,7 +14,6 @@ import time
 from pathlib import Path
 
 from _common import machine
-
 from deixis.batch import run_batch
 from deixis.synth.dataset import write_synth_dataset
 

@@ -18,7 +18,6 @@ import tracemalloc
 from dataclasses import replace
 
 from _common import machine
-
 from deixis.frame import RGBDFrame
 from deixis.pipeline import Pipeline, PipelineConfig
 from deixis.sources.synthetic import SyntheticSequenceSource, demo_scene

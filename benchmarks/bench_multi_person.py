@@ -15,7 +15,6 @@ import statistics
 import time
 
 from _common import machine
-
 from deixis.demo import _write_scene
 from deixis.pipeline import Pipeline, PipelineConfig
 from deixis.sources.synthetic import SyntheticSequenceSource, demo_scene

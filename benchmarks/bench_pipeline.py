@@ -28,15 +28,15 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 warnings.filterwarnings("ignore")
 
+from tests.hybrid import hybrid_frames  # noqa: E402
+
 from _common import machine  # noqa: E402
 from bench_detection import to_640x480  # noqa: E402
-
 from deixis.camera import save_camera  # noqa: E402
 from deixis.perception.mediapipe_backend import MediaPipeDetector  # noqa: E402
 from deixis.pipeline import Pipeline, PipelineConfig  # noqa: E402
 from deixis.sources.base import prefetch  # noqa: E402
 from deixis.sources.files import ImageFolderSource  # noqa: E402
-from tests.hybrid import hybrid_frames  # noqa: E402
 
 
 def write_recording(folder: Path, tf: Path, n: int) -> None:
