@@ -337,6 +337,16 @@ def resolve_ray(scene: Scene, origin: np.ndarray, direction: np.ndarray, sigma_r
     probs = target_probabilities(scene, o, d, sigma_rad, first.point, none_sigmas)
     if not cands:
         return Resolution(first.point, first.plane, None, probs, reasons)
-    dist = [float(np.linalg.norm(first.point - t.center)) for t in cands]
+    # panels on the hit plane: distance from the hit (eq. 15); point targets: distance from the
+    # ray (a cup on the floor is not "near" a hit on the wall just because the wall is close)
+    dist = []
+    for t in cands:
+        if t.plane is None:
+            q = t.center - o
+            dist.append(float(np.linalg.norm(np.cross(q, d))) if float(q @ d) > 0 else float("inf"))
+        else:
+            dist.append(float(np.linalg.norm(first.point - t.center)))
     k = int(np.argmin(dist))
+    if not np.isfinite(dist[k]):
+        return Resolution(first.point, first.plane, None, probs, reasons)
     return Resolution(first.point, first.plane, cands[k].id, probs, reasons, dist[k])

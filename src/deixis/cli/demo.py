@@ -37,7 +37,7 @@ def _run(args: argparse.Namespace) -> int:
     for e in rep.events:
         if e["event"] == "heartbeat":
             continue
-        tgt = f"-> {e['target']} on {e['plane']}" if e.get("target") else "-> nothing"
+        tgt = f"-> {e['target']} (the ray meets the {e['plane']})" if e.get("target") else "-> nothing"
         truth = f" (truth {e['true_target']})" if "true_target" in e else ""
         print(f"   t={e['t']:6.2f}s {e['event']:<16} person {e['person']} {e['arm']:<5} {tgt}{truth}")
     s = rep.summary
