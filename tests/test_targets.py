@@ -92,3 +92,12 @@ def test_bad_scene_files_point_at_the_line(tmp_path, text, match):
 def test_scene_needs_content():
     with pytest.raises(InputError, match="no planes and no targets"):
         scene_from_dict({"planes": [], "targets": []})
+
+
+def test_point_target_by_its_distance_from_the_ray(scene):
+    o = np.array([0.0, 0.0, 1.5])
+    cup = scene.target("cup").center
+    r = resolve_ray(scene, o, cup - o, sigma_rad=0.05)
+    assert r.target == "cup" and r.distance_m == pytest.approx(0.0, abs=1e-9)
+    away = resolve_ray(scene, o, np.array([1.0, 0.0, 0.0]), sigma_rad=0.05)
+    assert away.target == "W1"
