@@ -71,6 +71,13 @@ def _quantile(x: np.ndarray, q: float) -> float:
     return float(np.partition(x, k)[k])
 
 
+def _full_mask(n: int, keep: np.ndarray | None, idx: np.ndarray) -> np.ndarray:
+    """A mask over all ``n`` points from indices into the (possibly subsampled) ones."""
+    mask = np.zeros(n, bool)
+    mask[idx if keep is None else keep[idx]] = True
+    return mask
+
+
 def _tip(points: np.ndarray, direction: np.ndarray) -> np.ndarray:
     t = points @ direction
     return points[t >= _quantile(t, 0.99)].mean(axis=0)
@@ -92,7 +99,7 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
                 hand_length_m: float = 0.19, finger_length_m: float = 0.075,
                 finger_radius_m: float = 0.011, cone_deg: float = 25.0,
                 flat_ratio: float = 0.5, plate_ratio: float = 0.5, refine: int = 2,
-                candidates: int = 160, score_points: int = 800, seed: int = 0,
+                candidates: int = 160, score_points: int = 800, max_points: int = 2500, seed: int = 0,
                 **_: Any) -> tuple[np.ndarray, list[str], np.ndarray | None]:
     """Select the pointing part and fit it (see the module docstring).
 
@@ -103,6 +110,14 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
     from deixis.direction.hand_geometry import orient_direction, principal_axes
 
     notes: list[str] = []
+    full = points
+    if len(points) > max_points:
+        # a close hand has thousands of points: a seeded subset keeps the finger resolved
+        sub_idx = np.random.default_rng(seed).choice(len(points), max_points, replace=False)
+        sub_idx.sort()
+        points = points[sub_idx]
+    else:
+        sub_idx = None
     mean = points.mean(axis=0)
     d0, _, _ = orient_direction(axes[:, 0], mean, human_center, points, arm_point)
     # 1. the hand without the forearm: points within a hand length of the tip
@@ -110,7 +125,7 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
     hand_idx = np.flatnonzero(np.linalg.norm(points - tip, axis=1) <= hand_length_m)
     if hand_idx.size < 8:
         notes.append("hand region too small; used the whole segment")
-        return np.ones(len(points), bool), notes, None
+        return np.ones(len(full), bool), notes, None
     hand = points[hand_idx]
     _, hand_lam, hand_axes = principal_axes(hand)
     a1 = hand_axes[:, 0]
@@ -122,8 +137,7 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
     a1 = a1 if a1 @ d0 >= 0 else -a1
     tip = _tip(hand, a1)
     sigma_ax, sigma_lat, ray = _noise_sigmas(hand, noise, focal_px)
-    hand_mask = np.zeros(len(points), bool)
-    hand_mask[hand_idx] = True
+    hand_mask = _full_mask(len(full), sub_idx, hand_idx)
     # 2. one finger or a flat hand? compare the width near the tip with the width behind it
     t = (hand - tip) @ a1
     distal = hand[t > -0.05]
@@ -173,6 +187,4 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
         finger = keep
         new = principal_axes(hand[finger])[2][:, 0]
         axis = new if new @ axis >= 0 else -new
-    mask = np.zeros(len(points), bool)
-    mask[hand_idx[finger]] = True
-    return mask, notes, axis
+    return _full_mask(len(full), sub_idx, hand_idx[finger]), notes, axis

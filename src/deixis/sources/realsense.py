@@ -35,6 +35,7 @@ Example:
 from __future__ import annotations
 
 import logging
+import threading
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -268,6 +269,7 @@ class RealSenseSource(FrameSource):
         self._factory = _pipeline_factory
         self._pipe: Any = None
         self._playback: Any = None
+        self._resumer: threading.Thread | None = None
         self._align: Any = None
         self._camera: Camera | None = None
         self._intr_args: dict[str, Any] = {}
@@ -337,7 +339,11 @@ class RealSenseSource(FrameSource):
                 playback.pause()
             profile = pipe.start(cfg)
             if playback is not None:
-                playback.resume()
+                # resume() can wait (up to 10 s) for frames to be taken from the pipeline, so
+                # it runs beside the reading loop rather than before it
+                self._resumer = threading.Thread(target=playback.resume, daemon=True,
+                                                 name="deixis-realsense-resume")
+                self._resumer.start()
             return pipe, profile
         except RuntimeError as exc:
             if self.bag is not None:
@@ -510,6 +516,7 @@ class RealSenseSource(FrameSource):
 
     def _stop_pipeline(self) -> None:
         pipe, self._pipe = self._pipe, None
+        resumer, self._resumer = self._resumer, None
         self._playback = None
         if pipe is None:
             return
@@ -517,6 +524,8 @@ class RealSenseSource(FrameSource):
             pipe.stop()
         except RuntimeError as exc:  # stopping a pipeline whose camera is gone
             log.debug("%s: stop failed: %s", self._where(), exc)
+        if resumer is not None:
+            resumer.join(timeout=1.0)
 
     def close(self) -> None:
         """Stop the pipeline (idempotent); iterating again starts it anew."""
