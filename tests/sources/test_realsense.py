@@ -11,6 +11,7 @@ import logging
 import math
 import re
 import sys
+import threading
 from types import SimpleNamespace
 
 import numpy as np
@@ -251,7 +252,8 @@ class FlakyPipeline:
         playback.set_real_time(False)
         playback.pause()  # as RealSenseSource does: play once both sensors listen
         profile = self.inner.start(cfg)
-        playback.resume()
+        self.resumer = threading.Thread(target=playback.resume, daemon=True)
+        self.resumer.start()  # resume() can wait for frames to be taken
         return profile
 
     def wait_for_frames(self, timeout_ms):
@@ -265,6 +267,7 @@ class FlakyPipeline:
 
     def stop(self):
         self.inner.stop()
+        self.resumer.join(timeout=1.0)
 
 
 class UnpluggedPipeline:
