@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from deixis.errors import InputError
+from deixis.io.structured import load_structured
 from deixis.targets import Plane
 
 __all__ = [
@@ -159,12 +160,7 @@ def save_profiles(path: str | Path, profiles: dict[str, CalibrationProfile]) -> 
 def load_profiles(path: str | Path) -> dict[str, CalibrationProfile]:
     """Read profiles; errors name the file and the user / plane key."""
     p = Path(path)
-    if not p.is_file():
-        raise InputError(f"calibration file {p} does not exist")
-    try:
-        data = json.loads(p.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(f"calibration file {p}: not valid JSON ({exc})") from None
+    data = load_structured(p, "calibration file", fmt="json")
     if not isinstance(data, dict) or not isinstance(data.get("users"), dict):
         raise InputError(f"calibration file {p}: expected {{\"users\": {{name: profile}}}}")
     out: dict[str, CalibrationProfile] = {}

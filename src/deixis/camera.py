@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from deixis.errors import InputError, InputTypeError
+from deixis.io.structured import load_structured
 
 __all__ = [
     "DEPTH_ENCODINGS",
@@ -388,20 +389,6 @@ def camera_to_dict(camera: Camera) -> dict[str, Any]:
     return out
 
 
-def _read_text(path: Path, what: str) -> str:
-    if not path.exists():
-        raise InputError(f"{what} {path} does not exist")
-    if path.is_dir():
-        raise InputError(f"{what} {path} is a directory; expected a file")
-    try:
-        text = path.read_bytes().decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise InputError(f"{what} {path} is not UTF-8 text (byte {exc.start})") from None
-    if not text.strip():
-        raise InputError(f"{what} {path} is empty")
-    return text
-
-
 def load_camera(path: str | Path) -> Camera:
     """Load a camera file (JSON, or YAML when the name ends in .yaml/.yml).
 
@@ -409,21 +396,7 @@ def load_camera(path: str | Path) -> Camera:
         >>> cam = load_camera("camera.json")  # doctest: +SKIP
     """
     p = Path(path)
-    text = _read_text(p, "camera file")
-    if p.suffix.lower() in (".yaml", ".yml"):
-        import yaml
-
-        try:
-            data = yaml.safe_load(text)
-        except yaml.YAMLError as exc:
-            mark = getattr(exc, "problem_mark", None)
-            line = f" line {mark.line + 1}" if mark is not None else ""
-            raise InputError(f"camera file {p}{line}: not valid YAML ({exc})") from None
-    else:
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise InputError(f"camera file {p} line {exc.lineno}: not valid JSON ({exc.msg})") from None
+    data = load_structured(p, "camera file")
     return camera_from_dict(data, where=f"camera file {p}")
 
 

@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from deixis.errors import InputError
+from deixis.io.structured import read_text
 
 __all__ = [
     "Plane",
@@ -203,12 +204,7 @@ def load_scene(path: str | Path) -> Scene:
     import yaml
 
     p = Path(path)
-    if not p.is_file():
-        raise InputError(f"scene file {p} does not exist or is not a file")
-    try:
-        text = p.read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise InputError(f"scene file {p} is not UTF-8 text") from None
+    text = read_text(p, "scene file", allow_empty=True)
     try:
         node = yaml.compose(text, Loader=yaml.SafeLoader)
         data = yaml.safe_load(text)

@@ -9,6 +9,7 @@ from deixis.direction.skeleton import (
     elbow_angle_deg,
     fuse_rays,
     hand_ray,
+    orient_like,
     skeleton_ray,
 )
 from deixis.errors import InputError
@@ -54,6 +55,17 @@ def test_fusion_weights_by_uncertainty():
     assert f.origin == pytest.approx(np.zeros(3))
     f2 = fuse_rays([Ray(a.origin, a.direction, "h", "right", math.radians(30)), Ray(b.origin, b.direction, "s", "right", math.radians(2))])
     assert f2.direction[1] > 0.98
+
+
+def test_orient_like_takes_the_sign_from_the_reference():
+    hand = Ray(np.zeros(3), np.array([-1.0, 0, 0]), "hand_geometry", "right", 0.1)
+    arm = Ray(np.ones(3), np.array([0.8, 0.6, 0]), "shoulder_wrist", "right", 0.2)
+    flipped = orient_like(hand, arm)
+    assert flipped.direction == pytest.approx([1.0, 0, 0])
+    assert flipped.origin == pytest.approx(np.zeros(3)) and flipped.sigma_rad == 0.1
+    assert flipped.model == "hand_geometry"
+    assert orient_like(flipped, arm) is flipped
+    assert orient_like(hand, None) is hand
 
 
 def test_hand_ray_to_world():

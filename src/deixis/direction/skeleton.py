@@ -54,6 +54,7 @@ __all__ = [
     "fuse_rays",
     "hand_ray",
     "joint_sigma_m",
+    "orient_like",
     "skeleton_ray",
 ]
 
@@ -178,9 +179,16 @@ def hand_ray(direction_cam: np.ndarray, origin_cam: np.ndarray, cam2world: np.nd
     d = r @ np.asarray(direction_cam, float)
     o = r @ np.asarray(origin_cam, float) + t
     b = min(bound_deg if bound_deg is not None else 90.0, 90.0)
-    noise = math.radians(min(b, 90.0) / 3.0) if b < 90.0 else math.radians(30.0)
+    noise = math.radians(b / 3.0) if b < 90.0 else math.radians(30.0)
     sigma = math.hypot(noise, math.radians(floor_deg))
     return Ray(o, d / np.linalg.norm(d), "hand_geometry", arm, sigma)
+
+
+def orient_like(ray: Ray, reference: Ray | None) -> Ray:
+    """``ray`` turned to point the same way as ``reference`` (the arm tells the hand's sign)."""
+    if reference is None or float(ray.direction @ reference.direction) >= 0:
+        return ray
+    return Ray(ray.origin, -ray.direction, ray.model, ray.arm, ray.sigma_rad)
 
 
 def fuse_rays(rays: list[Ray], origin: np.ndarray | None = None) -> Ray:

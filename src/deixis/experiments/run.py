@@ -29,6 +29,7 @@ from deixis.direction.skeleton import (
     fuse_rays,
     hand_ray,
     joint_sigma_m,
+    orient_like,
     skeleton_ray,
 )
 from deixis.evaluation.targets import (
@@ -103,11 +104,9 @@ def _rays_for(trials: list[Trial], models: list[str], hand_geometry: bool, seed:
         hg: tuple[Ray | None, str] = (None, "hand geometry not run")
         if hand_geometry and ("hand_geometry" in models or "fused" in models):
             hg = _hand_geometry_ray(tr, seed + k)
-            sw = sk["shoulder_wrist"][0]
-            if hg[0] is not None and sw is not None and float(hg[0].direction @ sw.direction) < 0:
+            if hg[0] is not None:
                 # the arm tells which way the hand's axis points (the hand alone may not)
-                r0 = hg[0]
-                hg = (Ray(r0.origin, -r0.direction, r0.model, r0.arm, r0.sigma_rad), "")
+                hg = (orient_like(hg[0], sk["shoulder_wrist"][0]), "")
         for m in models:
             if m in sk:
                 out[m].append(sk[m])

@@ -15,7 +15,6 @@ Example:
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +22,7 @@ import numpy as np
 
 from deixis.camera import Camera, Intrinsics
 from deixis.errors import InputError
+from deixis.io.structured import load_structured
 
 __all__ = ["DEPTH_MODES", "COLOR_MODES", "load_azure_kinect_calibration", "mode_intrinsics"]
 
@@ -89,12 +89,7 @@ def load_azure_kinect_calibration(path: str | Path, depth_mode: str = "NFOV_UNBI
         color_mode: one of :data:`COLOR_MODES`.
     """
     p = Path(path)
-    if not p.is_file():
-        raise InputError(f"calibration file {p} does not exist or is not a file")
-    try:
-        data = json.loads(p.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(f"calibration file {p}: not valid JSON ({exc})") from None
+    data = load_structured(p, "calibration file", fmt="json")
     if depth_mode not in DEPTH_MODES:
         raise InputError(f"depth_mode must be one of {sorted(DEPTH_MODES)}, got {depth_mode!r}")
     if color_mode not in COLOR_MODES:

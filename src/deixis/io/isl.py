@@ -49,6 +49,7 @@ from deixis.camera import (
 from deixis.errors import InputError, OutputExistsError
 from deixis.frame import Box, RGBDFrame
 from deixis.io.images import read_color, read_depth
+from deixis.io.structured import load_structured
 
 __all__ = [
     "ISL_CAMERA",
@@ -188,10 +189,7 @@ def read_isl_sample(folder: str | Path, sample_id: int,
     meta: dict[str, Any] = {}
     meta_file = _inside(f, f"meta/img{sample_id}.json")
     if meta_file.is_file():
-        try:
-            meta = json.loads(meta_file.read_text(encoding="utf-8"))
-        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-            raise InputError(f"meta file {meta_file}: not valid JSON ({exc})") from None
+        meta = load_structured(meta_file, "meta file", fmt="json")
         if not isinstance(meta, dict):
             raise InputError(f"meta file {meta_file}: expected a JSON object")
     frame = RGBDFrame(color, depth, cam, timestamp=float(meta.get("t", 0.0)), frame_id=str(sample_id))

@@ -19,7 +19,6 @@ Example:
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
 from dataclasses import dataclass
 from importlib.resources import files
@@ -29,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from deixis.errors import InputError
+from deixis.io.structured import parse_structured, read_text
 from deixis.perception.types import HandDetection
 
 __all__ = [
@@ -137,14 +137,9 @@ class LandmarkGestureClassifier:
             source = "the shipped model"
         else:
             p = Path(path)
-            if not p.is_file():
-                raise InputError(f"gesture model {p} does not exist")
-            text = p.read_text(encoding="utf-8")
+            text = read_text(p, "gesture model")
             source = str(p)
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise InputError(f"gesture model {source}: not valid JSON ({exc})") from None
+        data = parse_structured(text, f"gesture model {source}", "json")
         self.model = MLP.from_json(data["mlp"] if "mlp" in data else data)
         self.meta = {k: v for k, v in data.items() if k != "mlp"}
         self.threshold = float(threshold)

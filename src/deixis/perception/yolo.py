@@ -22,7 +22,6 @@ Example:
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,6 +33,7 @@ import numpy as np
 from deixis._deps import require
 from deixis.errors import InputError
 from deixis.frame import Box, check_color
+from deixis.io.structured import load_structured
 from deixis.perception.types import Detections, HandDetection, PersonDetection
 
 __all__ = ["DarknetDetector", "YoloConfig", "YoloOnnxDetector", "decode_yolo", "letterbox", "nms", "load_yolo_config"]
@@ -66,22 +66,8 @@ def load_yolo_config(config: str | Path | dict[str, Any] | YoloConfig | None) ->
     where = "YOLO config"
     if isinstance(config, str | Path):
         p = Path(config)
-        if not p.is_file():
-            raise InputError(f"YOLO config {p} does not exist")
-        text = p.read_text(encoding="utf-8")
         where = f"YOLO config {p}"
-        if p.suffix.lower() in (".yaml", ".yml"):
-            import yaml
-
-            try:
-                data = yaml.safe_load(text)
-            except yaml.YAMLError as exc:
-                raise InputError(f"{where}: not valid YAML ({exc})") from None
-        else:
-            try:
-                data = json.loads(text)
-            except json.JSONDecodeError as exc:
-                raise InputError(f"{where} line {exc.lineno}: not valid JSON ({exc.msg})") from None
+        data = load_structured(p, "YOLO config")
     else:
         data = dict(config)
     if not isinstance(data, dict):

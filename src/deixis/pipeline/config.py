@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from deixis.errors import InputError
+from deixis.io.structured import parse_structured, read_text
 
 __all__ = ["PipelineConfig", "load_config"]
 
@@ -85,19 +86,9 @@ def load_config(path: str | Path | None) -> PipelineConfig:
     """Read a pipeline YAML (safe loading); unknown keys and bad values name the key and line."""
     if path is None:
         return PipelineConfig()
-    import yaml
-
     p = Path(path)
-    if not p.is_file():
-        raise InputError(f"pipeline config {p} does not exist or is not a file")
-    try:
-        text = p.read_text(encoding="utf-8")
-        data = yaml.safe_load(text)
-    except UnicodeDecodeError:
-        raise InputError(f"pipeline config {p} is not UTF-8 text") from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        raise InputError(f"pipeline config {p}{f' line {mark.line + 1}' if mark else ''}: not valid YAML") from None
+    text = read_text(p, "pipeline config", allow_empty=True)
+    data = parse_structured(text, f"pipeline config {p}", "yaml")
     if data is None:
         data = {}
     if not isinstance(data, dict):

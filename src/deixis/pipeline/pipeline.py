@@ -31,6 +31,7 @@ from deixis.direction.skeleton import (
     fuse_rays,
     hand_ray,
     joint_sigma_m,
+    orient_like,
     skeleton_ray,
 )
 from deixis.errors import DeixisError, InputError
@@ -258,13 +259,9 @@ class Pipeline:
 
         rays: list[PointingRay] = []
         primary: dict[tuple[int, str], Ray] = {}
-        keys = set(hand_rays)
-        for pid, sk in skeletons.items():
-            for arm in ("left", "right"):
-                ok, _ = arm_is_pointing(sk.joints_world, arm, max_elbow_angle_deg=cfg.max_elbow_angle_deg)
-                g = gesture_by_arm.get((pid, arm))
-                if ok and g != "not_pointing":
-                    keys.add((pid, arm))
+        arm_pointing = {(pid, arm): arm_is_pointing(sk.joints_world, arm, max_elbow_angle_deg=cfg.max_elbow_angle_deg)[0]
+                        for pid, sk in skeletons.items() for arm in ("left", "right")}
+        keys = set(hand_rays) | {k for k, ok in arm_pointing.items() if ok and gesture_by_arm.get(k) != "not_pointing"}
         w2c = np.linalg.inv(cam.cam2world)
         for key in sorted(keys, key=str):
             pid, arm = key
@@ -273,8 +270,7 @@ class Pipeline:
             if key in hand_rays:
                 per_model["hand_geometry"] = hand_rays[key][0]
             if sk is not None and arm in ("left", "right"):
-                ok, _ = arm_is_pointing(sk.joints_world, arm, max_elbow_angle_deg=cfg.max_elbow_angle_deg)
-                if ok or key in hand_rays:
+                if arm_pointing[key] or key in hand_rays:
                     for m in SKELETON_MODELS:
                         if m in cfg.ray_models or (m == "shoulder_wrist" and "fused" in cfg.ray_models):
                             r = skeleton_ray(sk.joints_world, m, arm, joint_sigma=jsig)
@@ -282,9 +278,8 @@ class Pipeline:
                                 per_model[m] = r
             if "fused" in cfg.ray_models:
                 parts = [per_model[m] for m in ("hand_geometry", "shoulder_wrist") if m in per_model]
-                if len(parts) == 2 and float(parts[0].direction @ parts[1].direction) < 0:
-                    h0 = parts[0]
-                    parts[0] = Ray(h0.origin, -h0.direction, h0.model, h0.arm, h0.sigma_rad)
+                if "hand_geometry" in per_model:
+                    parts[0] = orient_like(parts[0], per_model.get("shoulder_wrist"))
                 if parts:
                     per_model["fused"] = fuse_rays(parts, origin=parts[0].origin)
             hbox = hand_rays[key][1].hand_box.xyxy if key in hand_rays else None
