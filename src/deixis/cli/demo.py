@@ -37,7 +37,8 @@ def _run(args: argparse.Namespace) -> int:
     for e in rep.events:
         if e["event"] == "heartbeat":
             continue
-        tgt = f"-> {e['target']} (the ray meets the {e['plane']})" if e.get("target") else "-> nothing"
+        verb = "first aims at" if e["event"] == "episode_started" else "chose"
+        tgt = f"{verb} {e['target']} (the ray reaches the {e['plane']})" if e.get("target") else "aims at nothing"
         truth = f" (truth {e['true_target']})" if "true_target" in e else ""
         print(f"   t={e['t']:6.2f}s {e['event']:<16} person {e['person']} {e['arm']:<5} {tgt}{truth}")
     s = rep.summary
