@@ -123,6 +123,14 @@ class Box:
         dx, dy = self.width * margin, self.height * margin
         return Box.from_xyxy((self.x0 - dx, self.y0 - dy, self.x1 + dx, self.y1 + dy))
 
+    def iou(self, other: Box) -> float:
+        """Intersection over union with another box (0..1)."""
+        ix = max(min(self.x1, other.x1) - max(self.x0, other.x0), 0)
+        iy = max(min(self.y1, other.y1) - max(self.y0, other.y0), 0)
+        inter = ix * iy
+        union = self.area + other.area - inter
+        return inter / union if union > 0 else 0.0
+
     def contains(self, u: float, v: float) -> bool:
         return self.x0 <= u < self.x1 and self.y0 <= v < self.y1
 

@@ -4,9 +4,17 @@ For each keypoint a robust depth is read from a small patch around it: invalid p
 ignored, and so is the background behind the body (pixels outside the person mask when one is
 given, else pixels more than ``max_spread_m`` behind the nearest surface in the patch, which
 also handles a wrist held in front of the torso: the nearest cluster wins). The point is then
-back-projected and moved into the world frame with ``cam2world`` (REP 103, z up). A keypoint
-that is missing, of low visibility, outside the image or without valid depth is marked missing,
-never invented.
+back-projected and moved into the world frame with ``cam2world`` (REP 103, z up).
+
+**Limbs on real depth.** A wrist or elbow keypoint often lands on the wall seen past a thin
+forearm, or in a hole. Arm joints are therefore lifted down the chain shoulder -> elbow -> wrist
+-> hand points: the patch's depth clusters are candidates, and the nearest candidate within
+reach of the joint's parent (the limb's greatest length, :data:`LIMB_MAX_M`) wins. When no
+candidate is within reach, the joint is placed on its pixel ray at the limb's typical length
+from its parent (``depth_source`` ``"limb"``: the nearer of the two solutions, arms that point
+mostly reach toward the camera, or the closest point of the ray when it passes beyond reach). A
+keypoint that is missing, of low visibility or outside the image is marked missing, and so is a
+joint without depth that has no lifted parent; nothing else is invented.
 
 Example:
     >>> sk = lift_keypoints({"right_wrist": np.array([320.0, 240.0])}, depth_z, camera)  # doctest: +SKIP
@@ -22,7 +30,18 @@ import numpy as np
 
 from deixis.camera import Camera, transform_points
 
-__all__ = ["Skeleton3D", "keypoint_depth", "lift_keypoints"]
+__all__ = ["LIMB_MAX_M", "Skeleton3D", "depth_candidates", "keypoint_depth", "lift_keypoints"]
+
+#: child joint -> (parent joint, typical length m, greatest length m) down each arm
+_CHAIN: dict[str, tuple[str, float, float]] = {}
+for _s in ("left", "right"):
+    _CHAIN[f"{_s}_elbow"] = (f"{_s}_shoulder", 0.29, 0.40)
+    _CHAIN[f"{_s}_wrist"] = (f"{_s}_elbow", 0.26, 0.36)
+    for _h in ("index", "pinky", "thumb"):
+        _CHAIN[f"{_s}_{_h}"] = (f"{_s}_wrist", 0.09, 0.22)
+#: greatest distance (m) of each arm joint from its parent
+LIMB_MAX_M = {k: v[2] for k, v in _CHAIN.items()}
+_ORDER = {"shoulder": 0, "elbow": 1, "wrist": 2}
 
 
 @dataclass(frozen=True, eq=False)
@@ -32,11 +51,11 @@ class Skeleton3D:
     joints_world: dict[str, np.ndarray]
     joints_cam: dict[str, np.ndarray]
     missing: dict[str, str] = field(default_factory=dict)
+    #: joint -> ``"depth"`` (read from the depth image) or ``"limb"`` (placed at limb length)
+    depth_source: dict[str, str] = field(default_factory=dict)
 
 
-def keypoint_depth(depth_z: np.ndarray, u: float, v: float, *, radius: int = 4,
-                   mask: np.ndarray | None = None, max_spread_m: float = 0.15) -> float | None:
-    """Robust z (m) at pixel (u, v): median of the nearest depth cluster in the patch."""
+def _patch(depth_z: np.ndarray, u: float, v: float, radius: int, mask: np.ndarray | None) -> np.ndarray | None:
     h, w = depth_z.shape
     iu, iv = int(round(u)), int(round(v))
     if not (0 <= iu < w and 0 <= iv < h):
@@ -46,23 +65,71 @@ def keypoint_depth(depth_z: np.ndarray, u: float, v: float, *, radius: int = 4,
     ok = patch > 0
     if mask is not None:
         ok &= np.asarray(mask, bool)[y0:y1, x0:x1]
-    vals = patch[ok]
-    if vals.size == 0:
+    return patch[ok]
+
+
+def depth_candidates(depth_z: np.ndarray, u: float, v: float, *, radius: int = 4, mask: np.ndarray | None = None,
+                     gap_m: float = 0.06, min_share: float = 0.1) -> list[float]:
+    """Depth clusters (median z, m, nearest first) in the patch around (u, v).
+
+    Valid depths are sorted and split where consecutive values differ by more than ``gap_m``;
+    clusters with less than ``min_share`` of the patch's valid pixels (and fewer than 3) are
+    dropped as flying pixels.
+    """
+    vals = _patch(depth_z, u, v, radius, mask)
+    if vals is None or vals.size == 0:
+        return []
+    z = np.sort(vals.astype(np.float64))
+    cuts = np.flatnonzero(np.diff(z) > gap_m) + 1
+    out = []
+    for c in np.split(z, cuts):
+        if c.size >= max(3, min_share * z.size) or (c.size == z.size):
+            out.append(float(np.median(c)))
+    return out
+
+
+def keypoint_depth(depth_z: np.ndarray, u: float, v: float, *, radius: int = 4,
+                   mask: np.ndarray | None = None, max_spread_m: float = 0.15) -> float | None:
+    """Robust z (m) at pixel (u, v): median of the nearest depth cluster in the patch."""
+    vals = _patch(depth_z, u, v, radius, mask)
+    if vals is None or vals.size == 0:
         return None
     near = float(np.percentile(vals, 10))
     cluster = vals[vals <= near + max_spread_m]
     return float(np.median(cluster))
 
 
+def _on_ray_at(ray: np.ndarray, parent: np.ndarray, length: float) -> float:
+    """z of the point on the pixel ray ``ray * z`` (``ray[2] == 1``) at ``length`` from ``parent``:
+    the nearer solution, or the ray's closest point to ``parent`` when none exists."""
+    a = float(ray @ ray)
+    b = -2.0 * float(ray @ parent)
+    c = float(parent @ parent) - length * length
+    disc = b * b - 4 * a * c
+    if disc < 0:
+        return max(-b / (2 * a), 0.05)
+    return max((-b - np.sqrt(disc)) / (2 * a), 0.05)
+
+
 def lift_keypoints(keypoints_px: Mapping[str, np.ndarray], depth_z: np.ndarray, camera: Camera, *,
                    visibility: Mapping[str, float] | None = None, min_visibility: float = 0.5,
-                   mask: np.ndarray | None = None, radius: int = 4) -> Skeleton3D:
-    """Lift named 2D keypoints (pixels) to 3D joints (see the module docstring)."""
+                   mask: np.ndarray | None = None, radius: int = 4, limbs: bool = True) -> Skeleton3D:
+    """Lift named 2D keypoints (pixels) to 3D joints (see the module docstring).
+
+    ``limbs=False`` reads every joint's depth on its own (the nearest cluster), as the thesis.
+    """
     intr = camera.intrinsics
     world: dict[str, np.ndarray] = {}
     cam: dict[str, np.ndarray] = {}
     missing: dict[str, str] = {}
-    for name, uv in keypoints_px.items():
+    source: dict[str, str] = {}
+
+    def order(name: str) -> int:
+        part = name.split("_", 1)[-1]
+        return _ORDER.get(part, 3 if name in _CHAIN else -1)
+
+    for name in sorted(keypoints_px, key=order):
+        uv = keypoints_px[name]
         if visibility is not None and visibility.get(name, 1.0) < min_visibility:
             missing[name] = f"visibility {visibility.get(name, 0.0):.2f} < {min_visibility}"
             continue
@@ -70,11 +137,27 @@ def lift_keypoints(keypoints_px: Mapping[str, np.ndarray], depth_z: np.ndarray, 
         if not (np.isfinite(u) and np.isfinite(v)):
             missing[name] = "no 2D position"
             continue
-        z = keypoint_depth(depth_z, u, v, radius=radius, mask=mask)
+        h, w = depth_z.shape
+        if not (0 <= round(u) < w and 0 <= round(v) < h):
+            missing[name] = "outside the image"
+            continue
+        ray = np.array([(u - intr.cx) / intr.fx, (v - intr.cy) / intr.fy, 1.0])
+        link = _CHAIN.get(name) if limbs else None
+        parent = cam.get(link[0]) if link is not None else None
+        z: float | None
+        if parent is None:
+            z = keypoint_depth(depth_z, u, v, radius=radius, mask=mask)
+            how = "depth"
+        else:
+            assert link is not None
+            cands = depth_candidates(depth_z, u, v, radius=radius, mask=mask)
+            reach = [c for c in cands if np.linalg.norm(ray * c - parent) <= link[2]]
+            z, how = (reach[0], "depth") if reach else (_on_ray_at(ray, parent, link[1]), "limb")
         if z is None:
             missing[name] = "no valid depth at the keypoint"
             continue
-        p = np.array([(u - intr.cx) / intr.fx * z, (v - intr.cy) / intr.fy * z, z])
+        p = ray * z
         cam[name] = p
         world[name] = transform_points(p, camera.cam2world)
-    return Skeleton3D(world, cam, missing)
+        source[name] = how
+    return Skeleton3D(world, cam, missing, source)

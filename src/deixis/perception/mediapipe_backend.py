@@ -1,7 +1,8 @@
 """The embedded default detector: MediaPipe 0.10.14's legacy solutions (models ship in the wheel).
 
 - ``solutions.hands``: up to ``max_hands`` hands, 21 landmarks each, handedness;
-- ``solutions.pose``: one person, BlazePose's 33 keypoints (``model_complexity=1`` only: 0 and 2
+- ``solutions.pose``: BlazePose's 33 keypoints per person (one per run: several people by
+  :mod:`deixis.perception.mediapipe_people`) (``model_complexity=1`` only: 0 and 2
   download their models at run time, which fails offline, so they are refused here);
 - ``solutions.selfie_segmentation``: a person mask.
 
@@ -31,7 +32,7 @@ import numpy as np
 from deixis._deps import require
 from deixis.errors import InputError
 from deixis.frame import Box, check_color
-from deixis.perception.keypoints import BODY_KEYPOINTS
+from deixis.perception.mediapipe_people import MultiPersonPose
 from deixis.perception.types import Detections, HandDetection, PersonDetection
 
 __all__ = ["MediaPipeDetector"]
@@ -52,7 +53,7 @@ def _mp() -> Any:
 
 
 class MediaPipeDetector:
-    """Hands, one person's pose and a person mask from MediaPipe's legacy solutions.
+    """Hands, several people's poses and a person mask from MediaPipe's legacy solutions.
 
     Args:
         static_image_mode: True for unrelated images, False for a video stream (tracking).
@@ -67,6 +68,11 @@ class MediaPipeDetector:
         concurrent: run hands and pose in two threads (MediaPipe releases the GIL).
         pose_every: run the pose model on every N-th frame only and reuse its last result in
             between (video mode: a body moves less between frames than a hand changes shape).
+        max_people: most people to find (:mod:`deixis.perception.mediapipe_people`: the
+            one-person pose model run again with found people blanked, and one tracking graph
+            per person in video mode).
+        discover_every: in video mode, look for new people every N frames while fewer than
+            ``max_people`` are tracked.
     """
 
     name = "mediapipe"
@@ -75,7 +81,8 @@ class MediaPipeDetector:
                  segmentation: bool = False, pose_model_complexity: int = 1,
                  hand_model_complexity: int = 1, min_detection_confidence: float = 0.5,
                  min_tracking_confidence: float = 0.5, mirrored: bool = False,
-                 concurrent: bool = False, pose_every: int = 1) -> None:
+                 concurrent: bool = False, pose_every: int = 1, max_people: int = 2,
+                 discover_every: int = 10) -> None:
         if pose_model_complexity != 1:
             raise InputError(
                 f"pose_model_complexity must be 1: MediaPipe 0.10.14 downloads the models for 0 "
@@ -93,12 +100,12 @@ class MediaPipeDetector:
             min_detection_confidence=min_detection_confidence,
             min_tracking_confidence=min_tracking_confidence,
         )
+        if isinstance(max_people, bool) or not isinstance(max_people, int) or not 1 <= max_people <= 8:
+            raise InputError(f"max_people must be a whole number in 1..8, got {max_people!r}")
         self._pose = (
-            mp.solutions.pose.Pose(
-                static_image_mode=static_image_mode, model_complexity=1, smooth_landmarks=True,
-                enable_segmentation=False, min_detection_confidence=min_detection_confidence,
-                min_tracking_confidence=min_tracking_confidence,
-            )
+            MultiPersonPose(max_people=max_people, static_image_mode=static_image_mode,
+                            discover_every=discover_every, min_detection_confidence=min_detection_confidence,
+                            min_tracking_confidence=min_tracking_confidence, mp=mp)
             if pose else None
         )
         self._seg = mp.solutions.selfie_segmentation.SelfieSegmentation(model_selection=0) if segmentation else None
@@ -153,24 +160,11 @@ class MediaPipeDetector:
         t0 = time.perf_counter()
         if self._pose is None:
             return (), 0.0
-        res = self._pose.process(rgb)
-        if res.pose_landmarks is None:
-            return (), (time.perf_counter() - t0) * 1e3
-        h, w = rgb.shape[:2]
-        lms = res.pose_landmarks.landmark
-        kp = {name: np.array([lms[i].x * w, lms[i].y * h]) for i, name in enumerate(BODY_KEYPOINTS)}
-        vis = {name: float(lms[i].visibility) for i, name in enumerate(BODY_KEYPOINTS)}
-        world = {}
-        if res.pose_world_landmarks is not None:
-            wl = res.pose_world_landmarks.landmark
-            world = {name: np.array([wl[i].x, wl[i].y, wl[i].z]) for i, name in enumerate(BODY_KEYPOINTS)}
-        pts = np.array([kp[n] for n in BODY_KEYPOINTS if vis[n] > 0.3] or list(kp.values()))
-        x0, y0 = pts.min(axis=0)
-        x1, y1 = pts.max(axis=0)
-        pad = 0.08 * max(x1 - x0, y1 - y0)
-        box = Box.from_xyxy((x0 - pad, y0 - pad, x1 + pad, y1 + pad)).clip(w, h)
-        score = float(np.mean([vis[n] for n in ("left_shoulder", "right_shoulder", "nose")]))
-        return (PersonDetection(box, score, kp, vis, world),), (time.perf_counter() - t0) * 1e3
+        out = []
+        for p in self._pose.process(rgb):
+            score = float(np.mean([p.visibility[n] for n in ("left_shoulder", "right_shoulder", "nose")]))
+            out.append(PersonDetection(p.box, score, p.keypoints_px, p.visibility, p.keypoints_world))
+        return tuple(out), (time.perf_counter() - t0) * 1e3
 
     def detect(self, rgb: np.ndarray) -> Detections:
         """Detect hands and people in an (H, W, 3) uint8 RGB image.
