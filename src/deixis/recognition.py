@@ -23,8 +23,9 @@ or tilted person and a camera of unknown pose are handled alike):
 - **reach**: a wrist further from its own shoulder than an arm can reach (a left/right swap or a
   wrist lifted onto the background) is not trusted: no decision for that arm in that frame.
 
-The evidence is a logistic score; an arm starts pointing above ``on`` and keeps pointing while
-above ``off`` (hysteresis over frames, per person and arm), so a point does not flicker.
+The evidence gives a score in 0..1 (:func:`decide`); an arm starts pointing above ``on`` and
+keeps pointing while above ``off`` (hysteresis over frames, per person and arm), so a point
+does not flicker.
 
 Example:
     >>> j = {"right_shoulder": np.array([0.2, 0.0, 2.0]), "right_elbow": np.array([0.45, 0.0, 2.0]),
@@ -122,51 +123,51 @@ def arm_features(joints: Mapping[str, np.ndarray], arm: str, *, image_down: np.n
                        reach / length if length > 1e-6 else 0.0, reach, forward)
 
 
-def _logistic(x: float) -> float:
-    return 1.0 / (1.0 + math.exp(-max(min(x, 40.0), -40.0)))
+def _hand_shift(p: float | None, weight: float) -> float:
+    return 0.0 if p is None else weight * 2.0 * (min(max(p, 0.0), 1.0) - 0.5)
 
 
-def decide(f: ArmFeatures, gesture_score: float | None = None, *, on: float = 0.5) -> ArmState:
-    """One frame's decision for one arm (no hysteresis): score, pointing and the reason."""
-    if f.reach_m > MAX_REACH_M:
-        return ArmState(-1, "", False, 0.0, f"wrist {f.reach_m:.2f} m from its shoulder: out of reach", f,
-                        gesture_score)
-    # lift: -3 at hanging (0 deg), 0 at 45 deg, +3 at 90 deg and above
-    lift = max(min((f.lift_deg - 45.0) / 15.0, 3.0), -3.0)
-    # pointing at the camera: the wrist well in front of the shoulder lifts the arm as much
-    fwd = max(min((f.forward_m - 0.25) / 0.08, 3.0), -1.0) if f.forward_m > 0.15 else 0.0
-    lift = max(lift, fwd)
-    # bend: 0 up to 40 deg, then down to -3 at 110 deg
-    bend = -max(min((f.bend_deg - 40.0) / 23.0, 3.0), 0.0)
-    # extension: a straight arm reaches ~0.95 of its length, a folded one under 0.6
-    ext = max(min((f.extension - 0.7) / 0.08, 2.0), -2.0)
-    x = lift + 0.6 * bend + 0.5 * ext
-    hand = 0.0
-    if gesture_score is not None:
-        p = min(max(gesture_score, 0.02), 0.98)
-        hand = 0.8 * math.log(p / (1 - p))
-        # a hand can tip a raised arm, not lift a resting one
-        if lift < 0:
-            hand = min(hand, 0.0)
-        x += max(min(hand, 2.5), -2.5)
-    score = _logistic(x)
-    ok = score >= on
-    parts = [f"lift {f.lift_deg:.0f}°", f"bend {f.bend_deg:.0f}°", f"extension {f.extension:.2f}"]
-    if fwd > 0:
+def decide(f: ArmFeatures, gesture_score: float | None = None, *, on: float = 0.55) -> ArmState:
+    """One frame's decision for one arm (no hysteresis): score, pointing and the reason.
+
+    The arm is in one of four postures, from the evidence in the module docstring:
+
+    - **down** (lift under 40 deg, unless the wrist is 30 cm in front of the shoulder and the
+      arm is lifted at least 25 deg): not pointing, whatever the hand (score 0.1);
+    - **extended** (extension at least 0.85) and lifted at least 45 deg or reaching 30 cm toward
+      the camera: pointing (0.8); the hand moves the score by at most 0.15, so a closed hand
+      still points;
+    - **bent** (extension 0.65-0.85) and lifted at least 55 deg: 0.6, moved by up to 0.35 by the
+      hand (an index finger makes it a point, an open or closed hand does not);
+    - **folded** (extension 0.45-0.65) with the wrist above the head (lift at least 130 deg):
+      0.58, moved by up to 0.3 by the hand; lower, or with the wrist at the shoulder (extension
+      under 0.45), not pointing.
+    """
+    g = gesture_score
+    parts = [f"lift {f.lift_deg:.0f}°", f"extension {f.extension:.2f}", f"bend {f.bend_deg:.0f}°"]
+    if f.forward_m >= 0.3:
         parts.append(f"wrist {f.forward_m:.2f} m toward the camera")
-    if gesture_score is not None:
-        parts.append(f"hand p(pointing) {gesture_score:.2f}")
-    if ok:
-        why = "pointing: " + ", ".join(parts)
-    elif lift < 0:
-        why = f"arm down (lift {f.lift_deg:.0f}°)"
-    elif bend < -1.5:
-        why = f"elbow folded (bend {f.bend_deg:.0f}°)"
-    elif ext < 0:
-        why = f"wrist close to the body (extension {f.extension:.2f})"
+    if g is not None:
+        parts.append(f"hand p(pointing) {g:.2f}")
+    detail = ", ".join(parts)
+    if f.reach_m > MAX_REACH_M:
+        return ArmState(-1, "", False, 0.0, f"wrist {f.reach_m:.2f} m from its shoulder: out of reach", f, g)
+    toward = f.forward_m >= 0.3 and f.lift_deg >= 25.0
+    if f.lift_deg < 40.0 and not toward:
+        score, posture = 0.1, "arm down"
+    elif f.extension >= 0.85 and (f.lift_deg >= 45.0 or toward):
+        score, posture = 0.8 + _hand_shift(g, 0.15), "extended arm"
+    elif 0.65 <= f.extension < 0.85 and f.lift_deg >= 55.0:
+        score, posture = 0.6 + _hand_shift(g, 0.35), "bent arm, raised"
+    elif 0.45 <= f.extension < 0.65 and f.lift_deg >= 130.0:
+        score, posture = 0.58 + _hand_shift(g, 0.3), "folded arm, hand above the head"
+    elif f.extension < 0.65:
+        score, posture = 0.15, "wrist close to the shoulder"
     else:
-        why = "not pointing: " + ", ".join(parts)
-    return ArmState(-1, "", ok, score, why, f, gesture_score)
+        score, posture = 0.3, "arm not raised enough"
+    ok = score >= on
+    why = f"{'pointing' if ok else 'not pointing'} ({posture}): {detail}"
+    return ArmState(-1, "", ok, score, why, f, g)
 
 
 class ArmDecider:
@@ -177,7 +178,7 @@ class ArmDecider:
         forget_after: frames without a decision after which an arm's state is dropped.
     """
 
-    def __init__(self, *, on: float = 0.6, off: float = 0.4, forget_after: int = 30) -> None:
+    def __init__(self, *, on: float = 0.55, off: float = 0.45, forget_after: int = 30) -> None:
         self.on, self.off, self.forget_after = on, off, forget_after
         self._active: dict[tuple[int, str], int] = {}  # key -> frames since last seen
 

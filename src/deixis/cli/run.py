@@ -27,6 +27,8 @@ def _build(p: argparse.ArgumentParser) -> None:
     p.add_argument("--gesture", default=None, choices=["landmarks", "cnn", "truth"])
     p.add_argument("--method", default=None, help="hand direction method")
     p.add_argument("--events", type=Path, default=None, help="events, JSON Lines (flushed per event)")
+    p.add_argument("--frames-out", type=Path, default=None,
+                   help="per-frame results, JSON Lines: people, hands, arm decisions with reasons, rays")
     p.add_argument("--record", type=Path, default=None, help="MCAP recording for Foxglove")
     p.add_argument("--ros-out", type=Path, default=None, help="ROS 2 bag of results")
     p.add_argument("--foxglove", action="store_true", help="serve live visualisation (Foxglove WebSocket)")
@@ -92,6 +94,10 @@ def _sinks(args: argparse.Namespace, scene: Any) -> list[Any]:
 
         sinks.append(JsonlEventSink(args.events, overwrite=args.overwrite, append=args.resume,
                                     fsync_interval_s=args.fsync_interval))
+    if args.frames_out is not None:
+        from deixis.outputs.frames import FramesJsonlSink
+
+        sinks.append(FramesJsonlSink(args.frames_out, overwrite=args.overwrite))
     if args.overlay is not None:
         from deixis.outputs.overlay import OverlaySink
 
@@ -146,6 +152,9 @@ def _run(args: argparse.Namespace) -> int:
         it = pipe.run(feed, sinks, stop=lambda: stop["flag"] or (args.frames is not None and n >= args.frames))
         bar = progress(it, total=total, desc="run", enabled=not args.quiet and not source.live)
         for res in bar:
+            if res.meta.get("final"):  # the end-of-source result: no frame, only closing events
+                episodes += [e for e in res.events if e.kind == "episode_ended"]
+                continue
             n += 1
             pointing_frames += bool(res.rays)
             episodes += [e for e in res.events if e.kind == "episode_ended"]

@@ -50,6 +50,7 @@ __all__ = [
     "SKELETON_MODELS",
     "Ray",
     "arm_is_pointing",
+    "assemble_rays",
     "elbow_angle_deg",
     "fuse_rays",
     "hand_ray",
@@ -236,3 +237,27 @@ def arm_is_pointing(joints: Mapping[str, np.ndarray], arm: str, *, max_elbow_ang
     v = w - s  # type: ignore[operator]
     elev = math.degrees(math.acos(max(-1.0, min(1.0, float(v @ down) / max(float(np.linalg.norm(v)), 1e-9)))))
     return (theta <= max_elbow_angle_deg and elev >= min_elevation_deg), theta
+
+
+def assemble_rays(skeleton: object | None, arm: str, hand: Ray | None, models: tuple[str, ...] | list[str],
+                  joint_sigma: float | Callable[[np.ndarray], float] = 0.03) -> dict[str, Ray]:
+    """Every ray model asked for, for one pointing arm: the skeleton models from the 3D joints
+    (``skeleton.joints_world``), the hand-geometry ray (oriented like the shoulder->wrist ray,
+    which tells its sign), and ``fused`` (hand geometry with shoulder->wrist, inverse variance).
+    Models that cannot be built (missing joints, no hand) are left out."""
+    out: dict[str, Ray] = {}
+    joints = getattr(skeleton, "joints_world", None)
+    need = set(models) | ({"shoulder_wrist", "hand_geometry"} if "fused" in models else set())
+    if joints is not None and arm in ARMS:
+        for m in SKELETON_MODELS:
+            if m in need:
+                r = skeleton_ray(joints, m, arm, joint_sigma=joint_sigma)
+                if r is not None:
+                    out[m] = r
+    if hand is not None and "hand_geometry" in need:
+        out["hand_geometry"] = orient_like(hand, out.get("shoulder_wrist"))
+    if "fused" in models:
+        parts = [out[m] for m in ("hand_geometry", "shoulder_wrist") if m in out]
+        if parts:
+            out["fused"] = fuse_rays(parts, origin=parts[0].origin)
+    return out

@@ -7,9 +7,12 @@ Example ``pipeline.yaml`` (every key optional)::
     gesture: landmarks           # landmarks | cnn | truth
     gesture_model: null          # a model file for the classifier
     method: null                 # hand direction method (default distal_line)
-    ray_models: [hand_geometry]  # any of hand_geometry, shoulder_wrist, elbow_wrist, head_wrist,
+    ray_models: [fused, shoulder_wrist, hand_geometry]
+                                 # any of hand_geometry, shoulder_wrist, elbow_wrist, head_wrist,
                                  # eye_fingertip, wrist_fingertip, fused
     primary_ray: null            # the ray that makes episodes (default: the first of ray_models)
+    arm_decision: kinematics     # kinematics (3D arm over time, the hand's gesture as evidence;
+                                 # needs the pose model) | gesture (the hand's gesture alone)
     scene: null                  # scene YAML (planes, targets)
     calibration: null            # calibration profiles (JSON)
     smoothing: {min_cutoff_hz: 1.0, beta: 0.5}   # One Euro on running directions; null: off
@@ -41,7 +44,7 @@ class PipelineConfig:
     gesture: str = "landmarks"
     gesture_model: str | None = None
     method: str | None = None
-    ray_models: tuple[str, ...] = ("hand_geometry",)
+    ray_models: tuple[str, ...] = ("fused", "shoulder_wrist", "hand_geometry")
     primary_ray: str | None = None
     scene: str | None = None
     calibration: str | None = None
@@ -51,6 +54,7 @@ class PipelineConfig:
     max_elbow_angle_deg: float = 30.0
     heartbeat_every: int = 1
     max_episode_frames: int = 900
+    arm_decision: str = "kinematics"
 
     def __post_init__(self) -> None:
         bad = sorted(set(self.ray_models) - set(RAY_MODEL_NAMES))
@@ -61,6 +65,8 @@ class PipelineConfig:
             raise InputError(f"pipeline config: primary_ray {self.primary_ray!r} is not in ray_models {list(self.ray_models)}")
         if self.detector not in ("mediapipe", "onnx", "darknet", "truth"):
             raise InputError(f"pipeline config: detector must be mediapipe, onnx, darknet or truth, got {self.detector!r}")
+        if self.arm_decision not in ("kinematics", "gesture"):
+            raise InputError(f"pipeline config: arm_decision must be kinematics or gesture, got {self.arm_decision!r}")
         if self.gesture not in ("landmarks", "cnn", "truth"):
             raise InputError(f"pipeline config: gesture must be landmarks, cnn or truth, got {self.gesture!r}")
         for k in ("max_gap", "min_frames", "heartbeat_every", "max_episode_frames"):
@@ -74,7 +80,7 @@ class PipelineConfig:
 
     @property
     def needs_pose(self) -> bool:
-        return any(m not in ("hand_geometry",) for m in self.ray_models)
+        return self.arm_decision == "kinematics" or any(m not in ("hand_geometry",) for m in self.ray_models)
 
     def override(self, **kw: Any) -> PipelineConfig:
         """A copy with the given (non-None) keys replaced."""

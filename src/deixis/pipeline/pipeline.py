@@ -24,20 +24,12 @@ from typing import Any
 import numpy as np
 
 from deixis.camera import transform_points
-from deixis.direction.skeleton import (
-    SKELETON_MODELS,
-    Ray,
-    arm_is_pointing,
-    fuse_rays,
-    hand_ray,
-    joint_sigma_m,
-    orient_like,
-    skeleton_ray,
-)
+from deixis.direction.skeleton import Ray, assemble_rays, hand_ray, joint_sigma_m
 from deixis.errors import DeixisError, InputError
 from deixis.frame import RGBDFrame
 from deixis.pipeline.config import PipelineConfig
 from deixis.pipeline.types import Event, FrameResult, PointingRay
+from deixis.recognition import ArmDecider, ArmState, arm_features
 from deixis.sources.base import SourceItem
 from deixis.temporal import EpisodeTracker, OneEuroFilter, PersonTracker
 
@@ -45,6 +37,7 @@ __all__ = ["Pipeline"]
 
 log = logging.getLogger(__name__)
 
+_IMAGE_DOWN = np.array([0.0, 1.0, 0.0])  # the camera frame's image-down axis (OpenCV)
 
 
 class Pipeline:
@@ -70,6 +63,7 @@ class Pipeline:
 
             self.profiles = load_profiles(self.config.calibration)
         self.persons = PersonTracker(gate_m=0.8)
+        self.decider = ArmDecider()
         self.episodes: dict[tuple[int, str], EpisodeTracker] = {}
         self._episode_ids: dict[tuple[int, str], int] = {}
         self._next_episode = 0
@@ -185,18 +179,42 @@ class Pipeline:
     # ----------------------------------------------------------------------------------------
     def process(self, frame: RGBDFrame, *, index: int | None = None, detections: Any = None,
                 gestures: Any = None) -> FrameResult:
-        """Run every stage on one frame; episode state carries over between calls."""
-        from deixis.estimate import estimate_hand_direction
-        from deixis.lift import lift_keypoints
-        from deixis.perception import associate
-        from deixis.pointing import HandReport, lift_pixel
-
-        cfg = self.config
+        """Run every stage on one frame; track, arm and episode state carry over between calls."""
         idx = self.frames_seen if index is None else index
         self.frames_seen += 1
         t = frame.timestamp
         self._last_t = t
         timing: dict[str, float] = {}
+        t0 = time.perf_counter()
+        det, gestures = self._detect(frame, detections, gestures, timing)
+        t2 = time.perf_counter()
+        ids, skeletons = self._lift(frame, det)
+        arms = self._arms(frame, det, gestures, ids, skeletons)
+        t3 = time.perf_counter()
+        timing["lift"] = (t3 - t2) * 1e3
+        hand_rays, hand_reports = self._hand_directions(frame, det, gestures, ids, arms)
+        t4 = time.perf_counter()
+        timing["direction"] = (t4 - t3) * 1e3
+        rays, primary = self._rays(frame, skeletons, arms, hand_rays)
+        t5 = time.perf_counter()
+        timing["resolve"] = (t5 - t4) * 1e3
+        events = self._update_episodes(t, idx, primary)
+        if self.config.heartbeat_every and idx % self.config.heartbeat_every == 0:
+            events.append(Event("heartbeat", t, idx, {
+                "people": len(det.people), "hands": len(det.hands), "pointing": len(primary),
+                "episodes_open": sum(1 for tr in self.episodes.values() if tr.active is not None),
+                "frames_seen": self.frames_seen, "frames_dropped": self.frames_dropped}))
+        timing["episodes"] = (time.perf_counter() - t5) * 1e3
+        timing["total"] = (time.perf_counter() - t0) * 1e3
+        return FrameResult(idx, t, frame, tuple(hand_reports), det.people, skeletons, tuple(rays), tuple(events),
+                           timing, arms=tuple(arms), person_ids=tuple(ids))
+
+    # stages ----------------------------------------------------------------------------------
+    def _detect(self, frame: RGBDFrame, detections: Any, gestures: Any,
+                timing: dict[str, float]) -> tuple[Any, list[Any]]:
+        """detect -> associate hands with people -> classify every hand's gesture."""
+        from deixis.perception import associate
+
         t0 = time.perf_counter()
         if detections is None:
             if self.detector is None:
@@ -209,29 +227,73 @@ class Pipeline:
             if self.classifier is None:
                 raise InputError("gesture 'truth' needs a source that provides gestures")
             gestures = [self.classifier(frame.color, h) for h in det.hands]
-        t2 = time.perf_counter()
-        timing["classify"] = (t2 - t1) * 1e3
-        cam = frame.camera
-        depth_z = frame.depth_z
-        # people: 3D skeletons (only when a skeleton ray model is asked for) and track ids
-        skeletons: dict[int, Any] = {}
+        timing["classify"] = (time.perf_counter() - t1) * 1e3
+        return det, list(gestures)
+
+    def _lift(self, frame: RGBDFrame, det: Any) -> tuple[list[int], dict[int, Any]]:
+        """Track ids for people and their 3D skeletons (when pose is used)."""
+        from deixis.lift import lift_keypoints
+
+        cam, depth_z = frame.camera, frame.depth_z
         centres = [self._person_position(p, depth_z, cam, k) for k, p in enumerate(det.people)]
-        ids = self.persons.update(t, centres)
-        if cfg.needs_pose:
+        ids = self.persons.update(frame.timestamp, centres)
+        skeletons: dict[int, Any] = {}
+        if self.config.needs_pose:
             for pid, p in zip(ids, det.people, strict=True):
                 if p.keypoints_px:
                     skeletons[pid] = lift_keypoints(p.keypoints_px, depth_z, cam, visibility=p.visibility or None,
                                                     mask=p.mask)
-        t3 = time.perf_counter()
-        timing["lift"] = (t3 - t2) * 1e3
-        # hands: 3D direction for the pointing ones
-        hand_reports = []
-        hand_rays: dict[tuple[int, str], tuple[Ray, Any]] = {}
+        return ids, skeletons
+
+    def _arms(self, frame: RGBDFrame, det: Any, gestures: list[Any], ids: list[int],
+              skeletons: dict[int, Any]) -> list[ArmState]:
+        """Is each arm pointing? 3D kinematics with the hand's gesture as evidence; for a hand
+        with no pose (or ``arm_decision: gesture``), its gesture alone."""
+        gesture_by_arm: dict[tuple[int, str], float] = {}
         for h, g in zip(det.hands, gestures, strict=True):
+            if h.person is not None and h.handedness in ("left", "right"):
+                gesture_by_arm[(ids[h.person], h.handedness)] = float(g.score)
+        arms: list[ArmState] = []
+        if self.config.arm_decision == "kinematics":
+            for pid, sk in skeletons.items():
+                j = sk.joints_cam
+                sh = [j[k] for k in ("left_shoulder", "right_shoulder") if k in j]
+                toward = -np.mean(sh, axis=0) / max(float(np.linalg.norm(np.mean(sh, axis=0))), 1e-9) if sh else None
+                for arm in ("left", "right"):
+                    f = arm_features(j, arm, image_down=_IMAGE_DOWN, toward_camera=toward)
+                    arms.append(self.decider.update(pid, arm, f, gesture_by_arm.get((pid, arm))))
+            self.decider.tick()
+        decided = {(a.person, a.arm) for a in arms if a.features is not None}
+        for h, g in zip(det.hands, gestures, strict=True):
+            pid = ids[h.person] if h.person is not None else -1
+            arm = h.handedness if h.handedness in ("left", "right") else "unknown"
+            if (pid, arm) in decided:
+                continue
+            ok = g.label == "pointing"
+            arms.append(ArmState(pid, arm, ok, float(g.score),
+                                 f"hand gesture only (no arm pose): {g.label} {g.score:.2f}", None, float(g.score)))
+        return arms
+
+    def _hand_directions(self, frame: RGBDFrame, det: Any, gestures: list[Any], ids: list[int],
+                         arms: list[ArmState]) -> tuple[dict[tuple[int, str], tuple[Ray, Any]], list[Any]]:
+        """The first system's 3D hand direction for the hand of every pointing arm."""
+        from deixis.estimate import estimate_hand_direction
+        from deixis.pointing import HandReport, lift_pixel
+
+        cfg = self.config
+        want = "hand_geometry" in cfg.ray_models or "fused" in cfg.ray_models
+        pointing = {(a.person, a.arm) for a in arms if a.pointing}
+        cam = frame.camera
+        hand_rays: dict[tuple[int, str], tuple[Ray, Any]] = {}
+        reports = []
+        for h, g in zip(det.hands, gestures, strict=True):
+            pid = ids[h.person] if h.person is not None else -1
+            arm = h.handedness if h.handedness in ("left", "right") else "unknown"
             hd = None
-            if g.label == "pointing" and ("hand_geometry" in cfg.ray_models or "fused" in cfg.ray_models):
+            if want and (pid, arm) in pointing:
                 person = det.people[h.person] if h.person is not None else None
-                arm_pt = lift_pixel(depth_z, cam.intrinsics, h.landmarks_px[0]) if h.landmarks_px is not None else None
+                arm_pt = (lift_pixel(frame.depth_z, cam.intrinsics, h.landmarks_px[0])
+                          if h.landmarks_px is not None else None)
                 try:
                     hd = estimate_hand_direction(frame, h.box, human_box=person.box if person else None,
                                                  human_mask=person.mask if person else None,
@@ -240,48 +302,29 @@ class Pipeline:
                     log.debug("hand estimate failed: %s", exc)
                 if hd is not None and hd.estimate.ok:
                     e = hd.estimate
-                    pid = ids[h.person] if h.person is not None else -1
-                    arm = h.handedness if h.handedness in ("left", "right") else "unknown"
-                    r = hand_ray(e.direction, e.tip if e.tip is not None else e.origin, cam.cam2world, arm, e.bound_deg)
+                    r = hand_ray(e.direction, e.tip if e.tip is not None else e.origin, cam.cam2world, arm,
+                                 e.bound_deg)
                     hand_rays[(pid, arm)] = (r, hd)
-            hand_reports.append(HandReport(h, g, hd))
-        t4 = time.perf_counter()
-        timing["direction"] = (t4 - t3) * 1e3
-        # rays per (person, arm) for every requested model
-        gesture_by_arm: dict[tuple[int, str], str] = {}
-        for h, g in zip(det.hands, gestures, strict=True):
-            if h.person is not None and h.handedness in ("left", "right"):
-                gesture_by_arm[(ids[h.person], h.handedness)] = g.label
+            reports.append(HandReport(h, g, hd))
+        return hand_rays, reports
+
+    def _rays(self, frame: RGBDFrame, skeletons: dict[int, Any], arms: list[ArmState],
+              hand_rays: dict[tuple[int, str], tuple[Ray, Any]]) -> tuple[list[PointingRay], dict[tuple[int, str], Ray]]:
+        """Every requested ray model for every pointing arm, resolved against the scene."""
+        cfg = self.config
+        cam = frame.camera
         cam_pos = cam.cam2world[:3, 3]
 
         def jsig(p: np.ndarray) -> float:
             return joint_sigma_m(float(np.linalg.norm(p - cam_pos)), focal_px=cam.intrinsics.fx)
 
+        w2c = np.linalg.inv(cam.cam2world)
         rays: list[PointingRay] = []
         primary: dict[tuple[int, str], Ray] = {}
-        arm_pointing = {(pid, arm): arm_is_pointing(sk.joints_world, arm, max_elbow_angle_deg=cfg.max_elbow_angle_deg)[0]
-                        for pid, sk in skeletons.items() for arm in ("left", "right")}
-        keys = set(hand_rays) | {k for k, ok in arm_pointing.items() if ok and gesture_by_arm.get(k) != "not_pointing"}
-        w2c = np.linalg.inv(cam.cam2world)
-        for key in sorted(keys, key=str):
+        for key in sorted({(a.person, a.arm) for a in arms if a.pointing}, key=str):
             pid, arm = key
-            sk = skeletons.get(pid)
-            per_model: dict[str, Ray] = {}
-            if key in hand_rays:
-                per_model["hand_geometry"] = hand_rays[key][0]
-            if sk is not None and arm in ("left", "right"):
-                if arm_pointing[key] or key in hand_rays:
-                    for m in SKELETON_MODELS:
-                        if m in cfg.ray_models or (m == "shoulder_wrist" and "fused" in cfg.ray_models):
-                            r = skeleton_ray(sk.joints_world, m, arm, joint_sigma=jsig)
-                            if r is not None:
-                                per_model[m] = r
-            if "fused" in cfg.ray_models:
-                parts = [per_model[m] for m in ("hand_geometry", "shoulder_wrist") if m in per_model]
-                if "hand_geometry" in per_model:
-                    parts[0] = orient_like(parts[0], per_model.get("shoulder_wrist"))
-                if parts:
-                    per_model["fused"] = fuse_rays(parts, origin=parts[0].origin)
+            per_model = assemble_rays(skeletons.get(pid), arm, hand_rays[key][0] if key in hand_rays else None,
+                                      cfg.ray_models, jsig)
             hbox = hand_rays[key][1].hand_box.xyxy if key in hand_rays else None
             for m, r in per_model.items():
                 if m not in cfg.ray_models:
@@ -289,19 +332,10 @@ class Pipeline:
                 hit, plane, target, probs = self._resolve(r, pid)
                 rays.append(PointingRay(pid, arm, m, r.origin, r.direction, r.sigma_rad, hit, plane, target, probs,
                                         hbox, transform_points(r.origin, w2c), w2c[:3, :3] @ r.direction))
-            if cfg.primary in per_model:
-                primary[key] = per_model[cfg.primary]
-        t5 = time.perf_counter()
-        timing["resolve"] = (t5 - t4) * 1e3
-        events = self._update_episodes(t, idx, primary)
-        if cfg.heartbeat_every and idx % cfg.heartbeat_every == 0:
-            events.append(Event("heartbeat", t, idx, {
-                "people": len(det.people), "hands": len(det.hands), "pointing": len(primary),
-                "episodes_open": sum(1 for tr in self.episodes.values() if tr.active is not None),
-                "frames_seen": self.frames_seen, "frames_dropped": self.frames_dropped}))
-        timing["episodes"] = (time.perf_counter() - t5) * 1e3
-        timing["total"] = (time.perf_counter() - t0) * 1e3
-        return FrameResult(idx, t, frame, tuple(hand_reports), det.people, skeletons, tuple(rays), tuple(events), timing)
+            r = per_model.get(cfg.primary) or next((per_model[m] for m in cfg.ray_models if m in per_model), None)
+            if r is not None:
+                primary[key] = r
+        return rays, primary
 
     def _update_episodes(self, t: float, idx: int, primary: dict[tuple[int, str], Ray]) -> list[Event]:
         events: list[Event] = []

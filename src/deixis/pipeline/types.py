@@ -88,3 +88,7 @@ class FrameResult:
     timing_ms: dict[str, float] = field(default_factory=dict)
     error: str = ""
     meta: dict[str, Any] = field(default_factory=dict)
+    #: the arm decisions of this frame (:class:`deixis.recognition.ArmState`)
+    arms: tuple[Any, ...] = ()
+    #: track id of each entry of ``people``
+    person_ids: tuple[int, ...] = ()

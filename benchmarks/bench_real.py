@@ -1,0 +1,235 @@
+"""The whole chain on the real RealSense D435 recording, against the hand labels.
+
+    python benchmarks/bench_real.py [--data ../shared/data/realsense-two-people-pointing]
+                                    [--labels benchmarks/labels/realsense-two-people-pointing]
+                                    [--json OUT.json] [--runs 3]
+
+Prints, per person and frame (ambiguous labels left out), for the default pipeline (``deixis run``
+with no options: MediaPipe in video mode, the kinematic arm decision) and for the issue's
+30-line baseline (MediaPipe Pose in static mode + depth; an arm points when its elbow bends less
+than 35 deg and shoulder->wrist is more than 35 deg from shoulder->hip): pointing frames found,
+with the right arm, false alarms; then the rays' angles to the manual 3D arm and finger rays
+(median and 90th percentile), and the pipeline's speed and per-stage latency on these frames.
+Figures are given for frames 00020-00039 (looked at while the decision was built), 00040-00059
+(held out until the decision was fixed) and all.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "src"))
+
+from deixis.evaluation.real import angle_deg, load_labels, manual_rays, match_people  # noqa: E402
+from deixis.io.images import read_color, read_depth  # noqa: E402
+
+BLOCKS = {"00020-00039": range(20, 40), "00040-00059": range(40, 60)}
+
+
+def _default_data() -> Path:
+    import os
+
+    base = Path(os.environ.get("DEIXIS_SAMPLE_DATA", ROOT.parent / "shared" / "data"))
+    return base / "realsense-two-people-pointing"
+
+
+# --------------------------------------------------------------------------------------------
+def baseline(data: Path, names: list[str]) -> dict[str, list[dict]]:
+    """The issue's baseline: static MediaPipe Pose (both people), depth at each joint, the rule."""
+    from deixis.camera import load_camera
+    from deixis.lift import lift_keypoints
+    from deixis.perception.mediapipe_backend import _mp
+    from deixis.perception.mediapipe_people import MultiPersonPose
+
+    cam = load_camera(data / "camera.json")
+    pose = MultiPersonPose(max_people=2, static_image_mode=True, mp=_mp())
+    out: dict[str, list[dict]] = {}
+    for name in names:
+        rgb = read_color(data / "color" / f"{name}.png")
+        depth = read_depth(data / "depth" / f"{name}.png", cam.depth_scale)
+        people = []
+        for p in pose.process(rgb):
+            sk = lift_keypoints(p.keypoints_px, depth, cam, visibility=p.visibility, limbs=False)
+            j = sk.joints_cam
+            arms = []
+            for arm in ("left", "right"):
+                s, e, w, hip = (j.get(f"{arm}_{k}") for k in ("shoulder", "elbow", "wrist", "hip"))
+                if s is None or e is None or w is None or hip is None:
+                    continue
+                bend = angle_deg(e - s, w - e)
+                away = angle_deg(w - s, hip - s)
+                if bend < 35 and away > 35:
+                    arms.append({"arm": arm, "rays": {"shoulder_wrist": (w - s) / np.linalg.norm(w - s)}})
+            people.append({"box": p.box, "arms": arms})
+        out[name] = people
+    pose.close()
+    return out
+
+
+def pipeline(data: Path, names: list[str]) -> tuple[dict[str, list[dict]], dict]:
+    """``deixis run`` with its defaults on the recording (an image folder source)."""
+    from deixis.pipeline import Pipeline, PipelineConfig
+    from deixis.sources.files import ImageFolderSource
+
+    src = ImageFolderSource(data)
+    out: dict[str, list[dict]] = {}
+    timing: dict[str, list[float]] = {}
+    t0 = time.perf_counter()
+    n = 0
+    with Pipeline(PipelineConfig()) as pipe:
+        for res in pipe.run(src):
+            if res.meta.get("final") or res.frame is None:
+                continue
+            name = names[n]
+            n += 1
+            ids = list(res.person_ids)
+            people = []
+            for k, p in enumerate(res.people):
+                pid = ids[k]
+                arms = []
+                for a in res.arms:
+                    if a.person == pid and a.pointing:
+                        rays = {r.model: r.direction_cam for r in res.rays if r.person == pid and r.arm == a.arm}
+                        arms.append({"arm": a.arm, "rays": rays, "why": a.why})
+                people.append({"box": p.box, "arms": arms,
+                               "why": {a.arm: a.why for a in res.arms if a.person == pid}})
+            out[name] = people
+            for k, v in res.timing_ms.items():
+                timing.setdefault(k, []).append(v)
+    wall = time.perf_counter() - t0
+    return out, {"frames": n, "wall_s": wall, "timing": timing}
+
+
+# --------------------------------------------------------------------------------------------
+def score(labels: dict, results: dict[str, list[dict]], data: Path, frames: range) -> dict:
+    from deixis.camera import load_camera
+
+    cam = load_camera(data / "camera.json")
+    found = arm_ok = pos = neg = fa = arm_neg = arm_fa = 0
+    misses: list[str] = []
+    alarms: list[str] = []
+    wrong_arm: list[str] = []
+    ang: dict[str, dict[str, list[float]]] = {}
+    for name, labs in labels.items():
+        if int(name) not in frames or name not in results:
+            continue
+        dets = results[name]
+        match = match_people(labs, [d["box"] for d in dets])
+        depth = None
+        for i, lab in enumerate(labs):
+            if lab.ambiguous:
+                continue
+            d = dets[match[i]] if i in match else {"arms": []}
+            said = [a["arm"] for a in d["arms"]]
+            for arm in ("left", "right"):  # every arm that does not point is a negative
+                if arm not in lab.arms:
+                    arm_neg += 1
+                    if arm in said:
+                        arm_fa += 1
+                        alarms.append(f"{name} {lab.person} {arm} arm")
+            if lab.pointing:
+                pos += 1
+                if said:
+                    found += 1
+                    if any(a in lab.arms for a in said):
+                        arm_ok += 1
+                    else:
+                        wrong_arm.append(f"{name} {lab.person}")
+                else:
+                    misses.append(f"{name} {lab.person}")
+                if depth is None:
+                    depth = read_depth(data / "depth" / f"{name}.png", cam.depth_scale)
+                manual = manual_rays(lab, depth, cam)
+                for a in d["arms"]:
+                    m = manual.get(a["arm"])
+                    if m is None:
+                        continue
+                    for model, vec in a["rays"].items():
+                        if vec is None:
+                            continue
+                        for kind in ("arm", "finger"):
+                            if m[kind] is not None:
+                                ang.setdefault(model, {}).setdefault(kind, []).append(angle_deg(vec, m[kind][1]))
+            else:
+                neg += 1
+                if said:
+                    fa += 1
+    return {"positives": pos, "found": found, "arm_right": arm_ok, "negatives": neg, "false_alarms": fa,
+            "recall": found / pos if pos else math.nan, "false_alarm_rate": fa / neg if neg else math.nan,
+            "arm_negatives": arm_neg, "arm_false_alarms": arm_fa,
+            "arm_false_alarm_rate": arm_fa / arm_neg if arm_neg else math.nan,
+            "misses": misses, "alarms": alarms, "wrong_arm": wrong_arm,
+            "angles": {m: {k: {"n": len(v), "median": float(np.median(v)), "p90": float(np.percentile(v, 90))}
+                           for k, v in kinds.items()} for m, kinds in ang.items()}}
+
+
+def main(argv: list[str] | None = None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--data", type=Path, default=_default_data())
+    ap.add_argument("--labels", type=Path, default=ROOT / "benchmarks" / "labels" / "realsense-two-people-pointing")
+    ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--runs", type=int, default=1, help="pipeline runs for the speed figure (median)")
+    args = ap.parse_args(argv)
+    if not (args.data / "color").is_dir():
+        sys.exit(f"no recording at {args.data} (set DEIXIS_SAMPLE_DATA or --data)")
+    labels = load_labels(args.labels)
+    names = sorted(p.stem for p in (args.data / "color").glob("*.png"))
+    runs = [pipeline(args.data, names) for _ in range(max(args.runs, 1))]
+    ours, speed = runs[0]
+    base = baseline(args.data, names)
+    report: dict = {"machine": f"{platform.processor() or platform.machine()}, {platform.python_version()}"}
+    blocks = dict(BLOCKS, all=range(0, 100000))
+    for label, res in (("deixis defaults", ours), ("baseline", base)):
+        report[label] = {b: score(labels, res, args.data, fr) for b, fr in blocks.items()}
+    fps = [r[1]["frames"] / r[1]["wall_s"] for r in runs]
+    report["speed"] = {"fps_median": float(np.median(fps)), "runs": len(runs), "frames": speed["frames"],
+                       "stages_ms": {k: {"median": float(np.median(v)), "p99": float(np.percentile(v, 99))}
+                                     for k, v in speed["timing"].items()}}
+    _print(report)
+    if args.json:
+        args.json.write_text(json.dumps(report, indent=1))
+    return report
+
+
+def _print(rep: dict) -> None:
+    print("Pointing decisions per person and frame (ambiguous labels left out)")
+    print("| configuration | frames | pointing found | with the right arm | false alarms (people) | "
+          "false alarms (arms that do not point) |")
+    print("|---|---|---|---|---|---|")
+    for label in ("deixis defaults", "baseline"):
+        for b, s in rep[label].items():
+            print(f"| {label} | {b} | {s['found']} / {s['positives']} ({100 * s['recall']:.0f}%) | "
+                  f"{s['arm_right']} / {s['found']} | {s['false_alarms']} / {s['negatives']} "
+                  f"({100 * s['false_alarm_rate']:.0f}%) | {s['arm_false_alarms']} / {s['arm_negatives']} "
+                  f"({100 * s['arm_false_alarm_rate']:.0f}%) |")
+    print("\nRays against the manual 3D rays (all frames): median / 90th percentile (n)")
+    print("| configuration | ray model | to the arm ray | to the finger ray |")
+    print("|---|---|---|---|")
+    for label in ("deixis defaults", "baseline"):
+        for m, kinds in sorted(rep[label]["all"]["angles"].items()):
+            cells = [f"{k['median']:.1f}° / {k['p90']:.1f}° ({k['n']})" if (k := kinds.get(x)) else "-"
+                     for x in ("arm", "finger")]
+            print(f"| {label} | `{m}` | {cells[0]} | {cells[1]} |")
+    for label in ("deixis defaults", "baseline"):
+        s = rep[label]["all"]
+        print(f"\n{label}: missed {s['misses']}; false alarms {s['alarms']}; wrong arm {s['wrong_arm']}")
+    sp = rep["speed"]
+    print(f"\nSpeed ({rep['machine']}): {sp['fps_median']:.1f} frames per second end to end "
+          f"(median of {sp['runs']} run(s) of {sp['frames']} frames)")
+    print("| stage | median ms | p99 ms |")
+    print("|---|---|---|")
+    for k, v in sp["stages_ms"].items():
+        print(f"| {k} | {v['median']:.2f} | {v['p99']:.2f} |")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,90 @@
+"""Per-frame results as JSON Lines (``deixis run --frames-out FRAMES.jsonl``): one object per
+frame with everything the pipeline decided, for debugging a recording and for checks.
+
+Keys of each line:
+
+- ``frame``, ``t`` (seconds), ``error`` (empty when the frame was processed);
+- ``people``: ``id`` (track id), ``box`` (x0, y0, x1, y1 pixels), ``score``;
+- ``hands``: ``box``, ``handedness`` (the person's own hand), ``gesture``, ``gesture_score``
+  (the probability that the hand points), ``person`` (track id or null);
+- ``arms``: ``person``, ``arm``, ``elbow_angle_deg`` (the thesis' eq. 4-6), ``bend_deg``,
+  ``lift_deg``, ``extension``, ``pointing`` (true/false), ``score``, ``why`` (a short reason);
+- ``rays``: ``person``, ``arm``, ``ray_model``, ``origin_cam`` (m) and ``direction_cam`` (unit),
+  camera frame; ``origin`` and ``direction``, world frame; ``sigma_deg``, ``hit``, ``plane``,
+  ``target``, ``probabilities``;
+- ``timing_ms``: per-stage times.
+
+:func:`frame_record` gives the same dict in Python. Lines are flushed as written (a crash keeps
+every complete line); an existing file is not replaced without ``overwrite``.
+
+Example:
+    >>> with FramesJsonlSink("frames.jsonl", overwrite=True) as sink:  # doctest: +SKIP
+    ...     for res in pipeline.run(source, [sink]): pass
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from deixis.errors import OutputExistsError
+from deixis.outputs.base import Sink
+
+__all__ = ["FramesJsonlSink", "frame_record"]
+
+
+def _vec(a: Any, nd: int = 5) -> list[float] | None:
+    if a is None:
+        return None
+    vals = [round(float(x), nd) for x in a]
+    return vals if all(math.isfinite(v) for v in vals) else None
+
+
+def frame_record(res: Any) -> dict[str, Any]:
+    """One :class:`deixis.pipeline.FrameResult` as a JSON-ready dict (see the module docstring)."""
+    ids = list(res.person_ids) or list(range(len(res.people)))
+    people = [{"id": ids[k] if k < len(ids) else k, "box": list(p.box.xyxy), "score": round(float(p.score), 3)}
+              for k, p in enumerate(res.people)]
+    hands = []
+    for hr in res.hands:
+        h = hr.detection
+        person = ids[h.person] if h.person is not None and h.person < len(ids) else None
+        hands.append({"box": list(h.box.xyxy), "handedness": h.handedness, "gesture": hr.gesture.label,
+                      "gesture_score": round(float(hr.gesture.score), 4), "person": person})
+    rays = []
+    for r in res.rays:
+        d = r.to_dict()
+        d["origin_cam"] = _vec(r.origin_cam)
+        d["direction_cam"] = _vec(r.direction_cam, 6)
+        rays.append(d)
+    return {"frame": res.index, "t": round(float(res.timestamp), 6), "error": res.error, "people": people,
+            "hands": hands, "arms": [a.to_dict() for a in res.arms], "rays": rays,
+            "timing_ms": {k: round(float(v), 3) for k, v in res.timing_ms.items()}}
+
+
+class FramesJsonlSink(Sink):
+    """Write :func:`frame_record` of every processed frame to a JSON Lines file."""
+
+    name = "frames"
+
+    def __init__(self, path: str | Path, *, overwrite: bool = False) -> None:
+        self.path = Path(path)
+        if self.path.exists() and not overwrite:
+            raise OutputExistsError(f"{self.path} exists; pass --overwrite to replace it")
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._fh: Any = self.path.open("w", encoding="utf-8")
+        self.count = 0
+
+    def write(self, result: Any) -> None:
+        if self._fh is None or result.meta.get("final"):
+            return
+        self._fh.write(json.dumps(frame_record(result), allow_nan=False) + "\n")
+        self._fh.flush()
+        self.count += 1
+
+    def close(self) -> None:
+        if self._fh is not None:
+            self._fh.close()
+            self._fh = None
