@@ -55,7 +55,7 @@ def dumps(obj: Any) -> str:
 
 def _load_commands() -> None:
     # each module registers its commands on import
-    from deixis.cli import batch, data, demo, estimate, perception, referencing, run  # noqa: F401
+    from deixis.cli import batch, data, demo, estimate, perception, referencing, run, scene  # noqa: F401
 
 
 def build_parser() -> argparse.ArgumentParser:
