@@ -1,9 +1,12 @@
 """The demo: the main job on the embedded default, with no camera and no downloads.
 
-1. The embedded MediaPipe detector and the landmark gesture classifier run on the real sample
-   photos (``hands.jpg``, ``pose.jpg`` from ``../shared/data/tfjs-hands-pose`` or
-   ``$DEIXIS_SAMPLE_DATA``) when they are present.
-2. A synthetic sequence of a person pointing at wall and ceiling panels and at a cup is rendered
+1. **Real**: the real chain on a real RealSense recording of two people pointing
+   (:mod:`deixis.demo_real`: MediaPipe, the arm decision, rays, a scene fitted to the
+   recording's depth; the full recording from ``../shared/data`` when present, else the frames
+   shipped in the package), written to ``OUT/real/``. The embedded MediaPipe detector and the
+   landmark gesture classifier also run on the real sample photos (``hands.jpg``, ``pose.jpg``
+   from ``../shared/data/tfjs-hands-pose`` or ``$DEIXIS_SAMPLE_DATA``) when they are present.
+2. **Synthetic** (clearly a second act): a synthetic sequence of a person pointing at wall and ceiling panels and at a cup is rendered
    and streamed through the full pipeline (the generator's boxes and keypoints stand in for the
    detector, which finds nothing in these renders): hand geometry, skeleton and fused rays, the
    scene, episodes and events.
@@ -38,6 +41,7 @@ class DemoReport:
     """What the demo did."""
 
     photos: list[dict[str, Any]] = field(default_factory=list)
+    real: dict[str, Any] = field(default_factory=dict)
     events: list[dict[str, Any]] = field(default_factory=list)
     summary: dict[str, Any] = field(default_factory=dict)
     files: dict[str, Path] = field(default_factory=dict)
@@ -87,7 +91,7 @@ def _angle(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def run_demo(out_dir: str | Path = "deixis-demo", frames: int = 170, seed: int = 2024,
-             mcap: bool = True) -> DemoReport:
+             mcap: bool = True, real: bool = True, data: str | Path | None = None) -> DemoReport:
     """Run the demo (see the module docstring); returns a report and writes into ``out_dir``."""
     from deixis.outputs.jsonl import JsonlEventSink
     from deixis.outputs.overlay import draw_result
@@ -98,6 +102,11 @@ def run_demo(out_dir: str | Path = "deixis-demo", frames: int = 170, seed: int =
     out.mkdir(parents=True, exist_ok=True)
     report = DemoReport()
     t_start = time.perf_counter()
+    if real:
+        from deixis.demo_real import run_real_demo
+
+        report.real = run_real_demo(out / "real", data, mcap=mcap)
+        report.files.update({f"real_{k}": v for k, v in report.real.pop("files").items()})
     _photos(report)
     scene = demo_scene()
     scene_file = out / "scene.yaml"

@@ -10,8 +10,12 @@ from deixis.cli import dumps, register
 
 def _build(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, default=Path("deixis-demo"), help="output folder")
-    p.add_argument("--frames", type=int, default=170, help="synthetic frames to render")
-    p.add_argument("--seed", type=int, default=2024)
+    p.add_argument("--frames", type=int, default=170, help="synthetic frames to render (second act)")
+    p.add_argument("--seed", type=int, default=2024, help="seed of the synthetic sequence")
+    p.add_argument("--data", type=Path, default=None,
+                   help="a real recording (image folder) for the first act (default: ../shared/data's, "
+                        "else the frames shipped in the package)")
+    p.add_argument("--no-real", action="store_true", help="skip the real recording (first act)")
     p.add_argument("--no-mcap", action="store_true", help="skip the MCAP recording")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
 
@@ -21,19 +25,35 @@ def _run(args: argparse.Namespace) -> int:
 
     if args.frames < 1:
         raise ValueError(f"--frames must be >= 1, got {args.frames}")
-    rep = run_demo(args.out, frames=args.frames, seed=args.seed, mcap=not args.no_mcap)
+    rep = run_demo(args.out, frames=args.frames, seed=args.seed, mcap=not args.no_mcap, real=not args.no_real,
+                   data=args.data)
     if args.json:
-        print(dumps({"photos": rep.photos, "events": rep.events, "summary": rep.summary,
+        print(dumps({"real": rep.real, "photos": rep.photos, "events": rep.events, "summary": rep.summary,
                      "files": {k: str(v) for k, v in rep.files.items()}}))
         return 0
-    print("1. MediaPipe (embedded) on the real sample photos")
+    r = rep.real
+    if r:
+        print(f"1. Real RealSense D435 recording ({r['recording']}): MediaPipe, arm decision, rays, "
+              f"scene fitted to its depth")
+        print("   planes: " + ", ".join(f"{n} ({s}% of points)" for n, s in r["planes"])
+              + f"; {r['targets']} panels on the wall")
+        step = max(len(r["lines"]) // 10, 1)  # about ten frames: the rest are in frames.jsonl
+        for line in r["lines"][::step]:
+            print(f"   {line}")
+        for e in r["episodes"]:
+            print(f"   episode {e['episode']}: person {e['person']} {e['arm']} arm, {e['frames']} frames -> "
+                  f"{e['target'] or 'no target'} ({e['plane'] or 'no plane hit'})")
+        print(f"   {r['pointing_frames']} of {r['frames']} frames with someone pointing; "
+              f"pipeline median {r['median_ms']} ms per frame")
+    print("\n1b. MediaPipe (embedded) on the real sample photos")
     for p in rep.photos:
         if "note" in p:
             print(f"   {p['note']}")
         else:
             hands = ", ".join(f"{h} hand {g}" for h, g in p["hands"]) or "no hands"
             print(f"   {p['image']}: {hands}; {p['people']} person(s), {p['keypoints']} keypoints ({p['ms']} ms)")
-    print("\n2. Synthetic person pointing at panels and a cup, through the full pipeline: events")
+    print("\n2. SYNTHETIC (a second act: rendered frames, the generator's boxes and keypoints stand in for "
+          "the detector):\n   a person pointing at panels and a cup, through the full pipeline: events")
     for e in rep.events:
         if e["event"] == "heartbeat":
             continue

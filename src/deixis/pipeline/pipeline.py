@@ -46,19 +46,22 @@ class Pipeline:
     Args:
         config: a :class:`PipelineConfig` (or None for the defaults).
         detector, classifier: objects to use instead of building them from the config.
+        scene, profiles: a :class:`deixis.targets.Scene` and calibration profiles to use instead
+            of reading the config's files.
     """
 
-    def __init__(self, config: PipelineConfig | None = None, *, detector: Any = None, classifier: Any = None) -> None:
+    def __init__(self, config: PipelineConfig | None = None, *, detector: Any = None, classifier: Any = None,
+                 scene: Any = None, profiles: Any = None) -> None:
         self.config = config or PipelineConfig()
         self._detector = detector
         self._classifier = classifier
-        self.scene = None
-        if self.config.scene:
+        self.scene = scene
+        if self.scene is None and self.config.scene:
             from deixis.targets import load_scene
 
             self.scene = load_scene(self.config.scene)
-        self.profiles = None
-        if self.config.calibration:
+        self.profiles = profiles
+        if self.profiles is None and self.config.calibration:
             from deixis.calibration import load_profiles
 
             self.profiles = load_profiles(self.config.calibration)
