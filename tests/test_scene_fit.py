@@ -1,0 +1,60 @@
+"""Scene from depth: planes of a synthetic room exactly, and the real room's back and side walls."""
+
+import numpy as np
+import pytest
+
+from deixis.camera import Camera, Intrinsics, load_camera
+from deixis.errors import InputError
+from deixis.io.images import read_depth
+from deixis.scene_fit import fit_planes, panel_grid, scene_dict
+from deixis.targets import resolve_ray, scene_from_dict
+
+
+def _room_depth(intr: Intrinsics, wall_z=3.0, floor_y=1.2) -> np.ndarray:
+    """z of a wall at ``wall_z`` and a floor ``floor_y`` below the camera (camera frame, y down)."""
+    v, u = np.mgrid[0 : intr.height, 0 : intr.width].astype(float)
+    ry = (v - intr.cy) / intr.fy
+    z = np.full(u.shape, wall_z)
+    with np.errstate(divide="ignore"):
+        zf = np.where(ry > 0, floor_y / np.maximum(ry, 1e-9), np.inf)
+    return np.minimum(z, zf).astype(np.float32)
+
+
+def test_synthetic_room_wall_and_floor():
+    intr = Intrinsics(525.0, 525.0, 319.5, 239.5, 640, 480)
+    cam = Camera(intr)
+    rng = np.random.default_rng(0)
+    d = _room_depth(intr) + rng.normal(0, 0.005, (480, 640)).astype(np.float32)
+    planes = {p.name: p for p in fit_planes([d], cam)}
+    assert {"wall", "floor"} <= set(planes)
+    assert np.degrees(np.arccos(-planes["wall"].normal[2])) < 1.0  # facing the camera
+    assert abs(planes["wall"].point[2] - 3.0) < 0.01
+    assert np.degrees(np.arccos(-planes["floor"].normal[1])) < 1.0  # up is -y in the image
+    assert abs(planes["floor"].point[1] - 1.2) < 0.01
+    scene = scene_from_dict(scene_dict(list(planes.values()), panel_grid(planes["wall"], cols=2, rows=1)))
+    res = resolve_ray(scene, np.zeros(3), np.array([0.0, 0.0, 1.0]), 0.05)
+    assert res.plane == "wall"
+
+
+def test_too_little_depth_is_an_error():
+    cam = Camera(Intrinsics(525.0, 525.0, 319.5, 239.5, 640, 480))
+    with pytest.raises(InputError, match="too few"):
+        fit_planes([np.zeros((480, 640), np.float32)], cam)
+
+
+def test_real_room_back_and_side_wall(sample_data):
+    folder = sample_data / "realsense-two-people-pointing"
+    cam = load_camera(folder / "camera.json")
+    depths = [read_depth(p, cam.depth_scale) for p in sorted((folder / "depth").glob("*.png"))]
+    planes = fit_planes(depths, cam)
+    wall = planes[0]
+    # the back wall: the largest plane, ~2.9-3 m away (SOURCE.txt: wall ~3 m), facing the camera
+    # turned about 15 deg about the vertical, flat to ~1.5 cm
+    assert wall.name == "wall" and wall.share > 0.1
+    dist = float(abs(wall.normal @ wall.point))
+    assert 2.6 < dist < 3.1, dist
+    assert np.degrees(np.arccos(-wall.normal[2])) < 25
+    assert wall.rms_m < 0.02
+    side = [p for p in planes if p.name.startswith("wall") and abs(p.normal[0]) > 0.9]
+    assert side, [(p.name, p.normal) for p in planes]  # the mirror-door wall on the right
+    assert side[0].point[0] > 0.8
