@@ -10,8 +10,10 @@ with no options: MediaPipe in video mode, the kinematic arm decision) and for th
 than 35 deg and shoulder->wrist is more than 35 deg from shoulder->hip): pointing frames found,
 with the right arm, false alarms; then the rays' angles to the manual 3D arm and finger rays
 (median and 90th percentile), and the pipeline's speed and per-stage latency on these frames.
-Figures are given for frames 00020-00039 (looked at while the decision was built), 00040-00059
-(held out until the decision was fixed) and all.
+Figures are given for frames 00020-00039, 00040-00059 and all, and for all with the ambiguous
+labels counted by the labellers' best guess. The decision's thresholds were set while looking at
+this recording's arm features (it is the only real labelled recording here), so these figures
+are not from held-out data.
 """
 
 from __future__ import annotations
@@ -110,7 +112,15 @@ def pipeline(data: Path, names: list[str]) -> tuple[dict[str, list[dict]], dict]
 
 
 # --------------------------------------------------------------------------------------------
-def score(labels: dict, results: dict[str, list[dict]], data: Path, frames: range) -> dict:
+def image_angle_deg(cam, origin: np.ndarray, a: np.ndarray, b: np.ndarray, length: float = 0.1) -> float:
+    """Angle between two camera-frame directions from ``origin`` as drawn in the image."""
+    from deixis.camera import project_points
+
+    p0, pa, pb = project_points(np.array([origin, origin + length * a, origin + length * b]), cam.intrinsics)
+    return angle_deg(pa - p0, pb - p0)
+
+
+def score(labels: dict, results: dict[str, list[dict]], data: Path, frames: range, ambiguous: bool = False) -> dict:
     from deixis.camera import load_camera
 
     cam = load_camera(data / "camera.json")
@@ -126,7 +136,7 @@ def score(labels: dict, results: dict[str, list[dict]], data: Path, frames: rang
         match = match_people(labs, [d["box"] for d in dets])
         depth = None
         for i, lab in enumerate(labs):
-            if lab.ambiguous:
+            if lab.ambiguous and not ambiguous:
                 continue
             d = dets[match[i]] if i in match else {"arms": []}
             said = [a["arm"] for a in d["arms"]]
@@ -159,6 +169,10 @@ def score(labels: dict, results: dict[str, list[dict]], data: Path, frames: rang
                         for kind in ("arm", "finger"):
                             if m[kind] is not None:
                                 ang.setdefault(model, {}).setdefault(kind, []).append(angle_deg(vec, m[kind][1]))
+                                # the same in the image: exact from the labelled pixels, free of
+                                # the sensor's depth at a 4-pixel-wide finger
+                                ang[model].setdefault(f"{kind}_image", []).append(
+                                    image_angle_deg(cam, m[kind][0], vec, m[kind][1]))
             else:
                 neg += 1
                 if said:
@@ -190,6 +204,7 @@ def main(argv: list[str] | None = None) -> dict:
     blocks = dict(BLOCKS, all=range(0, 100000))
     for label, res in (("deixis defaults", ours), ("baseline", base)):
         report[label] = {b: score(labels, res, args.data, fr) for b, fr in blocks.items()}
+        report[label]["all, ambiguous included"] = score(labels, res, args.data, blocks["all"], ambiguous=True)
     fps = [r[1]["frames"] / r[1]["wall_s"] for r in runs]
     report["speed"] = {"fps_median": float(np.median(fps)), "runs": len(runs), "frames": speed["frames"],
                        "stages_ms": {k: {"median": float(np.median(v)), "p99": float(np.percentile(v, 99))}
@@ -212,13 +227,14 @@ def _print(rep: dict) -> None:
                   f"({100 * s['false_alarm_rate']:.0f}%) | {s['arm_false_alarms']} / {s['arm_negatives']} "
                   f"({100 * s['arm_false_alarm_rate']:.0f}%) |")
     print("\nRays against the manual 3D rays (all frames): median / 90th percentile (n)")
-    print("| configuration | ray model | to the arm ray | to the finger ray |")
-    print("|---|---|---|---|")
+    print("| configuration | ray model | to the arm ray | to the finger ray | in the image: to the arm | "
+          "to the finger |")
+    print("|---|---|---|---|---|---|")
     for label in ("deixis defaults", "baseline"):
-        for m, kinds in sorted(rep[label]["all"]["angles"].items()):
+        for m, kinds in sorted(rep[label]["all"]["angles"].items()):  # noqa: B007
             cells = [f"{k['median']:.1f}° / {k['p90']:.1f}° ({k['n']})" if (k := kinds.get(x)) else "-"
-                     for x in ("arm", "finger")]
-            print(f"| {label} | `{m}` | {cells[0]} | {cells[1]} |")
+                     for x in ("arm", "finger", "arm_image", "finger_image")]
+            print(f"| {label} | `{m}` | " + " | ".join(cells) + " |")
     for label in ("deixis defaults", "baseline"):
         s = rep[label]["all"]
         print(f"\n{label}: missed {s['misses']}; false alarms {s['alarms']}; wrong arm {s['wrong_arm']}")

@@ -168,13 +168,15 @@ def skeleton_ray(joints: Mapping[str, np.ndarray], model: str, arm: str, *,
 
 
 def hand_ray(direction_cam: np.ndarray, origin_cam: np.ndarray, cam2world: np.ndarray, arm: str,
-             bound_deg: float | None, floor_deg: float = 6.0) -> Ray:
+             bound_deg: float | None, floor_deg: float = 6.0, end_on_deg: float = 25.0) -> Ray:
     """The hand-geometry direction lifted to the world frame, as a :class:`Ray`.
 
     ``sigma`` combines the noise part, a third of the Davis-Kahan bound (the bound sits at
     about three standard deviations; an uninformative bound counts as 30 deg), with
     ``floor_deg`` for the method's own error (the measured mean error of ``distal_line`` is
-    about 7 deg).
+    about 7 deg). A direction within ``end_on_deg`` of the line of sight gets at least 30 deg:
+    on real D435 frames of hands 2.2 m away the segment's axis lines up with the line of sight
+    (depth noise and mixed edge pixels), whatever the finger does.
     """
     r, t = cam2world[:3, :3], cam2world[:3, 3]
     d = r @ np.asarray(direction_cam, float)
@@ -182,6 +184,13 @@ def hand_ray(direction_cam: np.ndarray, origin_cam: np.ndarray, cam2world: np.nd
     b = min(bound_deg if bound_deg is not None else 90.0, 90.0)
     noise = math.radians(b / 3.0) if b < 90.0 else math.radians(30.0)
     sigma = math.hypot(noise, math.radians(floor_deg))
+    dc = np.asarray(direction_cam, float)
+    oc = np.asarray(origin_cam, float)
+    sight = abs(float(dc @ oc)) / max(float(np.linalg.norm(dc) * np.linalg.norm(oc)), 1e-12)
+    if math.degrees(math.acos(min(sight, 1.0))) < end_on_deg:
+        # an axis along the line of sight is what depth noise and mixed edge pixels give a
+        # small or distant hand: not evidence of where it points
+        sigma = max(sigma, math.radians(30.0))
     return Ray(o, d / np.linalg.norm(d), "hand_geometry", arm, sigma)
 
 
