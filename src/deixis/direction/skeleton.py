@@ -129,8 +129,10 @@ _PAIRS: dict[str, PairFn] = {
 
 #: The joint-pair ray models (3D skeletons alone suffice for these).
 SKELETON_MODELS: tuple[str, ...] = tuple(_PAIRS)
-#: Ray models by name (``hand_geometry`` and ``fused`` need the hand estimate too).
-RAY_MODELS = (*SKELETON_MODELS, "hand_geometry", "fused")
+#: Ray models by name: the skeleton's, ``hand_geometry`` (the first system's depth direction),
+#: ``index_finger`` (the detector's 2D index line lifted with depth,
+#: :mod:`deixis.direction.landmarks`) and ``fused`` (hand geometry with shoulder->wrist).
+RAY_MODELS = (*SKELETON_MODELS, "hand_geometry", "index_finger", "fused")
 
 #: Each joint-pair model's own angular error (deg) when the person aligns eye, fingertip and
 #: target: the line it draws is not the one aimed along. Measured as the raw error of each
@@ -249,11 +251,12 @@ def arm_is_pointing(joints: Mapping[str, np.ndarray], arm: str, *, max_elbow_ang
 
 
 def assemble_rays(skeleton: object | None, arm: str, hand: Ray | None, models: tuple[str, ...] | list[str],
-                  joint_sigma: float | Callable[[np.ndarray], float] = 0.03) -> dict[str, Ray]:
+                  joint_sigma: float | Callable[[np.ndarray], float] = 0.03, finger: Ray | None = None) -> dict[str, Ray]:
     """Every ray model asked for, for one pointing arm: the skeleton models from the 3D joints
     (``skeleton.joints_world``), the hand-geometry ray (oriented like the shoulder->wrist ray,
     which tells its sign), and ``fused`` (hand geometry with shoulder->wrist, inverse variance).
-    Models that cannot be built (missing joints, no hand) are left out."""
+    ``finger`` is the ``index_finger`` ray when the hand's landmarks gave one. Models that
+    cannot be built (missing joints, no hand) are left out."""
     out: dict[str, Ray] = {}
     joints = getattr(skeleton, "joints_world", None)
     need = set(models) | ({"shoulder_wrist", "hand_geometry"} if "fused" in models else set())
@@ -265,6 +268,8 @@ def assemble_rays(skeleton: object | None, arm: str, hand: Ray | None, models: t
                     out[m] = r
     if hand is not None and "hand_geometry" in need:
         out["hand_geometry"] = orient_like(hand, out.get("shoulder_wrist"))
+    if finger is not None and "index_finger" in need:
+        out["index_finger"] = finger
     if "fused" in models:
         parts = [out[m] for m in ("hand_geometry", "shoulder_wrist") if m in out]
         if parts:

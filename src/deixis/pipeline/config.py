@@ -7,9 +7,9 @@ Example ``pipeline.yaml`` (every key optional)::
     gesture: landmarks           # landmarks | cnn | truth
     gesture_model: null          # a model file for the classifier
     method: null                 # hand direction method (default distal_line)
-    ray_models: [fused, shoulder_wrist, hand_geometry]
-                                 # any of hand_geometry, shoulder_wrist, elbow_wrist, head_wrist,
-                                 # eye_fingertip, wrist_fingertip, fused
+    ray_models: [fused, shoulder_wrist, hand_geometry, index_finger]
+                                 # any of hand_geometry, index_finger, shoulder_wrist, elbow_wrist,
+                                 # head_wrist, eye_fingertip, wrist_fingertip, fused
     primary_ray: null            # the ray that makes episodes (default: the first of ray_models)
     arm_decision: kinematics     # kinematics (3D arm over time, the hand's gesture as evidence;
                                  # needs the pose model) | gesture (the hand's gesture alone)
@@ -28,13 +28,13 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
+from deixis.direction.skeleton import RAY_MODELS
 from deixis.errors import InputError
 from deixis.io.structured import parse_structured, read_text
 
 __all__ = ["PipelineConfig", "load_config"]
 
-RAY_MODEL_NAMES = ("hand_geometry", "shoulder_wrist", "elbow_wrist", "head_wrist", "eye_fingertip",
-                   "wrist_fingertip", "fused")
+RAY_MODEL_NAMES = RAY_MODELS  # one registry: deixis.direction.skeleton
 
 
 @dataclass(frozen=True)
@@ -44,7 +44,7 @@ class PipelineConfig:
     gesture: str = "landmarks"
     gesture_model: str | None = None
     method: str | None = None
-    ray_models: tuple[str, ...] = ("fused", "shoulder_wrist", "hand_geometry")
+    ray_models: tuple[str, ...] = ("fused", "shoulder_wrist", "hand_geometry", "index_finger")
     primary_ray: str | None = None
     scene: str | None = None
     calibration: str | None = None

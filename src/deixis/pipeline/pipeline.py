@@ -17,6 +17,7 @@ Example:
 from __future__ import annotations
 
 import logging
+import math
 import time
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any
@@ -24,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from deixis.camera import transform_points
+from deixis.direction.landmarks import index_finger_ray
 from deixis.direction.skeleton import Ray, assemble_rays, hand_ray, joint_sigma_m
 from deixis.errors import DeixisError, InputError
 from deixis.frame import RGBDFrame
@@ -67,6 +69,7 @@ class Pipeline:
             self.profiles = load_profiles(self.config.calibration)
         self.persons = PersonTracker(gate_m=0.8)
         self.decider = ArmDecider()
+        self._finger_rays: dict[tuple[int, str], Ray] = {}
         self.episodes: dict[tuple[int, str], EpisodeTracker] = {}
         self._episode_ids: dict[tuple[int, str], int] = {}
         self._next_episode = 0
@@ -285,14 +288,23 @@ class Pipeline:
 
         cfg = self.config
         want = "hand_geometry" in cfg.ray_models or "fused" in cfg.ray_models
+        want_finger = "index_finger" in cfg.ray_models
         pointing = {(a.person, a.arm) for a in arms if a.pointing}
         cam = frame.camera
         hand_rays: dict[tuple[int, str], tuple[Ray, Any]] = {}
+        self._finger_rays: dict[tuple[int, str], Ray] = {}
         reports = []
         for h, g in zip(det.hands, gestures, strict=True):
             pid = ids[h.person] if h.person is not None else -1
             arm = h.handedness if h.handedness in ("left", "right") else "unknown"
             hd = None
+            if want_finger and (pid, arm) in pointing:
+                fr = index_finger_ray(h.landmarks_px, h.landmarks_world, frame.depth_z, cam.intrinsics)
+                if fr is not None:
+                    r = hand_ray(fr.direction_cam, fr.origin_cam, cam.cam2world, arm, None, floor_deg=fr.sigma_deg,
+                                 end_on_deg=0.0)
+                    self._finger_rays[(pid, arm)] = Ray(r.origin, r.direction, "index_finger", arm,
+                                                        math.radians(fr.sigma_deg))
             if want and (pid, arm) in pointing:
                 person = det.people[h.person] if h.person is not None else None
                 arm_pt = (lift_pixel(frame.depth_z, cam.intrinsics, h.landmarks_px[0])
@@ -327,7 +339,7 @@ class Pipeline:
         for key in sorted({(a.person, a.arm) for a in arms if a.pointing}, key=str):
             pid, arm = key
             per_model = assemble_rays(skeletons.get(pid), arm, hand_rays[key][0] if key in hand_rays else None,
-                                      cfg.ray_models, jsig)
+                                      cfg.ray_models, jsig, finger=self._finger_rays.get(key))
             hbox = hand_rays[key][1].hand_box.xyxy if key in hand_rays else None
             for m, r in per_model.items():
                 if m not in cfg.ray_models:
