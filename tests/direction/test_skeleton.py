@@ -72,8 +72,11 @@ def test_hand_ray_to_world():
     cam2world = np.eye(4)
     cam2world[:3, :3] = [[0, 0, 1], [-1, 0, 0], [0, -1, 0]]
     cam2world[:3, 3] = [0, 0, 0.7]
-    r = hand_ray(np.array([0, 0, 1.0]), np.array([0, 0, 2.0]), cam2world, "right", 3.0)
+    r = hand_ray(np.array([0, 0, 1.0]), np.array([0, 0, 2.0]), cam2world, "right", 3.0, end_on_deg=0.0)
     assert r.direction == pytest.approx([1.0, 0, 0]) and r.origin == pytest.approx([2.0, 0, 0.7])
     assert r.sigma_rad == pytest.approx(math.radians(math.hypot(1.0, 6.0)))
+    # along the line of sight (what depth noise gives a distant hand): uninformative
+    assert hand_ray(np.array([0, 0, 1.0]), np.array([0, 0, 2.0]), cam2world, "right", 3.0).sigma_rad == pytest.approx(
+        math.radians(30.0))
     assert hand_ray(np.array([0, 0, 1.0]), np.zeros(3), cam2world, "right", 90.0).sigma_rad == pytest.approx(
         math.radians(math.hypot(30.0, 6.0)))

@@ -38,12 +38,14 @@ def test_episodes_targets_and_heartbeats(scene_file, tmp_path):
 
 
 def test_stages_not_needed_are_not_run(scene_file):
-    cfg = PipelineConfig(detector="truth", gesture="truth", ray_models=("hand_geometry",))
+    # the gesture alone decides and only hand rays are asked for: no pose, no 3D lift
+    cfg = PipelineConfig(detector="truth", gesture="truth", ray_models=("hand_geometry",), arm_decision="gesture")
     src = SyntheticSequenceSource(demo_scene(), frames=20)
     with Pipeline(cfg) as p:
         res = list(p.run(src))
-    assert all(r.skeletons == {} for r in res)  # no 3D lift without a skeleton ray model
-    assert not cfg.needs_pose and PipelineConfig(ray_models=("fused",)).needs_pose
+    assert all(r.skeletons == {} for r in res)
+    assert not cfg.needs_pose and PipelineConfig(ray_models=("fused",), arm_decision="gesture").needs_pose
+    assert PipelineConfig(ray_models=("hand_geometry",)).needs_pose  # the kinematic decision needs the arm
 
 
 def test_bad_frames_are_counted_and_the_run_goes_on():
