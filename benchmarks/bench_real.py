@@ -79,6 +79,7 @@ def baseline(data: Path, names: list[str]) -> dict[str, list[dict]]:
 
 def pipeline(data: Path, names: list[str]) -> tuple[dict[str, list[dict]], dict]:
     """``deixis run`` with its defaults on the recording (an image folder source)."""
+    from deixis.lift import lift_keypoints
     from deixis.pipeline import Pipeline, PipelineConfig
     from deixis.sources.files import ImageFolderSource
 
@@ -102,7 +103,11 @@ def pipeline(data: Path, names: list[str]) -> tuple[dict[str, list[dict]], dict]
                     if a.person == pid and a.pointing:
                         rays = {r.model: r.direction_cam for r in res.rays if r.person == pid and r.arm == a.arm}
                         arms.append({"arm": a.arm, "rays": rays, "why": a.why})
-                people.append({"box": p.box, "arms": arms,
+                sk = res.skeletons.get(pid)
+                chain = sk.joints_cam if sk is not None else {}
+                flat = lift_keypoints({k: v for k, v in p.keypoints_px.items() if k in chain}, res.frame.depth_z,
+                                      res.frame.camera, limbs=False).joints_cam
+                people.append({"box": p.box, "arms": arms, "joints": {"limb chain": chain, "each on its own": flat},
                                "why": {a.arm: a.why for a in res.arms if a.person == pid}})
             out[name] = people
             for k, v in res.timing_ms.items():
@@ -129,6 +134,7 @@ def score(labels: dict, results: dict[str, list[dict]], data: Path, frames: rang
     alarms: list[str] = []
     wrong_arm: list[str] = []
     ang: dict[str, dict[str, list[float]]] = {}
+    lift_err: dict[str, dict[str, list[float]]] = {}
     for name, labs in labels.items():
         if int(name) not in frames or name not in results:
             continue
@@ -159,6 +165,12 @@ def score(labels: dict, results: dict[str, list[dict]], data: Path, frames: rang
                 if depth is None:
                     depth = read_depth(data / "depth" / f"{name}.png", cam.depth_scale)
                 manual = manual_rays(lab, depth, cam)
+                for arm, mr in manual.items():  # 3D joints against the labelled joints lifted
+                    for how, joints in d.get("joints", {}).items():
+                        for j in ("shoulder", "elbow", "wrist"):
+                            a, b = joints.get(f"{arm}_{j}"), mr["joints"].get(f"{arm}_{j}")
+                            if a is not None and b is not None:
+                                lift_err.setdefault(how, {}).setdefault(j, []).append(float(np.linalg.norm(a - b)))
                 for a in d["arms"]:
                     m = manual.get(a["arm"])
                     if m is None:
@@ -183,7 +195,9 @@ def score(labels: dict, results: dict[str, list[dict]], data: Path, frames: rang
             "arm_false_alarm_rate": arm_fa / arm_neg if arm_neg else math.nan,
             "misses": misses, "alarms": alarms, "wrong_arm": wrong_arm,
             "angles": {m: {k: {"n": len(v), "median": float(np.median(v)), "p90": float(np.percentile(v, 90))}
-                           for k, v in kinds.items()} for m, kinds in ang.items()}}
+                           for k, v in kinds.items()} for m, kinds in ang.items()},
+            "lift_error_m": {h: {j: {"n": len(v), "median": float(np.median(v)), "p90": float(np.percentile(v, 90))}
+                                 for j, v in js.items()} for h, js in lift_err.items()}}
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -235,6 +249,13 @@ def _print(rep: dict) -> None:
             cells = [f"{k['median']:.1f}° / {k['p90']:.1f}° ({k['n']})" if (k := kinds.get(x)) else "-"
                      for x in ("arm", "finger", "arm_image", "finger_image")]
             print(f"| {label} | `{m}` | " + " | ".join(cells) + " |")
+    print("\nDetected joints lifted to 3D against the labelled joints lifted (pointing arms): median / p90 (n)")
+    print("| lifting | shoulder | elbow | wrist |")
+    print("|---|---|---|---|")
+    for how, js in rep["deixis defaults"]["all"]["lift_error_m"].items():
+        cells = [f"{100 * v['median']:.1f} / {100 * v['p90']:.1f} cm ({v['n']})" if (v := js.get(j)) else "-"
+                 for j in ("shoulder", "elbow", "wrist")]
+        print(f"| {how} | " + " | ".join(cells) + " |")
     for label in ("deixis defaults", "baseline"):
         s = rep[label]["all"]
         print(f"\n{label}: missed {s['misses']}; false alarms {s['alarms']}; wrong arm {s['wrong_arm']}")

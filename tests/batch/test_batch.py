@@ -27,9 +27,9 @@ def test_local_and_ray_give_identical_results(recordings, tmp_path, capsys):
                  "--detector", "truth"]) == 0
     a = (tmp_path / "local" / "results.jsonl").read_text()
     b = (tmp_path / "ray" / "results.jsonl").read_text()
-    assert a == b and len(a.splitlines()) == 12
+    assert a == b and len(a.splitlines()) == 24  # 4 frames x 3 recordings x (fused, hand_geometry)
     t = pq.read_table(tmp_path / "local" / "results.parquet")
-    assert t.num_rows == 12 and "target" in t.column_names
+    assert t.num_rows == 24 and "target" in t.column_names
     s = json.loads((tmp_path / "ray" / "summary.json").read_text())
     assert s["failed"] == 0 and len(s["recordings"]) == 3
 

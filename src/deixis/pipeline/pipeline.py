@@ -40,6 +40,10 @@ __all__ = ["Pipeline"]
 log = logging.getLogger(__name__)
 
 _IMAGE_DOWN = np.array([0.0, 1.0, 0.0])  # the camera frame's image-down axis (OpenCV)
+#: the body keypoints the rays and the arm decision use (the rest are not lifted to 3D)
+LIFTED_JOINTS = frozenset(
+    {"nose", "left_eye", "right_eye"}
+    | {f"{s}_{j}" for s in ("left", "right") for j in ("shoulder", "elbow", "wrist", "index", "hip")})
 
 
 class Pipeline:
@@ -247,8 +251,8 @@ class Pipeline:
         if self.config.needs_pose:
             for pid, p in zip(ids, det.people, strict=True):
                 if p.keypoints_px:
-                    skeletons[pid] = lift_keypoints(p.keypoints_px, depth_z, cam, visibility=p.visibility or None,
-                                                    mask=p.mask)
+                    kp = {k: v for k, v in p.keypoints_px.items() if k in LIFTED_JOINTS}
+                    skeletons[pid] = lift_keypoints(kp, depth_z, cam, visibility=p.visibility or None, mask=p.mask)
         return ids, skeletons
 
     def _arms(self, frame: RGBDFrame, det: Any, gestures: list[Any], ids: list[int],
