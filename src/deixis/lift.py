@@ -69,22 +69,27 @@ def _patch(depth_z: np.ndarray, u: float, v: float, radius: int, mask: np.ndarra
 
 
 def depth_candidates(depth_z: np.ndarray, u: float, v: float, *, radius: int = 4, mask: np.ndarray | None = None,
-                     gap_m: float = 0.06, min_share: float = 0.1) -> list[float]:
-    """Depth clusters (median z, m, nearest first) in the patch around (u, v).
+                     band_m: float = 0.15, min_share: float = 0.05) -> list[float]:
+    """Depth layers (median z, m, nearest first) in the patch around (u, v).
 
-    Valid depths are sorted and split where consecutive values differ by more than ``gap_m``;
-    clusters with less than ``min_share`` of the patch's valid pixels (and fewer than 3) are
-    dropped as flying pixels.
+    The nearest layer is the median of the valid depths within ``band_m`` of the patch's 10th
+    percentile (the 10th percentile, not the minimum, so a few flying pixels do not make a
+    layer); the next layer is found the same way among the depths beyond it, and so on. Depth
+    cameras smooth the step from a limb to the wall behind it, so layers are cut by this band
+    rather than by gaps. Layers with fewer than ``min_share`` of the valid pixels (and fewer
+    than 3) are dropped.
     """
     vals = _patch(depth_z, u, v, radius, mask)
     if vals is None or vals.size == 0:
         return []
-    z = np.sort(vals.astype(np.float64))
-    cuts = np.flatnonzero(np.diff(z) > gap_m) + 1
-    out = []
-    for c in np.split(z, cuts):
-        if c.size >= max(3, min_share * z.size) or (c.size == z.size):
-            out.append(float(np.median(c)))
+    rest = np.sort(vals.astype(np.float64))
+    least = max(3, int(np.ceil(min_share * rest.size))) if rest.size >= 3 else 1
+    out: list[float] = []
+    while rest.size >= least:
+        lo = float(np.percentile(rest, 10))
+        layer = rest[rest <= lo + band_m]
+        out.append(float(np.median(layer)))
+        rest = rest[rest > lo + band_m]
     return out
 
 
