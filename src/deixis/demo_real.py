@@ -5,7 +5,7 @@ Real RealSense D435 frames of two people pointing (the 40 frames of
 the package, :func:`sample_recording`) go through the default pipeline: MediaPipe finds both
 people and their hands, the kinematic arm decision says which arms point, and the rays are
 resolved against a scene fitted to the recording's own depth (:mod:`deixis.scene_fit`: the back
-wall, with a 3 x 2 grid of panels on it). It writes the scene, the per-frame results, the events,
+wall with a 3 x 2 grid of panels). It writes the scene, the per-frame results, the events,
 overlays of both people with their rays and an MCAP recording with the real point cloud.
 
 Example:
@@ -86,6 +86,8 @@ def run_real_demo(out_dir: str | Path, data: str | Path | None = None, *, mcap: 
     depths = [read_depth(p, cam.depth_scale) for p in sorted((folder / "depth").glob("*.png"))]
     planes = _room_planes(fit_planes(depths, cam))
     walls = [p for p in planes if p.name.startswith("wall")]
+    # panels on the back wall only: scene planes are unbounded, and a ray that leaves the seen
+    # part of the room would "hit" panels on a side wall's far extension
     targets = panel_grid(max(walls, key=lambda p: p.inliers), cols=3, rows=2) if walls else []
     scene_file = out / "scene.yaml"
     scene_file.write_text(yaml.safe_dump(scene_dict(planes, targets), sort_keys=False, default_flow_style=None))

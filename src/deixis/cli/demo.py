@@ -36,7 +36,8 @@ def _run(args: argparse.Namespace) -> int:
         print(f"1. Real RealSense D435 recording ({r['recording']}): MediaPipe, arm decision, rays, "
               f"scene fitted to its depth")
         print("   planes: " + ", ".join(f"{n} ({s}% of points)" for n, s in r["planes"])
-              + f"; {r['targets']} panels on the wall")
+              + f"; {r['targets']} panels on the back wall (the people point up, sideways and at the camera, "
+              "away from it: most rays hit no panel)")
         step = max(len(r["lines"]) // 10, 1)  # about ten frames: the rest are in frames.jsonl
         for line in r["lines"][::step]:
             print(f"   {line}")
