@@ -73,7 +73,7 @@ def _draw(img: Any, det: Any, gestures: list[Any]) -> Any:
             draw_landmarks(out, pts, (0, 200, 255), edges)
     for h, g in zip(det.hands, gestures, strict=True):
         color = (255, 40, 40) if g.label == "pointing" else (0, 255, 0)
-        draw_box(out, h.box, color, f"{h.handedness} {g.label} {g.score:.2f}")
+        draw_box(out, h.box, color, f"{h.handedness} {g.display}")
         if h.landmarks_px is not None:
             draw_landmarks(out, h.landmarks_px, color, HAND_EDGES)
     return out
@@ -108,8 +108,8 @@ def _run_detect(args: argparse.Namespace) -> int:
                 print(f"{path}: {len(hands)} hand(s), {len(out['people'])} person(s) "
                       f"in {det.timing_ms.get('total', 0):.1f} ms")
                 for i, h in enumerate(hands):
-                    print(f"  hand {i}: box {h['box']} {h['handedness']} {h['gesture']} "
-                          f"({h['gesture_score']:.2f}) score {h['score']:.2f}")
+                    print(f"  hand {i}: box {h['box']} {h['handedness']} {gestures[i].display} "
+                          f"(P(pointing)) score {h['score']:.2f}")
                 for i, p in enumerate(out["people"]):
                     print(f"  person {i}: box {p['box']} {len(p['keypoints_px'])} keypoints")
             if args.overlay is not None:

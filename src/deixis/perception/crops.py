@@ -7,8 +7,9 @@ with reference keypoints and from the synthetic generator.
   the *reference* keypoints (so no detector error enters the labels).
 - Synthetic: the generator's pointing hands (label pointing) and relaxed hands (not pointing).
 
-Frames are split into train / val / test in contiguous blocks (70 / 15 / 15) so neighbouring
-video frames do not straddle splits.
+Frames are split into train / val / test in contiguous blocks (70 / 15 / 15) of the video, and
+the frames within ``gap`` (2% of the video) of a block boundary are left out, so no split holds
+a neighbour of another split's frame.
 
 Example:
     >>> counts = write_gesture_set("gestures", video="asl_hand.25fps.mp4",
@@ -95,7 +96,10 @@ def synthetic_crops(count: int, seed: int = 0) -> Iterator[tuple[np.ndarray, int
             yield img[rb.y0 : rb.y1, rb.x0 : rb.x1].copy(), 0, i / count
 
 
-def _split_of(pos: float) -> str:
+def _split_of(pos: float, gap: float = 0.02) -> str | None:
+    """The split of a position 0..1 in a capture; None within ``gap`` of a block boundary."""
+    if any(abs(pos - edge) < gap for edge in (0.7, 0.85)):
+        return None
     return "train" if pos < 0.7 else ("val" if pos < 0.85 else "test")
 
 
@@ -117,6 +121,8 @@ def write_gesture_set(out: str | Path, *, video: str | Path | None = None,
     for name, it in sources:
         for k, (crop, label, pos) in enumerate(it):
             split = _split_of(pos)
+            if split is None:
+                continue
             cls = "pointing" if label else "non_pointing"
             d = root / split / cls
             d.mkdir(parents=True, exist_ok=True)

@@ -1,16 +1,22 @@
 """Pointing-gesture classifiers: is this hand pointing?
 
-- ``"landmarks"`` (default): a small MLP on the 21 hand landmarks, in a hand-aligned frame
-  (wrist at the origin, wrist -> middle knuckle up, scaled by that length, mirrored so the thumb
-  is on the same side for left and right hands), so it does not care about the hand's in-plane
-  rotation, size or handedness. Trained on real MediaPipe landmarks (``deixis train-gesture
-  --model landmarks``); its parameters (a few KB) ship in the package.
+- ``"landmarks"`` (default): a small MLP on hand-shape features of the 21 hand landmarks
+  (:mod:`deixis.perception.hand_shape`: a hand-aligned frame and per-finger joint angles, so it
+  does not care about the hand's in-plane rotation, size or handedness). Trained on real
+  MediaPipe landmarks plus the common hand shapes built from them by per-finger edits
+  (``deixis train-gesture --model landmarks``); its parameters ship in the package.
 - ``"cnn"``: the seed's two-class CNN on 64 x 64 grayscale crops, run from an ONNX file with
   onnxruntime (see :mod:`deixis.perception.gesture_cnn`).
-- any callable ``fn(image, hand) -> probability of pointing``.
+- any callable ``fn(image, hand) -> GestureResult``.
 
-Per the seed, both the one-finger form and the flat hand (fingers extended together, thumb
-flexed) count as pointing.
+Per the seed, both the one-finger form (thumb anywhere) and the flat hand (fingers extended
+together, thumb flexed) count as pointing; victory, rock, L, OK, thumbs up and the other
+common shapes do not.
+
+A result's ``score`` is always the probability that the hand is pointing. Its ``label`` is
+``"pointing"`` at or above the upper edge of the abstain band, ``"not_pointing"`` at or below
+the lower edge, and ``"unclear"`` in between: a hand whose shape the classifier cannot tell
+gets no gesture rather than a guess (only ``"pointing"`` starts a pointing estimate).
 
 Example:
     >>> clf = get_gesture_classifier("landmarks")
@@ -28,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from deixis.errors import InputError
+from deixis.perception.hand_shape import hand_features
 from deixis.io.structured import parse_structured, read_text
 from deixis.perception.types import HandDetection
 
@@ -38,45 +45,8 @@ __all__ = [
     "MLP",
     "get_gesture_classifier",
     "hand_features",
+    "label_of",
 ]
-
-WRIST, THUMB_MCP, INDEX_MCP, MIDDLE_MCP, PINKY_MCP = 0, 2, 5, 9, 17
-
-
-def _normalise(lm: np.ndarray) -> np.ndarray:
-    """(N, 21, 2) landmarks into the hand-aligned frame (see the module docstring)."""
-    p = lm - lm[:, WRIST : WRIST + 1]
-    up = p[:, MIDDLE_MCP]
-    scale = np.linalg.norm(up, axis=1)
-    scale = np.where(scale > 1e-9, scale, 1.0)
-    u = up / scale[:, None]
-    # rotate so that the wrist -> middle knuckle vector points along -y (image "up")
-    cos, sin = -u[:, 1], -u[:, 0]
-    x = p[..., 0] * cos[:, None] - p[..., 1] * sin[:, None]
-    y = p[..., 0] * sin[:, None] + p[..., 1] * cos[:, None]
-    q = np.stack([x, y], axis=-1) / scale[:, None, None]
-    # mirror so the index knuckle is on the +x side of the pinky knuckle (left = right hands)
-    flip = np.where(q[:, INDEX_MCP, 0] < q[:, PINKY_MCP, 0], -1.0, 1.0)
-    q[..., 0] *= flip[:, None]
-    return q
-
-
-def hand_features(landmarks: np.ndarray) -> np.ndarray:
-    """Features of (21, 2) or (N, 21, 2) landmarks (pixels or any 2D unit): (N, 42 + 5).
-
-    The aligned coordinates, plus the five fingertip distances from the wrist.
-    """
-    lm = np.asarray(landmarks, dtype=np.float64)
-    if lm.ndim == 2:
-        lm = lm[None]
-    if lm.shape[1:] != (21, 2):
-        raise InputError(f"hand landmarks must have shape (21, 2) or (N, 21, 2), got {lm.shape}")
-    if not np.all(np.isfinite(lm)):
-        raise InputError("hand landmarks must be finite")
-    q = _normalise(lm)
-    tips = np.linalg.norm(q[:, [4, 8, 12, 16, 20]], axis=2)
-    return np.concatenate([q.reshape(len(q), -1), tips], axis=1)
-
 
 @dataclass(frozen=True, eq=False)
 class MLP:
@@ -115,23 +85,54 @@ class MLP:
 
 @dataclass(frozen=True)
 class GestureResult:
-    """``label`` ``"pointing"`` / ``"not_pointing"`` and the probability of pointing."""
+    """``label`` ``"pointing"`` / ``"not_pointing"`` / ``"unclear"`` and ``score``, the
+    probability that the hand is pointing."""
 
     label: str
     score: float
 
+    @property
+    def display(self) -> str:
+        """``"pointing 0.97"``, ``"not pointing 0.03"``, ``"unclear 0.55"`` (score = P(pointing))."""
+        return f"{self.label.replace('_', ' ')} {self.score:.2f}"
+
+
+def label_of(p: float, band: tuple[float, float] = (0.5, 0.5)) -> str:
+    """The label for a probability of pointing with the abstain band ``(low, high)``."""
+    if p >= band[1]:
+        return "pointing"
+    if p <= band[0]:
+        return "not_pointing"
+    return "unclear"
+
+
+def _band(threshold: float | None, abstain: Any) -> tuple[float, float]:
+    if threshold is not None:
+        return (float(threshold), float(threshold))
+    try:
+        lo, hi = (float(v) for v in abstain)
+    except (TypeError, ValueError):
+        raise InputError(f"abstain band must be two probabilities (low, high), got {abstain!r}") from None
+    if not 0.0 <= lo <= hi <= 1.0:
+        raise InputError(f"abstain band must satisfy 0 <= low <= high <= 1, got ({lo}, {hi})")
+    return (lo, hi)
+
 
 class LandmarkGestureClassifier:
-    """Pointing / not pointing from hand landmarks.
+    """Pointing / not pointing / unclear from hand landmarks.
 
     Args:
         path: a JSON model written by the training command; default: the shipped one.
-        threshold: probability of pointing above which the hand is pointing.
+        threshold: a single probability of pointing to decide at (no abstain band); by
+            default the model's abstain band is used.
+        abstain: the band ``(low, high)`` of probabilities called ``"unclear"``; default: the
+            model's (the shipped one: 0.3..0.7).
     """
 
     name = "landmarks"
 
-    def __init__(self, path: str | Path | None = None, threshold: float = 0.5) -> None:
+    def __init__(self, path: str | Path | None = None, threshold: float | None = None,
+                 abstain: tuple[float, float] | None = None) -> None:
         if path is None:
             text = files("deixis").joinpath("data", "gesture_landmarks.json").read_text()
             source = "the shipped model"
@@ -142,7 +143,12 @@ class LandmarkGestureClassifier:
         data = parse_structured(text, f"gesture model {source}", "json")
         self.model = MLP.from_json(data["mlp"] if "mlp" in data else data)
         self.meta = {k: v for k, v in data.items() if k != "mlp"}
-        self.threshold = float(threshold)
+        self.band = _band(threshold, abstain if abstain is not None else self.meta.get("abstain", (0.5, 0.5)))
+
+    @property
+    def threshold(self) -> float:
+        """The middle of the abstain band."""
+        return (self.band[0] + self.band[1]) / 2
 
     def predict_landmarks(self, landmarks: np.ndarray) -> np.ndarray:
         """Probability of pointing for (21, 2) or (N, 21, 2) landmarks: (N,)."""
@@ -153,7 +159,7 @@ class LandmarkGestureClassifier:
             raise InputError("the landmark classifier needs hand landmarks; this detector gave none "
                              "(use the 'cnn' gesture classifier with box-only detectors)")
         p = float(self.predict_landmarks(hand.landmarks_px)[0])
-        return GestureResult("pointing" if p >= self.threshold else "not_pointing", p)
+        return GestureResult(label_of(p, self.band), p)
 
 
 GestureFn = Callable[[np.ndarray | None, HandDetection], GestureResult]

@@ -20,7 +20,7 @@ import numpy as np
 
 from deixis._deps import require
 from deixis.errors import InputError
-from deixis.perception.gesture import GestureResult
+from deixis.perception.gesture import GestureResult, label_of
 from deixis.perception.types import HandDetection
 
 __all__ = ["CROP_SIZE", "CnnGestureClassifier", "crop_hand", "preprocess_crops"]
@@ -101,4 +101,4 @@ class CnnGestureClassifier:
         if image is None:
             raise InputError("the CNN gesture classifier needs the colour image")
         p = float(self.predict_crops([crop_hand(image, hand.box)])[0])
-        return GestureResult("pointing" if p >= self.threshold else "not_pointing", p)
+        return GestureResult(label_of(p, (self.threshold, self.threshold)), p)

@@ -12,6 +12,11 @@ reports the person's own left or right hand. Pose keypoints are anatomical eithe
 Video mode (``static_image_mode=False``) tracks between frames of a stream; static mode runs the
 detectors on every image.
 
+**Close-up photos.** In static mode, when the first pass finds fewer than ``max_hands`` hands,
+a second pass runs a hand graph of lower detection confidence on the image padded on every side
+(edge pixels repeated), so a hand that fills the photo or runs off its border still has context
+for MediaPipe's palm detector; hands it finds that do not overlap a first-pass hand are added.
+
 Example:
     >>> det = MediaPipeDetector(static_image_mode=True)  # doctest: +SKIP
     >>> found = det.detect(rgb_image)  # doctest: +SKIP
@@ -26,6 +31,7 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
+import cv2
 import numpy as np
 
 from deixis._deps import require
@@ -51,6 +57,14 @@ def _mp() -> Any:
     return mp
 
 
+def _iou(a: Box, b: Box) -> float:
+    iw = max(0, min(a.x1, b.x1) - max(a.x0, b.x0))
+    ih = max(0, min(a.y1, b.y1) - max(a.y0, b.y0))
+    inter = iw * ih
+    union = a.area + b.area - inter
+    return inter / union if union > 0 else 0.0
+
+
 class MediaPipeDetector:
     """Hands, one person's pose and a person mask from MediaPipe's legacy solutions.
 
@@ -65,6 +79,9 @@ class MediaPipeDetector:
         mirrored: True when images are mirrored (selfie view): MediaPipe's handedness is then
             taken as is.
         concurrent: run hands and pose in two threads (MediaPipe releases the GIL).
+        second_pass: run the padded low-confidence second hand pass (default: in static mode).
+        second_pass_confidence: its detection confidence.
+        pad_frac: its padding on each side, as a fraction of the image's longer side.
         pose_every: run the pose model on every N-th frame only and reuse its last result in
             between (video mode: a body moves less between frames than a hand changes shape).
     """
@@ -75,7 +92,8 @@ class MediaPipeDetector:
                  segmentation: bool = False, pose_model_complexity: int = 1,
                  hand_model_complexity: int = 1, min_detection_confidence: float = 0.5,
                  min_tracking_confidence: float = 0.5, mirrored: bool = False,
-                 concurrent: bool = False, pose_every: int = 1) -> None:
+                 concurrent: bool = False, pose_every: int = 1, second_pass: bool | None = None,
+                 second_pass_confidence: float = 0.2, pad_frac: float = 0.25) -> None:
         if pose_model_complexity != 1:
             raise InputError(
                 f"pose_model_complexity must be 1: MediaPipe 0.10.14 downloads the models for 0 "
@@ -85,8 +103,19 @@ class MediaPipeDetector:
             raise InputError(f"hand_model_complexity must be 0 or 1, got {hand_model_complexity}")
         if not 1 <= max_hands <= 16:
             raise InputError(f"max_hands must be in 1..16, got {max_hands}")
+        if not 0.0 < second_pass_confidence <= 1.0 or not 0.0 <= pad_frac <= 1.0:
+            raise InputError(f"second_pass_confidence must be in (0, 1] and pad_frac in [0, 1], "
+                             f"got {second_pass_confidence} and {pad_frac}")
         mp = _mp()
         self.mirrored = mirrored
+        self.max_hands = max_hands
+        self.pad_frac = pad_frac
+        self._hands2 = (
+            mp.solutions.hands.Hands(static_image_mode=True, max_num_hands=max_hands,
+                                     model_complexity=hand_model_complexity,
+                                     min_detection_confidence=second_pass_confidence)
+            if (static_image_mode if second_pass is None else second_pass) else None
+        )
         self._hands = mp.solutions.hands.Hands(
             static_image_mode=static_image_mode, max_num_hands=max_hands,
             model_complexity=hand_model_complexity,
@@ -113,7 +142,7 @@ class MediaPipeDetector:
     # ----------------------------------------------------------------------------------------
     def close(self) -> None:
         """Release the MediaPipe graphs."""
-        for g in (self._hands, self._pose, self._seg):
+        for g in (self._hands, self._hands2, self._pose, self._seg):
             if g is not None:
                 g.close()
         if self._pool is not None:
@@ -128,11 +157,24 @@ class MediaPipeDetector:
     # ----------------------------------------------------------------------------------------
     def _run_hands(self, rgb: np.ndarray) -> tuple[tuple[HandDetection, ...], float]:
         t0 = time.perf_counter()
-        res = self._hands.process(rgb)
-        h, w = rgb.shape[:2]
+        hands = self._hands_of(self._hands.process(rgb), rgb.shape[1], rgb.shape[0])
+        if self._hands2 is not None and len(hands) < self.max_hands:
+            h, w = rgb.shape[:2]
+            pad = int(round(self.pad_frac * max(h, w)))
+            big = cv2.copyMakeBorder(rgb, pad, pad, pad, pad, cv2.BORDER_REPLICATE) if pad else rgb
+            extra = self._hands_of(self._hands2.process(big), big.shape[1], big.shape[0], pad, (w, h))
+            for e in extra:
+                if len(hands) < self.max_hands and all(_iou(e.box, k.box) < 0.3 for k in hands):
+                    hands = (*hands, e)
+        return hands, (time.perf_counter() - t0) * 1e3
+
+    def _hands_of(self, res: Any, w: int, h: int, pad: int = 0,
+                  clip: tuple[int, int] | None = None) -> tuple[HandDetection, ...]:
+        """Hand detections from a MediaPipe result on a (padded) image of size w x h."""
         hands = []
         for i, lms in enumerate(res.multi_hand_landmarks or []):
-            pts = np.array([[lm.x * w, lm.y * h, lm.z * w] for lm in lms.landmark], dtype=np.float64)
+            pts = np.array([[lm.x * w - pad, lm.y * h - pad, lm.z * w] for lm in lms.landmark],
+                           dtype=np.float64)
             label, score = "unknown", 0.0
             if res.multi_handedness and i < len(res.multi_handedness):
                 c = res.multi_handedness[i].classification[0]
@@ -144,10 +186,12 @@ class MediaPipeDetector:
                 world = np.array([[lm.x, lm.y, lm.z] for lm in res.multi_hand_world_landmarks[i].landmark])
             x0, y0 = pts[:, :2].min(axis=0)
             x1, y1 = pts[:, :2].max(axis=0)
-            pad = 0.1 * max(x1 - x0, y1 - y0)
-            box = Box.from_xyxy((x0 - pad, y0 - pad, x1 + pad, y1 + pad)).clip(w, h)
+            m = 0.1 * max(x1 - x0, y1 - y0)
+            box = Box.from_xyxy((x0 - m, y0 - m, x1 + m, y1 + m)).clip(*(clip or (w, h)))
+            if box.area == 0:
+                continue
             hands.append(HandDetection(box, score, label, pts[:, :2], pts[:, 2], world))
-        return tuple(hands), (time.perf_counter() - t0) * 1e3
+        return tuple(hands)
 
     def _run_pose(self, rgb: np.ndarray) -> tuple[tuple[PersonDetection, ...], float]:
         t0 = time.perf_counter()

@@ -1,15 +1,23 @@
 """Training the landmark gesture classifier on real hand landmarks (numpy only).
 
-Data: a CSV of ``label, x0, y0, ..., x20, y20`` rows (21 MediaPipe landmarks, any 2D unit), as
-in ``hand-keypoints-open-fist-pointer/keypoint.csv`` (labels 0 open, 1 fist, 2 pointer). Open
-hands and fists are *not pointing*, pointers are *pointing*. The seed also counts the flat hand
-(fingers extended together, thumb flexed) as pointing; the data has no such class, so flat
-hands are made from the open hands of each split by closing the fingers' spread onto the middle
-finger and flexing the thumb into the palm (a geometric edit of real landmarks), and labelled
-pointing.
+Data: a CSV of ``label, x0, y0, ..., x20, y20`` rows (21 MediaPipe landmarks, any 2D unit) in
+capture order, as in ``hand-keypoints-open-fist-pointer/keypoint.csv`` (labels 0 open, 1 fist,
+2 pointer). Open hands and fists are *not pointing*, pointers are *pointing*.
 
-The split is stratified and seeded (70 / 15 / 15); the MLP trains with Adam and stops early on
-the validation loss. The result reports accuracy like the seed's Table IV.
+**Split by capture.** Neighbouring rows are consecutive video frames of one hand, so rows are
+never shuffled into splits: per class, the rows in capture order are cut into contiguous blocks
+(by default the first 70% train, the next 15% validation, the last 15% test), and the
+``gap`` training rows next to a validation or test block are dropped, so no side holds a
+neighbour of a frame of another side. Early stopping watches the validation block.
+
+**The other shapes.** The common shapes the data lack (victory, rock, L, OK, flat hand, ...)
+are built per split from that split's real rows (:mod:`deixis.perception.hand_edits`), with
+the ``"train"`` edit ranges for training and validation and the ``"test"`` ones for the test
+block. Two unclear shapes (a half-curled index, a half-closed hand) are trained towards a
+probability of 0.5, so that unclear hands fall in the classifier's abstain band.
+
+The report has the seed's Table IV columns per split on the real rows, and the accuracy per
+edited shape on the test block.
 
 Example:
     >>> model, report = train_landmark_classifier("keypoint.csv")  # doctest: +SKIP
@@ -26,12 +34,18 @@ import numpy as np
 
 from deixis.errors import InputError
 from deixis.perception.gesture import MLP, hand_features
+from deixis.perception.hand_edits import SHAPES, close_fingers, make_shape, tilt
+from deixis.perception.hand_shape import align_hand
 
-__all__ = ["close_fingers", "load_keypoint_csv", "train_landmark_classifier", "train_mlp"]
+__all__ = ["block_split", "close_fingers", "load_keypoint_csv", "train_landmark_classifier",
+           "train_mlp"]
 
 log = logging.getLogger(__name__)
 
 POINTING_LABELS = {2}
+ABSTAIN = (0.3, 0.7)
+RECIPE = {"hidden": 48, "epochs": 200, "lr": 2e-3, "weight_decay": 1e-2, "patience": 20,
+          "per_shape": 160, "test_per_shape": 200, "gap": 15, "noise": 0.02, "tilt_deg": 50.0}
 
 
 def load_keypoint_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
@@ -62,42 +76,56 @@ def load_keypoint_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     return lm, np.asarray(labels)
 
 
-def close_fingers(lm: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Flat hands from open ones: fingers rotated onto the middle finger, thumb flexed.
+def block_split(labels: np.ndarray, *, test_start: float = 0.85, frac: float = 0.15,
+                gap: int = 15) -> dict[str, np.ndarray]:
+    """Contiguous per-class blocks in capture order: row indices of train / validation / test.
 
-    Args:
-        lm: (N, 21, 2) open-hand landmarks.
-        rng: random generator (how far each finger closes, 75-100%).
+    Per class, the test block is the rows at relative positions ``[test_start, test_start +
+    frac)``, validation the ``frac`` before it (wrapping round), train the rest less the
+    ``gap`` rows next to either block.
     """
-    out = lm.astype(np.float64).copy()
-    mid_dir = out[:, 12] - out[:, 9]
-    mid_ang = np.arctan2(mid_dir[:, 1], mid_dir[:, 0])
-    for base in (5, 13, 17):  # index, ring, pinky: rotate joints about the knuckle
-        d = out[:, base + 3] - out[:, base]
-        ang = np.arctan2(d[:, 1], d[:, 0])
-        delta = np.angle(np.exp(1j * (mid_ang - ang)))
-        rot = delta * rng.uniform(0.75, 1.0, len(out))
-        c, s = np.cos(rot), np.sin(rot)
-        for j in range(base + 1, base + 4):
-            v = out[:, j] - out[:, base]
-            out[:, j, 0] = out[:, base, 0] + c * v[:, 0] - s * v[:, 1]
-            out[:, j, 1] = out[:, base, 1] + s * v[:, 0] + c * v[:, 1]
-    palm = (out[:, 0] + out[:, 5] + out[:, 9] + out[:, 17]) / 4.0
-    for j, k in ((2, 0.3), (3, 0.6), (4, 0.8)):  # thumb into the palm
-        f = k * rng.uniform(0.8, 1.0, len(out))
-        out[:, j] = out[:, j] * (1 - f[:, None]) + palm * f[:, None]
-    return out
+    if not 0.0 <= test_start <= 1.0 - frac or not 0.0 < frac < 0.5:
+        raise InputError(f"test_start must be in 0..{1 - frac:.2f} and frac in (0, 0.5), "
+                         f"got {test_start} and {frac}")
+    out: dict[str, list[np.ndarray]] = {"train": [], "validation": [], "test": []}
+    for lab in np.unique(labels):
+        idx = np.flatnonzero(labels == lab)
+        n = len(idx)
+        pos = np.arange(n) / n
+        side = np.zeros(n, int)  # 0 train, 1 validation, 2 test
+        side[(pos >= test_start) & (pos < test_start + frac)] = 2
+        v0 = test_start - frac if test_start >= frac else 1.0 - frac
+        side[(pos >= v0) & (pos < v0 + frac) & (side == 0)] = 1
+        held = np.flatnonzero(side > 0)
+        near = np.zeros(n, bool)
+        for k in range(1, gap + 1):
+            near[np.clip(held - k, 0, n - 1)] = True
+            near[np.clip(held + k, 0, n - 1)] = True
+        keep_tr = (side == 0) & ~near
+        out["train"].append(idx[keep_tr])
+        out["validation"].append(idx[side == 1])
+        out["test"].append(idx[side == 2])
+    return {k: np.sort(np.concatenate(v)) for k, v in out.items()}
 
 
 def train_mlp(x_tr: np.ndarray, y_tr: np.ndarray, x_va: np.ndarray, y_va: np.ndarray, *,
+              w_tr: np.ndarray | None = None, w_va: np.ndarray | None = None,
               hidden: int = 24, epochs: int = 300, lr: float = 3e-3, weight_decay: float = 1e-4,
               batch: int = 128, patience: int = 25, seed: int = 0) -> tuple[MLP, list[dict[str, float]]]:
-    """Train a 2-layer MLP (softmax over 2 classes) with Adam; early stopping on val loss."""
+    """Train a 2-layer MLP (softmax over 2 classes) with Adam; early stopping on val loss.
+
+    ``y_*`` are targets in 0..1 (the probability of pointing; 0/1 labels or soft targets),
+    ``w_*`` optional per-sample weights.
+    """
     rng = np.random.default_rng(seed)
     mean = x_tr.mean(axis=0)
     std = x_tr.std(axis=0) + 1e-6
     xt = (x_tr - mean) / std
     xv = (x_va - mean) / std
+    tt = np.stack([1 - np.asarray(y_tr, float), np.asarray(y_tr, float)], axis=1)
+    tv = np.stack([1 - np.asarray(y_va, float), np.asarray(y_va, float)], axis=1)
+    wt = np.ones(len(xt)) if w_tr is None else np.asarray(w_tr, float)
+    wv = np.ones(len(xv)) if w_va is None else np.asarray(w_va, float)
     d = xt.shape[1]
     params = {
         "w1": rng.normal(0, np.sqrt(2 / d), (d, hidden)), "b1": np.zeros(hidden),
@@ -113,20 +141,18 @@ def train_mlp(x_tr: np.ndarray, y_tr: np.ndarray, x_va: np.ndarray, y_va: np.nda
         e = np.exp(lg)
         return h, e / e.sum(axis=1, keepdims=True)
 
-    def loss(x: np.ndarray, y: np.ndarray, p: dict[str, np.ndarray]) -> float:
+    def loss(x: np.ndarray, t: np.ndarray, w: np.ndarray, p: dict[str, np.ndarray]) -> float:
         _, pr = forward(x, p)
-        return float(-np.log(pr[np.arange(len(y)), y] + 1e-12).mean())
+        return float((-(t * np.log(pr + 1e-12)).sum(axis=1) * w).sum() / w.sum())
 
     best, best_params, wait, step, history = np.inf, None, 0, 0, []
     for epoch in range(epochs):
         order = rng.permutation(len(xt))
         for i in range(0, len(order), batch):
             idx = order[i : i + batch]
-            xb, yb = xt[idx], y_tr[idx]
+            xb, tb, wb = xt[idx], tt[idx], wt[idx]
             h, pr = forward(xb, params)
-            g = pr.copy()
-            g[np.arange(len(yb)), yb] -= 1.0
-            g /= len(yb)
+            g = (pr - tb) * (wb / wb.sum())[:, None]
             grads = {"w2": h.T @ g, "b2": g.sum(axis=0)}
             gh = (g @ params["w2"].T) * (h > 0)
             grads["w1"] = xb.T @ gh
@@ -139,9 +165,8 @@ def train_mlp(x_tr: np.ndarray, y_tr: np.ndarray, x_va: np.ndarray, y_va: np.nda
                 mh = m[k] / (1 - 0.9**step)
                 vh = v2[k] / (1 - 0.999**step)
                 params[k] = params[k] - lr * mh / (np.sqrt(vh) + 1e-8)
-        lv = loss(xv, y_va, params)
-        acc = float((forward(xv, params)[1].argmax(axis=1) == y_va).mean())
-        history.append({"epoch": epoch + 1, "train_loss": loss(xt, y_tr, params), "val_loss": lv, "val_acc": acc})
+        lv = loss(xv, tv, wv, params)
+        history.append({"epoch": epoch + 1, "train_loss": loss(xt, tt, wt, params), "val_loss": lv})
         if lv < best - 1e-5:
             best, best_params, wait = lv, {k: v.copy() for k, v in params.items()}, 0
         else:
@@ -152,65 +177,94 @@ def train_mlp(x_tr: np.ndarray, y_tr: np.ndarray, x_va: np.ndarray, y_va: np.nda
     return MLP(mean, std, p["w1"], p["b1"], p["w2"], p["b2"]), history
 
 
-def _split(labels: np.ndarray, rng: np.random.Generator, frac: tuple[float, float] = (0.7, 0.15)) -> dict[str, np.ndarray]:
-    out: dict[str, list[int]] = {"train": [], "validation": [], "test": []}
-    for lab in np.unique(labels):
-        idx = rng.permutation(np.flatnonzero(labels == lab))
-        n_tr = int(round(frac[0] * len(idx)))
-        n_va = int(round(frac[1] * len(idx)))
-        out["train"] += idx[:n_tr].tolist()
-        out["validation"] += idx[n_tr : n_tr + n_va].tolist()
-        out["test"] += idx[n_tr + n_va :].tolist()
-    return {k: np.asarray(sorted(v)) for k, v in out.items()}
+def _shapes(pools: dict[int, np.ndarray], n: int, rng: np.random.Generator,
+            preset: str, noise: float) -> dict[str, np.ndarray]:
+    out = {}
+    for name in SHAPES:
+        lm = make_shape(name, n, pools, rng, preset)
+        out[name] = lm + rng.normal(0, noise, lm.shape)
+    return out
 
 
-def train_landmark_classifier(csv_path: str | Path, *, seed: int = 0, flat_hands: bool = True,
-                              **mlp_kwargs: Any) -> tuple[dict[str, Any], dict[str, Any]]:
-    """Train on the CSV; returns (the model JSON to save, the report).
+def _table_row(p: np.ndarray, y: np.ndarray, band: tuple[float, float]) -> dict[str, Any]:
+    pred = (p >= 0.5).astype(int)
+    sure = (p <= band[0]) | (p >= band[1])
+    return {
+        "pointing": int((y == 1).sum()),
+        "pointing_accuracy": float((pred[y == 1] == 1).mean()) if (y == 1).any() else None,
+        "non_pointing": int((y == 0).sum()),
+        "non_pointing_accuracy": float((pred[y == 0] == 0).mean()) if (y == 0).any() else None,
+        "total": int(len(y)),
+        "accuracy": float((pred == y).mean()),
+        "abstained": float((~sure).mean()),
+        "accuracy_abstain_wrong": float(((pred == y) & sure).mean()),
+    }
 
-    The report has, per split, counts and accuracies for pointing and not-pointing hands (the
-    seed's Table IV columns), on the real rows; ``flat_hands`` has the same for the flat hands
-    made from that split's open hands.
+
+def train_landmark_classifier(csv_path: str | Path, *, seed: int = 0, test_start: float = 0.85,
+                              **recipe: Any) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Train on the CSV with the block split; returns (the model JSON to save, the report).
+
+    ``recipe`` overrides keys of :data:`RECIPE` (``hidden``, ``epochs``, ``lr``,
+    ``weight_decay``, ``patience``, ``per_shape``, ``test_per_shape``, ``gap``, ``noise``).
     """
+    unknown = set(recipe) - set(RECIPE)
+    if unknown:
+        raise InputError(f"unknown training settings {sorted(unknown)}; expected some of {sorted(RECIPE)}")
+    r = {**RECIPE, **recipe}
     lm, labels = load_keypoint_csv(csv_path)
+    if not {0, 1, 2} <= set(labels.tolist()):
+        raise InputError(f"{csv_path}: expected rows of labels 0 (open), 1 (fist) and 2 (pointer)")
     rng = np.random.default_rng(seed)
-    splits = _split(labels, rng)
-    y_all = np.isin(labels, list(POINTING_LABELS)).astype(int)
+    splits = block_split(labels, test_start=test_start, gap=int(r["gap"]))
+    y_all = np.isin(labels, list(POINTING_LABELS)).astype(float)
     feats = hand_features(lm)
-    parts: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
+    sets: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+    shapes_by_split: dict[str, dict[str, np.ndarray]] = {}
     for name, idx in splits.items():
-        x, y = feats[idx], y_all[idx]
-        open_idx = idx[labels[idx] == 0]
-        if flat_hands and len(open_idx):
-            xf = hand_features(close_fingers(lm[open_idx], rng))
-            yf = np.ones(len(xf), int)
-        else:
-            xf, yf = np.zeros((0, feats.shape[1])), np.zeros(0, int)
-        parts[name] = (x, y, xf, yf)
-    x_tr = np.concatenate([parts["train"][0], parts["train"][2]])
-    y_tr = np.concatenate([parts["train"][1], parts["train"][3]])
-    x_tr = x_tr + rng.normal(0, 0.01, x_tr.shape)  # landmark jitter
-    x_va = np.concatenate([parts["validation"][0], parts["validation"][2]])
-    y_va = np.concatenate([parts["validation"][1], parts["validation"][3]])
-    model, history = train_mlp(x_tr, y_tr, x_va, y_va, seed=seed, **mlp_kwargs)
-    table: dict[str, Any] = {}
-    for name, (x, y, xf, _yf) in parts.items():
-        pred = model.proba(x).argmax(axis=1)
-        row = {
-            "pointing": int((y == 1).sum()),
-            "pointing_accuracy": float((pred[y == 1] == 1).mean()) if (y == 1).any() else None,
-            "non_pointing": int((y == 0).sum()),
-            "non_pointing_accuracy": float((pred[y == 0] == 0).mean()) if (y == 0).any() else None,
-            "total": int(len(y)),
-            "accuracy": float((pred == y).mean()),
-        }
-        if len(xf):
-            row["flat_hands"] = int(len(xf))
-            row["flat_hand_accuracy"] = float((model.proba(xf).argmax(axis=1) == 1).mean())
-        table[name] = row
-    report = {"table": table, "epochs": len(history), "history": history[-5:],
-              "data": str(csv_path), "seed": seed}
+        pools = {c: lm[idx[labels[idx] == c]] for c in (0, 1, 2)}
+        n = int(r["test_per_shape"] if name == "test" else r["per_shape"])
+        shapes_by_split[name] = _shapes(pools, n, rng, "test" if name == "test" else "train", r["noise"])
+        xs = [feats[idx]]
+        ys = [y_all[idx]]
+        ws = [np.ones(len(idx))]
+        for shape, slm in shapes_by_split[name].items():
+            xs.append(hand_features(slm))
+            ys.append(np.full(len(slm), SHAPES[shape].target))
+            ws.append(np.ones(len(slm)))
+        sets[name] = (np.concatenate(xs), np.concatenate(ys), np.concatenate(ws))
+    x_tr, y_tr, w_tr = sets["train"]
+    n_real = len(splits["train"])
+    # a copy of the real training rows turned out of the image plane, with landmark jitter
+    jittered = tilt(align_hand(lm[splits["train"]]), rng, r["tilt_deg"])
+    jittered += rng.normal(0, r["noise"], (n_real, 21, 2))
+    x_tr = np.concatenate([x_tr, hand_features(jittered)])
+    y_tr = np.concatenate([y_tr, y_all[splits["train"]]])
+    w_tr = np.concatenate([w_tr, np.ones(n_real)])
+    x_va, y_va, w_va = sets["validation"]
+    model, history = train_mlp(x_tr, y_tr, x_va, y_va, w_tr=w_tr, w_va=w_va, seed=seed,
+                               hidden=int(r["hidden"]), epochs=int(r["epochs"]), lr=float(r["lr"]),
+                               weight_decay=float(r["weight_decay"]), patience=int(r["patience"]))
+    table = {}
+    for name, idx in splits.items():
+        table[name] = _table_row(model.proba(feats[idx])[:, 1], y_all[idx].astype(int), ABSTAIN)
+    shapes: dict[str, dict[str, Any]] = {}
+    for shape, slm in shapes_by_split["test"].items():
+        p = model.proba(hand_features(slm))[:, 1]
+        tgt = SHAPES[shape].target
+        row: dict[str, Any] = {"n": len(p), "target": "unclear" if tgt == 0.5 else
+                               ("pointing" if tgt == 1 else "not_pointing"),
+                               "abstained": float(((p > ABSTAIN[0]) & (p < ABSTAIN[1])).mean())}
+        if tgt != 0.5:
+            row["accuracy"] = float(((p >= 0.5) == (tgt == 1)).mean())
+            row["accuracy_abstain_wrong"] = float(((p >= ABSTAIN[1]) if tgt == 1 else (p <= ABSTAIN[0])).mean())
+        shapes[shape] = row
+    report = {"table": table, "shapes": shapes, "epochs": len(history), "history": history[-3:],
+              "data": str(csv_path), "seed": seed, "test_start": test_start, "recipe": r,
+              "counts": {k: int(len(v)) for k, v in splits.items()}}
     model_json = {"kind": "deixis landmark gesture classifier", "classes": ["not_pointing", "pointing"],
-                  "features": "hand_features v1", "trained_on": Path(csv_path).name, "seed": seed,
-                  "table": table, "mlp": model.to_json()}
+                  "features": "hand_shape v2", "trained_on": Path(csv_path).name, "seed": seed,
+                  "split": f"contiguous blocks per class, test from {test_start:.2f}, gap {r['gap']}",
+                  "abstain": list(ABSTAIN), "recipe": r, "table": table, "shapes": shapes,
+                  "mlp": model.to_json()}
     return model_json, report

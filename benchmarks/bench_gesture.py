@@ -1,0 +1,226 @@
+"""Is this hand pointing? The gesture classifiers measured on an honest split (issue 11).
+
+Sections (``--section``, default all):
+
+- ``landmarks``: the landmark classifier trained with the shipped recipe on contiguous blocks of
+  the 4,450 real rows of ``hand-keypoints-open-fist-pointer`` (per class: first 70% train, next
+  15% validation for early stopping, last 15% test; 15 training rows dropped next to each held-out
+  block). Table IV layout on the real rows, then the accuracy per edited shape on the test block
+  (shapes built from test-block rows with the ``"test"`` edit ranges), and a blocked
+  cross-validation (the test block at five positions of the capture).
+- ``detection``: hands found by the embedded MediaPipe on real photos and video frames, with and
+  without the padded low-confidence second pass: ``hands.jpg``, ``pose.jpg``, every 5th frame of
+  ``asl_hand.25fps.mp4``, and close-ups cut from those frames (the reference hand box shrunk by
+  the reference hand box exactly (the hand touches every border), or shrunk by 10% (it runs off).
+- ``cnn``: the seed's CNN trained on crops of the real hand video (labels from the landmark
+  classifier on the reference keypoints) + synthetic crops, split in contiguous blocks of the
+  video with a gap; test accuracy.
+- ``realsense``: MediaPipe hands on the colour frames of ``realsense-two-people-pointing``,
+  matched to hand-labelled persons/arms by the labelled wrist (nearest within 40 px), and the
+  classifier's answers against the labels (pointing arms vs resting hands).
+
+Run: python benchmarks/bench_gesture.py [--section landmarks|detection|cnn|realsense]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+warnings.filterwarnings("ignore")
+
+from _common import machine  # noqa: E402
+
+DATA = Path(os.environ.get("DEIXIS_SAMPLE_DATA", ROOT.parent / "shared" / "data"))
+CSV = DATA / "hand-keypoints-open-fist-pointer" / "keypoint.csv"
+TFJS = DATA / "tfjs-hands-pose"
+REALSENSE = DATA / "realsense-two-people-pointing"
+LABEL_DIRS = [ROOT / "benchmarks" / "labels" / "realsense-two-people-pointing",
+              Path("/work/main/benchmarks/labels/realsense-two-people-pointing")]
+CV_STARTS = (0.0, 0.2125, 0.425, 0.6375, 0.85)
+
+
+def pct(x: float | None) -> str:
+    return "-" if x is None else f"{100 * x:.1f}%"
+
+
+def table_iv(table: dict) -> list[str]:
+    out = ["| split | pointing | accuracy | non-pointing | accuracy | total | accuracy | unclear (abstained) |",
+           "|---|---|---|---|---|---|---|---|"]
+    for name, r in table.items():
+        out.append(f"| {name} | {r['pointing']} | {pct(r['pointing_accuracy'])} | {r['non_pointing']} | "
+                   f"{pct(r['non_pointing_accuracy'])} | {r['total']} | {pct(r['accuracy'])} | {pct(r['abstained'])} |")
+    return out
+
+
+def section_landmarks() -> dict:
+    from deixis.perception.train_landmarks import train_landmark_classifier
+
+    t0 = time.perf_counter()
+    _, rep = train_landmark_classifier(CSV, seed=0)
+    secs = time.perf_counter() - t0
+    print(f"## Landmark classifier: contiguous blocks of {CSV.name} (trained in {secs:.1f} s, "
+          f"{rep['epochs']} epochs)\n")
+    print("\n".join(table_iv(rep["table"])))
+    print("\n(accuracy: the decision at P(pointing) = 0.5; unclear: P in the abstain band 0.3..0.7)\n")
+    print("Edited shapes on the test block (built from test-block rows, test edit ranges):\n")
+    print("| shape | should be | n | accuracy | answered right (abstain = wrong) | unclear |")
+    print("|---|---|---|---|---|---|")
+    for name, r in rep["shapes"].items():
+        print(f"| {name} | {r['target'].replace('_', ' ')} | {r['n']} | {pct(r.get('accuracy'))} | "
+              f"{pct(r.get('accuracy_abstain_wrong'))} | {pct(r['abstained'])} |")
+    print("\nBlocked cross-validation (per class, the test block starts at the given fraction of "
+          "the capture; validation is the block before it):\n")
+    print("| test block from | accuracy | pointing | non-pointing | edited shapes (mean / min) |")
+    print("|---|---|---|---|---|")
+    cv = []
+    for s in CV_STARTS:
+        _, r = train_landmark_classifier(CSV, seed=0, test_start=s)
+        t = r["table"]["test"]
+        accs = [v["accuracy"] for v in r["shapes"].values() if "accuracy" in v]
+        cv.append((t["accuracy"], t["pointing_accuracy"], t["non_pointing_accuracy"], np.mean(accs), min(accs)))
+        print(f"| {s:.2f} | {pct(cv[-1][0])} | {pct(cv[-1][1])} | {pct(cv[-1][2])} | "
+              f"{pct(cv[-1][3])} / {pct(cv[-1][4])} |")
+    m = np.mean(cv, axis=0)
+    print(f"| mean | {pct(m[0])} | {pct(m[1])} | {pct(m[2])} | {pct(m[3])} / {pct(float(np.min(cv, axis=0)[4]))} |\n")
+    return rep
+
+
+def _frames(path: Path, stride: int) -> list[tuple[int, np.ndarray]]:
+    import cv2
+
+    cap = cv2.VideoCapture(str(path))
+    out, i = [], 0
+    while True:
+        ok, bgr = cap.read()
+        if not ok:
+            break
+        if i % stride == 0:
+            out.append((i, cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)))
+        i += 1
+    cap.release()
+    return out
+
+
+def section_detection() -> None:
+    from deixis.io.images import read_color
+    from deixis.perception.mediapipe_backend import MediaPipeDetector
+
+    refs = np.asarray(json.loads((TFJS / "asl_hand.full.json").read_text()))[:, :, :2]
+    frames = _frames(TFJS / "asl_hand.25fps.mp4", 5)
+    closeups: dict[float, list] = {0.0: [], 0.1: []}
+    for shrink, out in closeups.items():
+        for i, img in frames[::2]:
+            x0, y0 = refs[i].min(axis=0)
+            x1, y1 = refs[i].max(axis=0)
+            dx, dy = shrink * (x1 - x0), shrink * (y1 - y0)
+            a, b = int(max(x0 + dx, 0)), int(max(y0 + dy, 0))
+            out.append((i, img[b : int(y1 - dy), a : int(x1 - dx)].copy(), (a, b)))
+    sets = {
+        "hands.jpg (2 hands)": ([read_color(TFJS / "hands.jpg")], 2, None),
+        "pose.jpg (2 hands, small)": ([read_color(TFJS / "pose.jpg")], 2, None),
+        f"asl video, every 5th frame ({len(frames)})": ([f for _, f in frames], 1,
+                                                        [(refs[i], (0, 0)) for i, _ in frames]),
+        f"asl close-ups, hand box touching every border ({len(closeups[0.0])})": (
+            [c for _, c, _ in closeups[0.0]], 1, [(refs[i], o) for i, _, o in closeups[0.0]]),
+        f"asl close-ups, hand cut 10% inside every border ({len(closeups[0.1])})": (
+            [c for _, c, _ in closeups[0.1]], 1, [(refs[i], o) for i, _, o in closeups[0.1]]),
+    }
+    print("## Hands found by MediaPipe (static mode), first pass only vs with the padded "
+          "second pass (detection confidence 0.2, 25% edge padding)\n")
+    print("| images | hands expected | first pass | with second pass | of which near the reference (< 30 px) |")
+    print("|---|---|---|---|---|")
+    for name, (imgs, per, ref) in sets.items():
+        counts = []
+        near = 0
+        for second in (False, True):
+            n = 0
+            with MediaPipeDetector(static_image_mode=True, pose=False, second_pass=second) as det:
+                for k, img in enumerate(imgs):
+                    hands = det.detect(img).hands
+                    n += min(len(hands), per)
+                    if second and ref is not None and hands:
+                        r, off = ref[k]
+                        err = min(np.linalg.norm(h.landmarks_px + off - r, axis=1).mean() for h in hands)
+                        near += int(err < 30)
+            counts.append(n)
+        total = per * len(imgs)
+        print(f"| {name} | {total} | {counts[0]} | {counts[1]} | {near if ref is not None else '-'} |")
+    print()
+
+
+def section_cnn() -> None:
+    from deixis.io.images import read_color
+    from deixis.io.isl import read_gesture_set
+    from deixis.perception.crops import write_gesture_set
+    from deixis.perception.gesture_cnn import CnnGestureClassifier
+    from deixis.perception.train_cnn import train_gesture_cnn
+
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        counts = write_gesture_set(Path(tmp) / "set", video=TFJS / "asl_hand.25fps.mp4",
+                                   video_keypoints=TFJS / "asl_hand.full.json", video_stride=2,
+                                   synthetic=120, seed=2)
+        rep = train_gesture_cnn(Path(tmp) / "set", Path(tmp) / "g.onnx", epochs=12, patience=4, seed=0,
+                                threads=1)
+        clf = CnnGestureClassifier(Path(tmp) / "g.onnx")
+        crops = [c for c in read_gesture_set(Path(tmp) / "set") if c.split == "test"]
+        p = clf.predict_crops([read_color(c.path) for c in crops])
+        names = [c.path.name for c in crops]
+        y = np.array([c.label for c in crops])
+        secs = time.perf_counter() - t0
+    print(f"## Seed's CNN: crops of the real asl video (every 2nd frame, contiguous 70/15/15 blocks "
+          f"with a gap) + 120 synthetic scenes ({secs:.0f} s, {rep['epochs_run']} epochs, 1 thread)\n")
+    print(f"crops per split: {json.dumps(counts)}\n")
+    print("\n".join(table_iv({k: {**v, "abstained": None} for k, v in rep["table"].items() if v.get("total")})))
+    real = np.array([n.startswith("video") for n in names])
+    for name, m in (("real video crops", real), ("synthetic crops", ~real)):
+        if m.any():
+            print(f"\ntest, {name}: {m.sum()} crops, accuracy {pct(float(((p[m] >= 0.5) == y[m]).mean()))}", end="")
+    print("\n")
+
+
+def _labels() -> list[Path]:
+    for d in LABEL_DIRS:
+        files = sorted(d.glob("labels_*.json")) if d.is_dir() else []
+        if files:
+            return files
+    return []
+
+
+def section_realsense() -> None:
+    files = _labels()
+    if not files:
+        print(f"## RealSense two people: no hand labels found in {', '.join(map(str, LABEL_DIRS))}\n")
+        return
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--section", choices=["all", "landmarks", "detection", "cnn", "realsense"], default="all")
+    args = ap.parse_args()
+    print(f"machine: {machine()}\n")
+    if args.section in ("all", "landmarks"):
+        section_landmarks()
+    if args.section in ("all", "detection"):
+        section_detection()
+    if args.section in ("all", "cnn"):
+        section_cnn()
+    if args.section in ("all", "realsense"):
+        section_realsense()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

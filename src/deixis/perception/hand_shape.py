@@ -1,0 +1,101 @@
+"""Hand-shape features of 21 hand landmarks: a hand-aligned frame and per-finger joint angles.
+
+The landmarks are first put in a hand-aligned frame (wrist at the origin, wrist -> middle
+knuckle along -y, scaled by that length, mirrored so the index knuckle is on the +x side of the
+little finger's), so nothing depends on the hand's in-plane rotation, size or handedness. Then
+per finger (thumb, index, middle, ring, little):
+
+- the three joint angles along the chain wrist -> base -> ... -> tip (cosine and sine of the
+  signed angle between consecutive bones): how bent each joint is;
+- extension: the tip's distance from the wrist over the base knuckle's;
+- straightness: base-to-tip distance over the summed bone lengths (1 = straight);
+- the direction of base -> tip in the hand frame (spread between fingers);
+
+and the thumb tip's distances to the index tip, index knuckle, index middle joint and middle
+knuckle (pinch, OK sign, thumb tucked or along the fingers), plus the aligned coordinates.
+
+The training data of the shipped model are 2D image landmarks, so the features are computed on
+the image-plane ``(x, y)`` of the landmarks.
+
+Example:
+    >>> hand_features(np.zeros((21, 2))).shape  # doctest: +SKIP
+    (1, 96)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from deixis.errors import InputError
+
+__all__ = ["FINGERS", "FINGER_NAMES", "N_FEATURES", "align_hand", "hand_features"]
+
+WRIST, THUMB_MCP, INDEX_MCP, MIDDLE_MCP, PINKY_MCP = 0, 2, 5, 9, 17
+FINGER_NAMES = ("thumb", "index", "middle", "ring", "little")
+#: landmark indices of each finger from its base joint to its tip (MediaPipe's order)
+FINGERS: tuple[tuple[int, int, int, int], ...] = (
+    (1, 2, 3, 4), (5, 6, 7, 8), (9, 10, 11, 12), (13, 14, 15, 16), (17, 18, 19, 20),
+)
+N_FEATURES = 42 + 5 * 6 + 5 + 5 + 5 * 2 + 4
+
+
+def align_hand(lm: np.ndarray) -> np.ndarray:
+    """(N, 21, 2) landmarks into the hand-aligned frame (see the module docstring)."""
+    p = lm - lm[:, WRIST : WRIST + 1]
+    up = p[:, MIDDLE_MCP]
+    scale = np.linalg.norm(up, axis=1)
+    scale = np.where(scale > 1e-9, scale, 1.0)
+    u = up / scale[:, None]
+    # rotate so that the wrist -> middle knuckle vector points along -y (image "up")
+    cos, sin = -u[:, 1], -u[:, 0]
+    x = p[..., 0] * cos[:, None] - p[..., 1] * sin[:, None]
+    y = p[..., 0] * sin[:, None] + p[..., 1] * cos[:, None]
+    q = np.stack([x, y], axis=-1) / scale[:, None, None]
+    # mirror so the index knuckle is on the +x side of the pinky knuckle (left = right hands)
+    flip = np.where(q[:, INDEX_MCP, 0] < q[:, PINKY_MCP, 0], -1.0, 1.0)
+    q[..., 0] *= flip[:, None]
+    return q
+
+
+def _norm(v: np.ndarray) -> np.ndarray:
+    return np.linalg.norm(v, axis=-1)
+
+
+def _finger_features(q: np.ndarray) -> np.ndarray:
+    eps = 1e-6
+    angles, ext, straight, direction = [], [], [], []
+    for chain in FINGERS:
+        pts = q[:, (WRIST, *chain)]  # (N, 5, 2): wrist, base, j1, j2, tip
+        bones = np.diff(pts, axis=1)  # (N, 4, 2)
+        a, b = bones[:, :-1], bones[:, 1:]
+        cross = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+        dot = (a * b).sum(-1)
+        ang = np.arctan2(cross, dot)  # (N, 3) signed joint angles
+        angles += [np.cos(ang), np.sin(ang)]
+        ext.append(_norm(pts[:, 4]) / (_norm(pts[:, 1]) + eps))
+        seg = _norm(bones[:, 1:]).sum(axis=1)
+        straight.append(_norm(pts[:, 4] - pts[:, 1]) / (seg + eps))
+        d = pts[:, 4] - pts[:, 1]
+        d = d / (_norm(d)[:, None] + eps)
+        direction += [d[:, 0], d[:, 1]]
+    tip = q[:, 4]
+    thumb = [_norm(tip - q[:, j]) for j in (8, 5, 6, 9)]
+    return np.concatenate([np.concatenate(angles, axis=1), np.stack(ext, 1), np.stack(straight, 1),
+                           np.stack(direction, 1), np.stack(thumb, 1)], axis=1)
+
+
+def hand_features(landmarks: np.ndarray) -> np.ndarray:
+    """Features of (21, 2|3) or (N, 21, 2|3) landmarks (pixels or any unit): (N, ``N_FEATURES``).
+
+    Only ``x, y`` are used (see the module docstring). Raises ``InputError`` on other shapes
+    or non-finite values.
+    """
+    lm = np.asarray(landmarks, dtype=np.float64)
+    if lm.ndim == 2:
+        lm = lm[None]
+    if lm.ndim != 3 or lm.shape[1] != 21 or lm.shape[2] not in (2, 3):
+        raise InputError(f"hand landmarks must have shape (21, 2) or (N, 21, 2), got {lm.shape}")
+    if not np.all(np.isfinite(lm)):
+        raise InputError("hand landmarks must be finite")
+    q = align_hand(lm[..., :2])
+    return np.concatenate([q.reshape(len(q), -1), _finger_features(q)], axis=1)
