@@ -71,7 +71,7 @@ def section_landmarks() -> dict:
     _, rep = train_landmark_classifier(CSV, seed=0)
     secs = time.perf_counter() - t0
     print(f"## Landmark classifier: contiguous blocks of {CSV.name} (trained in {secs:.1f} s, "
-          f"{rep['epochs']} epochs)\n")
+          f"{len(rep['epochs'])} MLPs averaged, epochs {rep['epochs']})\n")
     print("\n".join(table_iv(rep["table"])))
     print("\n(accuracy: the decision at P(pointing) = 0.5; unclear: P in the abstain band 0.3..0.7)\n")
     print("Edited shapes on the test block (built from test-block rows, test edit ranges):\n")
@@ -172,7 +172,7 @@ def section_cnn() -> None:
         counts = write_gesture_set(Path(tmp) / "set", video=TFJS / "asl_hand.25fps.mp4",
                                    video_keypoints=TFJS / "asl_hand.full.json", video_stride=2,
                                    synthetic=120, seed=2)
-        rep = train_gesture_cnn(Path(tmp) / "set", Path(tmp) / "g.onnx", epochs=12, patience=4, seed=0,
+        rep = train_gesture_cnn(Path(tmp) / "set", Path(tmp) / "g.onnx", epochs=20, patience=6, seed=0,
                                 threads=1)
         clf = CnnGestureClassifier(Path(tmp) / "g.onnx")
         crops = [c for c in read_gesture_set(Path(tmp) / "set") if c.split == "test"]

@@ -137,15 +137,25 @@ def _build_train(p: argparse.ArgumentParser) -> None:
     p.add_argument("--overwrite", action="store_true")
 
 
+def _pct(x: float | None) -> str:
+    return "-" if x is None else f"{100 * x:.1f}%"
+
+
 def _table(table: dict[str, Any]) -> str:
-    lines = [f"{'split':<11}{'pointing':>9}{'acc':>8}{'non-pointing':>14}{'acc':>8}{'total':>7}{'acc':>8}"]
+    lines = [f"{'split':<11}{'pointing':>9}{'acc':>8}{'non-pointing':>14}{'acc':>8}{'total':>7}{'acc':>8}"
+             f"{'unclear':>9}"]
     for name, r in table.items():
-        def pct(x: float | None) -> str:
-            return "-" if x is None else f"{100 * x:.1f}%"
-        lines.append(f"{name:<11}{r['pointing']:>9}{pct(r.get('pointing_accuracy')):>8}"
-                     f"{r['non_pointing']:>14}{pct(r.get('non_pointing_accuracy')):>8}"
-                     f"{r.get('total', 0):>7}{pct(r.get('accuracy')):>8}"
-                     + (f"   flat hands {r['flat_hands']}: {pct(r['flat_hand_accuracy'])}" if "flat_hands" in r else ""))
+        lines.append(f"{name:<11}{r['pointing']:>9}{_pct(r.get('pointing_accuracy')):>8}"
+                     f"{r['non_pointing']:>14}{_pct(r.get('non_pointing_accuracy')):>8}"
+                     f"{r.get('total', 0):>7}{_pct(r.get('accuracy')):>8}{_pct(r.get('abstained')):>9}")
+    return "\n".join(lines)
+
+
+def _shapes(shapes: dict[str, Any]) -> str:
+    lines = [f"{'edited shape (test block)':<28}{'should be':>14}{'accuracy':>10}{'unclear':>9}"]
+    for name, r in shapes.items():
+        lines.append(f"{name:<28}{r['target'].replace('_', ' '):>14}{_pct(r.get('accuracy')):>10}"
+                     f"{_pct(r['abstained']):>9}")
     return "\n".join(lines)
 
 
@@ -162,8 +172,10 @@ def _run_train(args: argparse.Namespace) -> int:
 
         model, report = train_landmark_classifier(args.data, seed=args.seed)
         out.write_text(json.dumps(model, separators=(",", ":")))
-        print(f"trained on {args.data} ({report['epochs']} epochs)")
+        print(f"trained on {args.data} ({len(report['epochs'])} MLPs, {report['epochs']} epochs; contiguous blocks per class: "
+              f"{report['counts']})")
         print(_table(report["table"]))
+        print(_shapes(report["shapes"]))
         print(f"wrote {out}")
         return 0
     from deixis._progress import progress

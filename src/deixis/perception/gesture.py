@@ -40,6 +40,7 @@ from deixis.perception.types import HandDetection
 
 __all__ = [
     "GESTURE_CLASSIFIERS",
+    "Ensemble",
     "GestureResult",
     "LandmarkGestureClassifier",
     "MLP",
@@ -81,6 +82,28 @@ class MLP:
             return cls(**{k: np.asarray(d[k], dtype=np.float64) for k in ("mean", "std", "w1", "b1", "w2", "b2")})
         except (KeyError, TypeError, ValueError) as exc:
             raise InputError(f"gesture model: expected keys mean, std, w1, b1, w2, b2 ({exc})") from None
+
+
+@dataclass(frozen=True)
+class Ensemble:
+    """MLPs whose probabilities are averaged."""
+
+    members: tuple[MLP, ...]
+
+    def proba(self, x: np.ndarray) -> np.ndarray:
+        """(N, 2) class probabilities: column 1 is *pointing*."""
+        return np.mean([m.proba(x) for m in self.members], axis=0)
+
+    def to_json(self) -> list[dict[str, Any]]:
+        return [m.to_json() for m in self.members]
+
+    @classmethod
+    def from_json(cls, d: Any) -> Ensemble:
+        if isinstance(d, dict):
+            return cls((MLP.from_json(d),))
+        if not isinstance(d, list) or not d:
+            raise InputError("gesture model: expected 'mlps', a non-empty list of MLPs")
+        return cls(tuple(MLP.from_json(m) for m in d))
 
 
 @dataclass(frozen=True)
@@ -141,8 +164,8 @@ class LandmarkGestureClassifier:
             text = read_text(p, "gesture model")
             source = str(p)
         data = parse_structured(text, f"gesture model {source}", "json")
-        self.model = MLP.from_json(data["mlp"] if "mlp" in data else data)
-        self.meta = {k: v for k, v in data.items() if k != "mlp"}
+        self.model = Ensemble.from_json(data.get("mlps", data.get("mlp", data)))
+        self.meta = {k: v for k, v in data.items() if k not in ("mlp", "mlps")}
         self.band = _band(threshold, abstain if abstain is not None else self.meta.get("abstain", (0.5, 0.5)))
 
     @property

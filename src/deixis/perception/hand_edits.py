@@ -5,7 +5,7 @@ pointers only. Every other common shape is a recombination of real fingers: each
 real base hand is replaced by the same finger of another real hand that has it extended (an
 open hand), curled (a fist) or pointing (a pointer), placed on the base hand's own knuckle. A
 few shapes need one more edit: fingers closed together (flat hand, finger gun), the thumb
-abducted to a given angle from the index finger (L, gun), the thumb tip moved onto a
+abducted to a given angle from the hand's axis (L, gun), the thumb tip moved onto a
 half-curled index tip (OK, pinch).
 
 Finger states per shape (thumb, index, middle, ring, little): ``E`` extended, ``C`` curled,
@@ -14,7 +14,8 @@ index finger out with the others curled (thumb tucked, out, or as the real point
 and the flat hand (fingers together, thumb flexed into the palm).
 
 :class:`EditParams` sets the random ranges; the ``"train"`` and ``"test"`` presets differ
-(wider jitter, partial curls, another flat-hand thumb edit), and the bases and donors always
+(wider jitter, partial curls, more foreshortening, weaker thumb flexion); a flat hand whose
+thumb is a real fist's tucked thumb (``flat_thumb="donor"``) is a further test-only variant, and the bases and donors always
 come from the rows of one split, so a shape measured on the test block is built from hands and
 edit draws the training never saw.
 
@@ -55,15 +56,15 @@ class Shape:
 SHAPES: dict[str, Shape] = {
     # pointing (the seed's two forms)
     "pointer, thumb tucked": Shape("CPCCC", 1.0),
-    "pointer, thumb out": Shape("EPCCC", 1.0, thumb_deg=(10.0, 40.0)),
+    "pointer, thumb out": Shape("EPCCC", 1.0, thumb_deg=(10.0, 50.0)),
     "pointer, toward the camera": Shape("CPCCC", 1.0, toward_camera=True),
     "flat hand": Shape("FEEEE", 1.0, together=(1, 3, 4)),
     # not pointing
     "victory": Shape("CEECC", 0.0),
     "rock": Shape("CECCE", 0.0),
     "I love you": Shape("EECCE", 0.0),
-    "L": Shape("EECCC", 0.0, thumb_deg=(75.0, 105.0)),
-    "gun": Shape("EEECC", 0.0, together=(1,), thumb_deg=(70.0, 100.0)),
+    "L": Shape("EECCC", 0.0, thumb_deg=(75.0, 110.0)),
+    "gun": Shape("EEECC", 0.0, together=(1,), thumb_deg=(65.0, 100.0)),
     "three": Shape("CEEEC", 0.0),
     "four": Shape("CEEEE", 0.0, spread=True),
     "call": Shape("ECCCE", 0.0),
@@ -90,14 +91,15 @@ class EditParams:
     half: tuple[float, float] = (0.4, 0.6)
     together: tuple[float, float] = (0.8, 1.0)
     thumb_margin_deg: float = 0.0
-    flat_thumb: str = "flex"  # "flex": into the palm; "donor": a real fist's thumb
+    flat_thumb: str = "flex"  # "flex": into the palm; "donor": a real tucked fist thumb; "mix": either
+    flex: tuple[float, float] = (0.8, 1.0)
     foreshorten: tuple[float, float] = (0.35, 0.8)
 
 
 EDIT_PRESETS = {
     "train": EditParams(),
     "test": EditParams(jitter_deg=14.0, scale=(0.85, 1.15), blend=(0.75, 1.0), half=(0.42, 0.58),
-                       together=(0.7, 1.0), thumb_margin_deg=-5.0, flat_thumb="donor",
+                       together=(0.7, 1.0), thumb_margin_deg=-5.0, flex=(0.65, 1.0),
                        foreshorten=(0.3, 0.85)),
 }
 
@@ -138,17 +140,17 @@ def _close_onto(out: np.ndarray, fingers: tuple[int, ...], onto: int, frac: np.n
 
 
 def _abduct_thumb(out: np.ndarray, deg: np.ndarray) -> None:
-    """Turn the thumb about its base so it makes ``deg`` with the index finger (thumb side)."""
-    index = _angle(out[:, 8] - out[:, 5])
+    """Turn the thumb about its base to ``deg`` from the hand's axis (wrist -> middle knuckle),
+    towards the thumb side (the aligned frame's +x; the axis is its -y)."""
     thumb = _angle(out[:, 4] - out[:, 1])
-    delta = np.angle(np.exp(1j * (index + np.radians(deg) - thumb)))
+    delta = np.angle(np.exp(1j * (np.radians(deg - 90.0) - thumb)))
     out[:, 2:5] = out[:, 1:2] + _rot(out[:, 2:5] - out[:, 1:2], delta)
 
 
-def _flex_thumb(out: np.ndarray, rng: np.random.Generator) -> None:
+def _flex_thumb(out: np.ndarray, rng: np.random.Generator, amount: tuple[float, float] = (0.8, 1.0)) -> None:
     palm = (out[:, 0] + out[:, 5] + out[:, 9] + out[:, 17]) / 4.0
     for j, k in ((2, 0.3), (3, 0.6), (4, 0.8)):  # thumb joints pulled into the palm
-        f = k * rng.uniform(0.8, 1.0, len(out))
+        f = k * rng.uniform(*amount, len(out))
         out[:, j] = out[:, j] * (1 - f[:, None]) + palm * f[:, None]
 
 
@@ -158,6 +160,24 @@ def _touch(out: np.ndarray, rng: np.random.Generator) -> None:
     out[:, 4] = tip
     mid = (out[:, 2] + tip) / 2
     out[:, 3] = mid + 0.15 * (mid - out[:, 9])  # the thumb bows outwards, away from the palm
+
+
+def _finger_reach(q: np.ndarray, f: int) -> np.ndarray:
+    """How far finger ``f`` reaches: tip-to-wrist over base-knuckle-to-wrist distance, (N,)."""
+    base, tip = FINGERS[f][0], FINGERS[f][3]
+    return np.linalg.norm(q[:, tip], axis=1) / (np.linalg.norm(q[:, base], axis=1) + 1e-9)
+
+
+def _clean(pool: np.ndarray, f: int, state: str, keep: float = 0.7) -> np.ndarray:
+    """The donor rows whose finger ``f`` shows ``state`` clearly: the ``keep`` fraction that
+    reach furthest (extended, pointing) or least (curled), so a mislabelled or end-on finger
+    of the real data does not become an edited shape's finger."""
+    if len(pool) < 4:
+        return pool
+    r = _finger_reach(pool, f)
+    order = np.argsort(r)
+    k = max(1, int(keep * len(pool)))
+    return pool[order[:k]] if state == "C" else pool[order[-k:]]
 
 
 def _spread_pool(open_rows: np.ndarray, min_deg: float = 20.0) -> np.ndarray:
@@ -194,23 +214,26 @@ def make_shape(name: str, n: int, pools: dict[int, np.ndarray], rng: np.random.G
         m = base_cls == c
         out[m] = _pick(q[c], int(m.sum()), rng)
     for f, state in enumerate(shape.fingers):
-        if state == "F":  # flat-hand thumb
-            if p.flat_thumb == "flex":
-                _set_finger(out, f, _pick(donors["E"], n, rng), np.ones(n), p, rng)
-                _flex_thumb(out, rng)
-            else:  # a real fist's thumb, among those lying against the index side or palm
-                tucked = q[FIST][np.linalg.norm(q[FIST][:, 4] - q[FIST][:, 5], axis=1) < 0.6]
-                _set_finger(out, f, _pick(tucked if len(tucked) else q[FIST], n, rng), np.ones(n), p, rng)
+        if state == "F":  # flat-hand thumb: flexed into the palm, or a real tucked fist thumb
+            flex = np.full(n, p.flat_thumb == "flex") if p.flat_thumb != "mix" else rng.random(n) < 0.5
+            tucked = q[FIST][np.linalg.norm(q[FIST][:, 4] - q[FIST][:, 5], axis=1) < 0.6]
+            tucked = tucked if len(tucked) else q[FIST]
+            donor = np.where(flex[:, None, None], _pick(donors["E"], n, rng), _pick(tucked, n, rng))
+            _set_finger(out, f, donor, np.ones(n), p, rng)
+            if flex.any():
+                sub = out[flex]
+                _flex_thumb(sub, rng, p.flex)
+                out[flex] = sub
             continue
         if state == "H":
-            ext = donors["P"] if f == 1 and not shape.touch else donors["E"]
+            ext = _clean(donors["P"] if f == 1 and not shape.touch else donors["E"], f, "E")
             half = np.empty((n, 21, 2))
-            a, b = _pick(ext, n, rng), _pick(donors["C"], n, rng)
+            a, b = _pick(ext, n, rng), _pick(_clean(donors["C"], f, "C"), n, rng)
             t = rng.uniform(*p.half, n)[:, None, None]
             half[:] = a * (1 - t) + b * t
             _set_finger(out, f, half, np.ones(n), p, rng)
             continue
-        _set_finger(out, f, _pick(donors[state], n, rng), rng.uniform(*p.blend, n), p, rng)
+        _set_finger(out, f, _pick(_clean(donors[state], f, state), n, rng), rng.uniform(*p.blend, n), p, rng)
     if shape.together:
         _close_onto(out, shape.together, 2, rng.uniform(*p.together, n))
     if shape.thumb_deg is not None:
@@ -218,9 +241,13 @@ def make_shape(name: str, n: int, pools: dict[int, np.ndarray], rng: np.random.G
         _abduct_thumb(out, rng.uniform(lo + p.thumb_margin_deg, hi - p.thumb_margin_deg, n))
     if shape.touch:
         _touch(out, rng)
-    if shape.toward_camera:  # a straight index seen end-on: its bones shorten in the image
-        f = rng.uniform(*p.foreshorten, n)[:, None, None]
-        out[:, 6:9] = out[:, 5:6] + (out[:, 6:9] - out[:, 5:6]) * f
+    if shape.toward_camera:
+        # a straight index seen nearly end-on: its bones shorten in the image, and the shorter
+        # it looks the more its image direction is free of the palm's
+        f = rng.uniform(*p.foreshorten, n)
+        turn = np.radians(rng.uniform(-1, 1, n) * np.minimum(180.0, 260.0 * (1 - f)))
+        rel = _rot(out[:, 6:9] - out[:, 5:6], turn) * f[:, None, None]
+        out[:, 6:9] = out[:, 5:6] + rel
     if shape.rotate_deg:
         out = _rot(out, np.full(n, np.radians(shape.rotate_deg)))
     return out

@@ -12,14 +12,16 @@ per finger (thumb, index, middle, ring, little):
 - the direction of base -> tip in the hand frame (spread between fingers);
 
 and the thumb tip's distances to the index tip, index knuckle, index middle joint and middle
-knuckle (pinch, OK sign, thumb tucked or along the fingers), plus the aligned coordinates.
+knuckle (pinch, OK sign, thumb tucked or along the fingers). The aligned coordinates themselves
+are left out: on a held-out block of the capture they made the classifier worse (they carry
+how the palm happens to be turned, which drifts during a recording).
 
 The training data of the shipped model are 2D image landmarks, so the features are computed on
 the image-plane ``(x, y)`` of the landmarks.
 
 Example:
     >>> hand_features(np.zeros((21, 2))).shape  # doctest: +SKIP
-    (1, 96)
+    (1, 54)
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ FINGER_NAMES = ("thumb", "index", "middle", "ring", "little")
 FINGERS: tuple[tuple[int, int, int, int], ...] = (
     (1, 2, 3, 4), (5, 6, 7, 8), (9, 10, 11, 12), (13, 14, 15, 16), (17, 18, 19, 20),
 )
-N_FEATURES = 42 + 5 * 6 + 5 + 5 + 5 * 2 + 4
+N_FEATURES = 5 * 6 + 5 + 5 + 5 * 2 + 4
 
 
 def align_hand(lm: np.ndarray) -> np.ndarray:
@@ -97,5 +99,4 @@ def hand_features(landmarks: np.ndarray) -> np.ndarray:
         raise InputError(f"hand landmarks must have shape (21, 2) or (N, 21, 2), got {lm.shape}")
     if not np.all(np.isfinite(lm)):
         raise InputError("hand landmarks must be finite")
-    q = align_hand(lm[..., :2])
-    return np.concatenate([q.reshape(len(q), -1), _finger_features(q)], axis=1)
+    return _finger_features(align_hand(lm[..., :2]))

@@ -5,9 +5,11 @@ convolution + ReLU + 2x2 max pooling (32, 64, 128 channels), a 128-unit dense la
 and dropout, and a 2-unit output (class 1 = pointing). Input: 64 x 64 grayscale in 0..1.
 
 Data: the seed's classification layout (``pointing/`` and ``non_pointing/`` folders, optionally
-under ``train/ val/ test/``; without split folders a seeded 70/15/15 split is made). Training
+under ``train/ val/ test/``; without split folders a seeded, shuffled 70/15/15 split is made: give split folders, e.g.
+from :func:`deixis.perception.crops.write_gesture_set`, whose blocks follow the capture). Training
 augments with horizontal flips, small rotations and brightness changes, reports the validation
-accuracy each epoch, stops early when it stops improving, and exports the best weights.
+accuracy each epoch, stops early when the validation balanced accuracy (the mean of the two
+classes' accuracies) stops improving, and exports the best weights.
 
 Example:
     >>> report = train_gesture_cnn("gestures/", "gesture.onnx", epochs=20)  # doctest: +SKIP
@@ -116,7 +118,7 @@ def train_gesture_cnn(data_dir: str | Path, out_path: str | Path, *, epochs: int
     loss_fn = torch.nn.CrossEntropyLoss()
     xv = torch.from_numpy(x[splits["val"]])
     yv = labels[splits["val"]]
-    best_acc, best_state, wait, history = -1.0, None, 0, []
+    best_bal, best_acc, best_state, wait, history = -1.0, -1.0, None, 0, []
     tr = np.asarray(splits["train"])
     for epoch in range(1, epochs + 1):
         t0 = time.perf_counter()
@@ -136,14 +138,17 @@ def train_gesture_cnn(data_dir: str | Path, out_path: str | Path, *, epochs: int
         with torch.no_grad():
             pred = model(xv).argmax(dim=1).numpy()
         acc = float((pred == yv).mean())
+        # early stopping on the balanced accuracy: with few pointing crops, "never pointing"
+        # would otherwise look like the best epoch
+        bal = float(np.mean([(pred[yv == c] == c).mean() for c in (0, 1) if (yv == c).any()]))
         rec = {"epoch": epoch, "train_loss": total / len(tr), "val_accuracy": acc,
-               "seconds": time.perf_counter() - t0}
+               "val_balanced_accuracy": bal, "seconds": time.perf_counter() - t0}
         history.append(rec)
         log.info("epoch %d: train loss %.4f, validation accuracy %.3f", epoch, rec["train_loss"], acc)
         if on_epoch:
             on_epoch(rec)
-        if acc > best_acc:
-            best_acc, wait = acc, 0
+        if bal > best_bal:
+            best_bal, best_acc, wait = bal, acc, 0
             best_state = {k: v.clone() for k, v in model.state_dict().items()}
         else:
             wait += 1

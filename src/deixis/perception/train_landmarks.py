@@ -27,14 +27,15 @@ from __future__ import annotations
 
 import csv
 import logging
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from deixis.errors import InputError
-from deixis.perception.gesture import MLP, hand_features
-from deixis.perception.hand_edits import SHAPES, close_fingers, make_shape, tilt
+from deixis.perception.gesture import MLP, Ensemble, hand_features
+from deixis.perception.hand_edits import EDIT_PRESETS, SHAPES, close_fingers, make_shape, tilt
 from deixis.perception.hand_shape import align_hand
 
 __all__ = ["block_split", "close_fingers", "load_keypoint_csv", "train_landmark_classifier",
@@ -45,7 +46,9 @@ log = logging.getLogger(__name__)
 POINTING_LABELS = {2}
 ABSTAIN = (0.3, 0.7)
 RECIPE = {"hidden": 48, "epochs": 200, "lr": 2e-3, "weight_decay": 1e-2, "patience": 20,
-          "per_shape": 160, "test_per_shape": 200, "gap": 15, "noise": 0.02, "tilt_deg": 50.0}
+          "per_shape": 160, "test_per_shape": 200, "gap": 15, "noise": 0.02, "tilt_deg": 50.0,
+          "members": 5}
+TEST_ONLY_FLAT = "flat hand, a fist's tucked thumb (test only)"
 
 
 def load_keypoint_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
@@ -178,10 +181,12 @@ def train_mlp(x_tr: np.ndarray, y_tr: np.ndarray, x_va: np.ndarray, y_va: np.nda
 
 
 def _shapes(pools: dict[int, np.ndarray], n: int, rng: np.random.Generator,
-            preset: str, noise: float) -> dict[str, np.ndarray]:
+            preset: str, noise: float, tilt_deg: float) -> dict[str, np.ndarray]:
     out = {}
     for name in SHAPES:
         lm = make_shape(name, n, pools, rng, preset)
+        if preset == "train" and tilt_deg > 0:
+            lm = tilt(lm, rng, tilt_deg)
         out[name] = lm + rng.normal(0, noise, lm.shape)
     return out
 
@@ -201,12 +206,56 @@ def _table_row(p: np.ndarray, y: np.ndarray, band: tuple[float, float]) -> dict[
     }
 
 
+def _training_sets(lm: np.ndarray, labels: np.ndarray, y_all: np.ndarray, feats: np.ndarray,
+                   splits: dict[str, np.ndarray], r: dict[str, Any], rng: np.random.Generator
+                   ) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
+    """(x, y, w) for training and for validation: real rows + edited shapes of that split."""
+    out = []
+    for name in ("train", "validation"):
+        idx = splits[name]
+        pools = {c: lm[idx[labels[idx] == c]] for c in (0, 1, 2)}
+        shapes = _shapes(pools, int(r["per_shape"]), rng, "train", r["noise"], float(r["tilt_deg"]))
+        xs, ys = [feats[idx]], [y_all[idx]]
+        if name == "train":  # a copy of the real rows turned out of the image plane, jittered
+            jittered = tilt(align_hand(lm[idx]), rng, r["tilt_deg"]) + rng.normal(0, r["noise"], (len(idx), 21, 2))
+            xs.append(hand_features(jittered))
+            ys.append(y_all[idx])
+        for shape, slm in shapes.items():
+            xs.append(hand_features(slm))
+            ys.append(np.full(len(slm), SHAPES[shape].target))
+        x, y = np.concatenate(xs), np.concatenate(ys)
+        out.append((x, y, np.ones(len(y))))
+    return out[0], out[1]
+
+
+def _test_shapes(lm: np.ndarray, labels: np.ndarray, idx: np.ndarray, r: dict[str, Any],
+                 rng: np.random.Generator) -> dict[str, np.ndarray]:
+    """The edited shapes of the test block (test edit ranges), plus the test-only flat hand."""
+    pools = {c: lm[idx[labels[idx] == c]] for c in (0, 1, 2)}
+    n = int(r["test_per_shape"])
+    shapes = _shapes(pools, n, rng, "test", r["noise"], 0.0)
+    flat = make_shape("flat hand", n, pools, rng, replace(EDIT_PRESETS["test"], flat_thumb="donor"))
+    shapes[TEST_ONLY_FLAT] = flat + rng.normal(0, r["noise"], flat.shape)
+    return shapes
+
+
+def _shape_row(p: np.ndarray, tgt: float) -> dict[str, Any]:
+    row: dict[str, Any] = {"n": len(p), "target": "unclear" if tgt == 0.5 else
+                           ("pointing" if tgt == 1 else "not_pointing"),
+                           "abstained": float(((p > ABSTAIN[0]) & (p < ABSTAIN[1])).mean())}
+    if tgt != 0.5:
+        row["accuracy"] = float(((p >= 0.5) == (tgt == 1)).mean())
+        row["accuracy_abstain_wrong"] = float(((p >= ABSTAIN[1]) if tgt == 1 else (p <= ABSTAIN[0])).mean())
+    return row
+
+
 def train_landmark_classifier(csv_path: str | Path, *, seed: int = 0, test_start: float = 0.85,
                               **recipe: Any) -> tuple[dict[str, Any], dict[str, Any]]:
     """Train on the CSV with the block split; returns (the model JSON to save, the report).
 
-    ``recipe`` overrides keys of :data:`RECIPE` (``hidden``, ``epochs``, ``lr``,
-    ``weight_decay``, ``patience``, ``per_shape``, ``test_per_shape``, ``gap``, ``noise``).
+    The model is an ensemble of ``members`` MLPs (their probabilities averaged), each trained on
+    its own draw of edited shapes and landmark jitter, all from the training block, all early
+    stopped on the validation block. ``recipe`` overrides keys of :data:`RECIPE`.
     """
     unknown = set(recipe) - set(RECIPE)
     if unknown:
@@ -215,56 +264,29 @@ def train_landmark_classifier(csv_path: str | Path, *, seed: int = 0, test_start
     lm, labels = load_keypoint_csv(csv_path)
     if not {0, 1, 2} <= set(labels.tolist()):
         raise InputError(f"{csv_path}: expected rows of labels 0 (open), 1 (fist) and 2 (pointer)")
-    rng = np.random.default_rng(seed)
     splits = block_split(labels, test_start=test_start, gap=int(r["gap"]))
     y_all = np.isin(labels, list(POINTING_LABELS)).astype(float)
     feats = hand_features(lm)
-    sets: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
-    shapes_by_split: dict[str, dict[str, np.ndarray]] = {}
-    for name, idx in splits.items():
-        pools = {c: lm[idx[labels[idx] == c]] for c in (0, 1, 2)}
-        n = int(r["test_per_shape"] if name == "test" else r["per_shape"])
-        shapes_by_split[name] = _shapes(pools, n, rng, "test" if name == "test" else "train", r["noise"])
-        xs = [feats[idx]]
-        ys = [y_all[idx]]
-        ws = [np.ones(len(idx))]
-        for shape, slm in shapes_by_split[name].items():
-            xs.append(hand_features(slm))
-            ys.append(np.full(len(slm), SHAPES[shape].target))
-            ws.append(np.ones(len(slm)))
-        sets[name] = (np.concatenate(xs), np.concatenate(ys), np.concatenate(ws))
-    x_tr, y_tr, w_tr = sets["train"]
-    n_real = len(splits["train"])
-    # a copy of the real training rows turned out of the image plane, with landmark jitter
-    jittered = tilt(align_hand(lm[splits["train"]]), rng, r["tilt_deg"])
-    jittered += rng.normal(0, r["noise"], (n_real, 21, 2))
-    x_tr = np.concatenate([x_tr, hand_features(jittered)])
-    y_tr = np.concatenate([y_tr, y_all[splits["train"]]])
-    w_tr = np.concatenate([w_tr, np.ones(n_real)])
-    x_va, y_va, w_va = sets["validation"]
-    model, history = train_mlp(x_tr, y_tr, x_va, y_va, w_tr=w_tr, w_va=w_va, seed=seed,
-                               hidden=int(r["hidden"]), epochs=int(r["epochs"]), lr=float(r["lr"]),
-                               weight_decay=float(r["weight_decay"]), patience=int(r["patience"]))
-    table = {}
-    for name, idx in splits.items():
-        table[name] = _table_row(model.proba(feats[idx])[:, 1], y_all[idx].astype(int), ABSTAIN)
-    shapes: dict[str, dict[str, Any]] = {}
-    for shape, slm in shapes_by_split["test"].items():
-        p = model.proba(hand_features(slm))[:, 1]
-        tgt = SHAPES[shape].target
-        row: dict[str, Any] = {"n": len(p), "target": "unclear" if tgt == 0.5 else
-                               ("pointing" if tgt == 1 else "not_pointing"),
-                               "abstained": float(((p > ABSTAIN[0]) & (p < ABSTAIN[1])).mean())}
-        if tgt != 0.5:
-            row["accuracy"] = float(((p >= 0.5) == (tgt == 1)).mean())
-            row["accuracy_abstain_wrong"] = float(((p >= ABSTAIN[1]) if tgt == 1 else (p <= ABSTAIN[0])).mean())
-        shapes[shape] = row
-    report = {"table": table, "shapes": shapes, "epochs": len(history), "history": history[-3:],
-              "data": str(csv_path), "seed": seed, "test_start": test_start, "recipe": r,
-              "counts": {k: int(len(v)) for k, v in splits.items()}}
+    members, epochs = [], []
+    for k in range(int(r["members"])):
+        rng = np.random.default_rng([seed, k])
+        (x_tr, y_tr, w_tr), (x_va, y_va, w_va) = _training_sets(lm, labels, y_all, feats, splits, r, rng)
+        mlp, history = train_mlp(x_tr, y_tr, x_va, y_va, w_tr=w_tr, w_va=w_va, seed=int(rng.integers(1 << 31)),
+                                 hidden=int(r["hidden"]), epochs=int(r["epochs"]), lr=float(r["lr"]),
+                                 weight_decay=float(r["weight_decay"]), patience=int(r["patience"]))
+        members.append(mlp)
+        epochs.append(len(history))
+    model = Ensemble(tuple(members))
+    table = {name: _table_row(model.proba(feats[idx])[:, 1], y_all[idx].astype(int), ABSTAIN)
+             for name, idx in splits.items()}
+    test_shapes = _test_shapes(lm, labels, splits["test"], r, np.random.default_rng([seed, 1000]))
+    shapes = {name: _shape_row(model.proba(hand_features(slm))[:, 1], SHAPES[name].target if name in SHAPES else 1.0)
+              for name, slm in test_shapes.items()}
+    report = {"table": table, "shapes": shapes, "epochs": epochs, "data": str(csv_path), "seed": seed,
+              "test_start": test_start, "recipe": r, "counts": {k: int(len(v)) for k, v in splits.items()}}
     model_json = {"kind": "deixis landmark gesture classifier", "classes": ["not_pointing", "pointing"],
                   "features": "hand_shape v2", "trained_on": Path(csv_path).name, "seed": seed,
                   "split": f"contiguous blocks per class, test from {test_start:.2f}, gap {r['gap']}",
                   "abstain": list(ABSTAIN), "recipe": r, "table": table, "shapes": shapes,
-                  "mlp": model.to_json()}
+                  "mlps": model.to_json()}
     return model_json, report
