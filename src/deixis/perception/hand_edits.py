@@ -9,7 +9,8 @@ abducted to a given angle from the hand's axis (L, gun), the thumb tip moved ont
 half-curled index tip (OK, pinch).
 
 Finger states per shape (thumb, index, middle, ring, little): ``E`` extended, ``C`` curled,
-``P`` as in a real pointer, ``H`` half-curled. The two pointing forms of the first seed are the
+``P`` as in a real pointer (its index clearly extended, its other fingers as the real pointers
+hold them), ``H`` half-curled, ``F`` the flat hand's flexed thumb. The two pointing forms of the first seed are the
 index finger out with the others curled (thumb tucked, out, or as the real pointers hold it)
 and the flat hand (fingers together, thumb flexed into the palm).
 
@@ -172,7 +173,7 @@ def _clean(pool: np.ndarray, f: int, state: str, keep: float = 0.7) -> np.ndarra
     """The donor rows whose finger ``f`` shows ``state`` clearly: the ``keep`` fraction that
     reach furthest (extended, pointing) or least (curled), so a mislabelled or end-on finger
     of the real data does not become an edited shape's finger."""
-    if len(pool) < 4:
+    if len(pool) < 4 or (state == "P" and f != 1):  # a pointer's other fingers: as they are
         return pool
     r = _finger_reach(pool, f)
     order = np.argsort(r)

@@ -45,9 +45,9 @@ log = logging.getLogger(__name__)
 
 POINTING_LABELS = {2}
 ABSTAIN = (0.3, 0.7)
-RECIPE = {"hidden": 48, "epochs": 200, "lr": 2e-3, "weight_decay": 1e-2, "patience": 20,
+RECIPE = {"hidden": 48, "epochs": 200, "lr": 2e-3, "weight_decay": 1e-3, "patience": 20,
           "per_shape": 160, "test_per_shape": 200, "gap": 15, "noise": 0.02, "tilt_deg": 50.0,
-          "members": 5}
+          "members": 5, "pointing_weight": 1.0}
 TEST_ONLY_FLAT = "flat hand, a fist's tucked thumb (test only)"
 
 
@@ -224,7 +224,7 @@ def _training_sets(lm: np.ndarray, labels: np.ndarray, y_all: np.ndarray, feats:
             xs.append(hand_features(slm))
             ys.append(np.full(len(slm), SHAPES[shape].target))
         x, y = np.concatenate(xs), np.concatenate(ys)
-        out.append((x, y, np.ones(len(y))))
+        out.append((x, y, np.where(y == 1.0, float(r["pointing_weight"]), 1.0)))
     return out[0], out[1]
 
 
