@@ -1,73 +1,194 @@
+"""The landmark gesture classifier: features, block split, edited shapes, training on the real
+rows (figures computed here, never read back from the shipped file), abstain band."""
+
+import json
+import re
+
 import numpy as np
 import pytest
 
 from deixis.errors import InputError
 from deixis.frame import Box
 from deixis.perception.gesture import (
+    GestureResult,
     LandmarkGestureClassifier,
     get_gesture_classifier,
     hand_features,
+    label_of,
 )
+from deixis.perception.hand_edits import SHAPES, close_fingers, make_shape
+from deixis.perception.hand_shape import N_FEATURES, align_hand
 from deixis.perception.train_landmarks import (
-    close_fingers,
+    block_split,
     load_keypoint_csv,
     train_landmark_classifier,
 )
 from deixis.perception.types import HandDetection
+from tests.conftest import ROOT
+
+# what the shipped recipe reaches on the contiguous test block (per class, the last 15% of the
+# capture), computed by training here; the README's figures come from bench_gesture.py
+MIN_TEST_ACCURACY = 0.93
+MIN_TEST_POINTING = 0.89
 
 
 @pytest.fixture(scope="module")
-def keypoints(sample_data_session):
-    return load_keypoint_csv(sample_data_session / "hand-keypoints-open-fist-pointer" / "keypoint.csv")
+def csv_path(sample_data_session):
+    return sample_data_session / "hand-keypoints-open-fist-pointer" / "keypoint.csv"
+
+
+@pytest.fixture(scope="module")
+def keypoints(csv_path):
+    return load_keypoint_csv(csv_path)
+
+
+@pytest.fixture(scope="module")
+def trained(csv_path):
+    """The shipped recipe (seed 0), trained once for this module (~12 s)."""
+    return train_landmark_classifier(csv_path, seed=0)
 
 
 def test_features_are_invariant_to_rotation_scale_and_mirror(keypoints):
     lm = keypoints[0][:50]
     f = hand_features(lm)
+    assert f.shape == (50, N_FEATURES)
     th = 1.1
     r = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
     assert np.allclose(hand_features(lm @ r.T * 3.0 + 7.0), f, atol=1e-9)
     mirrored = lm * np.array([-1.0, 1.0])
     assert np.allclose(hand_features(mirrored), f, atol=1e-9)
+    with_z = np.concatenate([lm, np.ones((50, 21, 1))], axis=2)
+    assert np.allclose(hand_features(with_z), f)
 
 
-def test_shipped_model_on_the_real_landmarks(keypoints):
-    """The shipped parameters classify the real rows (its held-out test split is in its meta)."""
+@pytest.mark.parametrize("test_start", [0.0, 0.425, 0.85])
+def test_block_split_keeps_neighbouring_frames_on_one_side(keypoints, test_start):
+    _, labels = keypoints
+    sp = block_split(labels, test_start=test_start, gap=15)
+    sides = {k: set(v.tolist()) for k, v in sp.items()}
+    assert not (sides["train"] & sides["test"]) and not (sides["train"] & sides["validation"])
+    assert not (sides["validation"] & sides["test"])
+    for name in ("validation", "test"):
+        for lab in (0, 1, 2):
+            idx = sp[name][labels[sp[name]] == lab]
+            assert np.all(np.diff(idx) == 1)  # one contiguous block per class
+            assert 0.14 < len(idx) / (labels == lab).sum() < 0.16
+            same = set(np.flatnonzero(labels == lab).tolist())
+            near = {int(i + k) for i in (idx[0], idx[-1]) for k in range(-15, 16)} & same
+            assert not (near & sides["train"])  # no training frame within 15 rows of the block
+    assert 0.65 < len(sp["train"]) / len(labels) < 0.7
+
+
+def test_edited_shapes_have_the_fingers_they_name(keypoints):
     lm, labels = keypoints
-    clf = LandmarkGestureClassifier()
-    p = clf.predict_landmarks(lm)
-    pointing = labels == 2
-    assert ((p >= 0.5) == pointing).mean() > 0.97
-    assert clf.meta["table"]["test"]["accuracy"] > 0.97
-    assert clf.meta["table"]["test"]["pointing"] > 150
+    pools = {c: lm[labels == c][:300] for c in (0, 1, 2)}
+    rng = np.random.default_rng(0)
+
+    def reach(q, base, tip):
+        return np.median(np.linalg.norm(q[:, tip], axis=1) / np.linalg.norm(q[:, base], axis=1))
+
+    v = make_shape("victory", 100, pools, rng)
+    assert reach(v, 5, 8) > 1.5 and reach(v, 9, 12) > 1.5 and reach(v, 13, 16) < 1.1 and reach(v, 17, 20) < 1.1
+    m = make_shape("middle finger", 100, pools, rng)
+    assert reach(m, 9, 12) > 1.5 and reach(m, 5, 8) < 1.1
+    ok = make_shape("OK", 100, pools, rng)
+    assert np.median(np.linalg.norm(ok[:, 4] - ok[:, 8], axis=1)) < 0.15  # thumb tip on index tip
+    ell = make_shape("L", 100, pools, rng, "test")
+    d = ell[:, 4] - ell[:, 1]
+    assert np.all(np.degrees(np.arctan2(d[:, 0], -d[:, 1])) > 65)  # thumb out sideways
+    flat = close_fingers(lm[labels == 0][:100], rng)
+    assert flat.shape == (100, 21, 2) and np.allclose(align_hand(flat), flat)
+    with pytest.raises(InputError, match="unknown hand shape 'spock'"):
+        make_shape("spock", 1, pools, rng)
+    with pytest.raises(InputError, match="missing \\[2\\]"):
+        make_shape("victory", 1, {0: pools[0], 1: pools[1]}, rng)
 
 
-def test_flat_hands_count_as_pointing(keypoints):
+def test_trained_model_on_the_held_out_block(trained):
+    """Accuracy of a model trained here, on the contiguous test block of the real rows."""
+    _, rep = trained
+    t = rep["table"]["test"]
+    assert t["pointing"] == 203 and t["non_pointing"] == 463
+    assert t["accuracy"] >= MIN_TEST_ACCURACY
+    assert t["pointing_accuracy"] >= MIN_TEST_POINTING
+    assert t["abstained"] < 0.12
+    shapes = rep["shapes"]
+    assert set(SHAPES) <= set(shapes)
+    for name in ("gun", "call", "OK", "middle finger", "L", "thumbs up"):  # the shapes it holds best
+        assert shapes[name]["accuracy"] >= 0.9, name
+    assert np.mean([r["accuracy"] for r in shapes.values() if "accuracy" in r]) > 0.8
+
+
+def test_shipped_model_is_what_the_recipe_trains(trained, keypoints):
+    """``deixis train-gesture --model landmarks`` (same function, same defaults) reproduces it."""
+    model_json, _ = trained
+    lm, _ = keypoints
+    shipped = LandmarkGestureClassifier()
+    assert shipped.meta["recipe"] == model_json["recipe"]
+    assert shipped.band == (0.3, 0.7)
+    from deixis.perception.gesture import Ensemble
+
+    mine = Ensemble.from_json(model_json["mlps"]).proba(hand_features(lm))[:, 1]
+    assert np.allclose(shipped.predict_landmarks(lm), mine, atol=1e-3)
+
+
+def test_readme_figures_are_current(trained):
+    """The README's gesture table (printed by bench_gesture.py) matches a fresh training."""
+    _, rep = trained
+    text = (ROOT / "README.md").read_text()
+    t = rep["table"]
+    for split in ("train", "validation", "test"):
+        m = re.search(rf"^\| {split} \| (\d+) \| ([\d.]+)% \| (\d+) \| ([\d.]+)% \| (\d+) \| ([\d.]+)% \|",
+                      text, re.MULTILINE)
+        assert m, f"README has no gesture table row for {split}"
+        got = [float(x) for x in m.groups()]
+        want = [t[split]["pointing"], 100 * t[split]["pointing_accuracy"], t[split]["non_pointing"],
+                100 * t[split]["non_pointing_accuracy"], t[split]["total"], 100 * t[split]["accuracy"]]
+        assert got[0::2] == want[0::2]
+        assert np.allclose(got[1::2], want[1::2], atol=1.5), (split, got, want)
+    for name, r in rep["shapes"].items():
+        if "accuracy" not in r:
+            continue
+        m = re.search(rf"^\| {re.escape(name)} \| [a-z ]+ \| \d+ \| ([\d.]+)% \|", text, re.MULTILINE)
+        assert m, f"README has no row for the shape {name}"
+        assert abs(float(m.group(1)) - 100 * r["accuracy"]) <= 3.0, name
+
+
+def test_training_is_reproducible(csv_path):
+    a, ra = train_landmark_classifier(csv_path, seed=4, members=1, epochs=8, per_shape=20, test_per_shape=20)
+    b, rb = train_landmark_classifier(csv_path, seed=4, members=1, epochs=8, per_shape=20, test_per_shape=20)
+    assert a["mlps"] == b["mlps"] and ra["table"] == rb["table"]
+    c, _ = train_landmark_classifier(csv_path, seed=5, members=1, epochs=8, per_shape=20, test_per_shape=20)
+    assert c["mlps"] != a["mlps"]
+    with pytest.raises(InputError, match="unknown training settings \\['depth'\\]"):
+        train_landmark_classifier(csv_path, depth=3)
+
+
+def test_score_is_the_probability_of_pointing_and_unclear_abstains(tmp_path, trained, keypoints):
     lm, labels = keypoints
-    flat = close_fingers(lm[labels == 0][:200], np.random.default_rng(1))
-    assert (LandmarkGestureClassifier().predict_landmarks(flat) >= 0.5).mean() > 0.95
-
-
-def test_training_is_reproducible_and_reports_table_iv(sample_data_session, tmp_path):
-    csv = sample_data_session / "hand-keypoints-open-fist-pointer" / "keypoint.csv"
-    model, report = train_landmark_classifier(csv, seed=3, epochs=40)
-    t = report["table"]
-    assert set(t) == {"train", "validation", "test"}
-    for split in t.values():
-        assert {"pointing", "pointing_accuracy", "non_pointing", "non_pointing_accuracy"} <= set(split)
-    assert t["test"]["accuracy"] > 0.95
-    import json
-
     path = tmp_path / "m.json"
-    path.write_text(json.dumps(model))
+    path.write_text(json.dumps(trained[0]))
     clf = LandmarkGestureClassifier(path)
-    res = clf(None, HandDetection(Box(0, 0, 10, 10), 1.0, landmarks_px=load_keypoint_csv(csv)[0][0]))
-    assert res.label in ("pointing", "not_pointing") and 0 <= res.score <= 1
+    p = clf.predict_landmarks(lm[labels == 2][-50:])
+    for row, pr in zip(lm[labels == 2][-50:], p, strict=True):
+        res = clf(None, HandDetection(Box(0, 0, 10, 10), 1.0, landmarks_px=row))
+        assert res.score == pytest.approx(pr)
+        assert res.label == label_of(pr, (0.3, 0.7))
+    assert label_of(0.8, (0.3, 0.7)) == "pointing" and label_of(0.3, (0.3, 0.7)) == "not_pointing"
+    assert label_of(0.5, (0.3, 0.7)) == "unclear"
+    assert GestureResult("pointing", 0.971).display == "pointing 0.97"
+    assert GestureResult("not_pointing", 0.03).display == "not pointing 0.03"
+    half = LandmarkGestureClassifier(path, threshold=0.5)
+    assert half.band == (0.5, 0.5) and half(None, HandDetection(Box(0, 0, 1, 1), 1.0, landmarks_px=lm[0])).label != "unclear"
+    with pytest.raises(InputError, match="abstain band must satisfy"):
+        LandmarkGestureClassifier(path, abstain=(0.8, 0.2))
 
 
 def test_bad_inputs(tmp_path):
     with pytest.raises(InputError, match=r"shape \(21, 2\)"):
         hand_features(np.zeros((20, 2)))
+    with pytest.raises(InputError, match="must be finite"):
+        hand_features(np.full((21, 2), np.nan))
     with pytest.raises(InputError, match="needs hand landmarks"):
         LandmarkGestureClassifier()(None, HandDetection(Box(0, 0, 5, 5), 1.0))
     with pytest.raises(InputError, match="unknown gesture classifier 'svm'"):
@@ -76,5 +197,11 @@ def test_bad_inputs(tmp_path):
     bad.write_text("1,2,3\n")
     with pytest.raises(InputError, match="line 1: expected 43 values"):
         load_keypoint_csv(bad)
+    with pytest.raises(InputError, match="test_start must be in"):
+        block_split(np.zeros(10, int), test_start=0.9)
+    junk = tmp_path / "m.json"
+    junk.write_text(json.dumps({"mlps": []}))
+    with pytest.raises(InputError, match="non-empty list"):
+        LandmarkGestureClassifier(junk)
     custom = get_gesture_classifier(lambda img, hand: None)
     assert callable(custom)

@@ -81,3 +81,36 @@ def test_bad_image_type(static_detector):
         static_detector.detect(np.zeros((10, 10, 3), np.float32))
     with pytest.raises(InputError, match=r"\(H, W, 3\)"):
         static_detector.detect(np.zeros((10, 10), np.uint8))
+
+
+def _closeups(tfjs, asl_refs, indices):
+    """Crops of real video frames cut to the reference hand box: the hand touches every border."""
+    frames = video_frames(tfjs / "asl_hand.25fps.mp4", indices)
+    out = []
+    for i in indices:
+        r = asl_refs[i, :, :2]
+        (x0, y0), (x1, y1) = r.min(axis=0).astype(int), r.max(axis=0).astype(int)
+        out.append((frames[i][max(y0, 0) : y1, max(x0, 0) : x1].copy(), r - [max(x0, 0), max(y0, 0)]))
+    return out
+
+
+def test_second_pass_finds_close_up_hands(tfjs, asl_refs):
+    from deixis.perception.mediapipe_backend import MediaPipeDetector
+
+    crops = _closeups(tfjs, asl_refs, list(range(10, 325, 20)))
+    found = {}
+    for second in (False, True):
+        n = 0
+        with MediaPipeDetector(static_image_mode=True, pose=False, second_pass=second) as det:
+            for img, ref in crops:
+                hands = det.detect(img).hands
+                n += any(np.linalg.norm(h.landmarks_px - ref, axis=1).mean() < 30 for h in hands)
+        found[second] = n
+    assert found[True] >= 8 and found[True] >= found[False] + 6, found
+
+
+def test_second_pass_settings_checked():
+    from deixis.perception.mediapipe_backend import MediaPipeDetector
+
+    with pytest.raises(InputError, match="second_pass_confidence must be in"):
+        MediaPipeDetector(second_pass_confidence=0.0)
