@@ -199,11 +199,69 @@ def _labels() -> list[Path]:
     return []
 
 
-def section_realsense() -> None:
+def _labelled_hands(files: list[Path]) -> dict[str, list[dict]]:
+    """Per frame, the labelled hands: wrist (px), kind (pointing / resting / other arm), ambiguous."""
+    out: dict[str, list[dict]] = {}
+    for f in files:
+        for frame, v in json.loads(f.read_text())["frames"].items():
+            hands = out.setdefault(frame, [])
+            for person in v["people"]:
+                amb = bool(person.get("ambiguous"))
+                for kind, arms in (("pointing", person.get("keypoints_px") if person.get("pointing") else {}),
+                                   ("resting", person.get("arms_rest")), ("other arm", person.get("other_arm"))):
+                    for arm, kp in (arms or {}).items():
+                        if kp and "wrist" in kp:
+                            hands.append({"person": person["person"], "arm": arm, "kind": kind, "ambiguous": amb,
+                                          "wrist": np.asarray(kp["wrist"], float), "form": person.get("hand_form")})
+    return out
+
+
+def section_realsense(max_px: float = 40.0) -> None:
+    import cv2
+
+    from deixis.perception.gesture import LandmarkGestureClassifier
+    from deixis.perception.mediapipe_backend import MediaPipeDetector
+
     files = _labels()
     if not files:
         print(f"## RealSense two people: no hand labels found in {', '.join(map(str, LABEL_DIRS))}\n")
         return
+    labelled = _labelled_hands(files)
+    clf = LandmarkGestureClassifier()
+    rows: dict[tuple[str, bool], dict[str, int]] = {}
+    found_first = 0
+    with MediaPipeDetector(static_image_mode=True, pose=False, max_hands=4, second_pass=False) as d1, \
+         MediaPipeDetector(static_image_mode=True, pose=False, max_hands=4) as d2:
+        for frame, hands in sorted(labelled.items()):
+            rgb = cv2.cvtColor(cv2.imread(str(REALSENSE / "color" / f"{frame}.png")), cv2.COLOR_BGR2RGB)
+            det = d2.detect(rgb).hands
+            first = d1.detect(rgb).hands
+            taken: set[int] = set()
+            for h in hands:
+                key = (h["kind"], h["ambiguous"])
+                r = rows.setdefault(key, {"labelled": 0, "found": 0, "found_first_pass": 0, "pointing": 0,
+                                          "unclear": 0, "not_pointing": 0})
+                r["labelled"] += 1
+                r["found_first_pass"] += any(np.linalg.norm(x.landmarks_px[0] - h["wrist"]) <= max_px for x in first)
+                dist = [np.linalg.norm(x.landmarks_px[0] - h["wrist"]) if i not in taken else np.inf
+                        for i, x in enumerate(det)]
+                if not dist or min(dist) > max_px:
+                    continue
+                i = int(np.argmin(dist))
+                taken.add(i)
+                r["found"] += 1
+                r[clf(rgb, det[i]).label] += 1
+            found_first += len(first)
+    print(f"## RealSense two people ({len(labelled)} frames, {sum(map(len, labelled.values()))} labelled hands "
+          f"from {len(files)} label files): MediaPipe hands matched to a labelled wrist within {max_px:.0f} px, "
+          f"and the landmark classifier's answer\n")
+    print("| labelled hand | ambiguous frame | labelled | found (first pass) | found (with second pass) | "
+          "pointing | unclear | not pointing |")
+    print("|---|---|---|---|---|---|---|---|")
+    for (kind, amb), r in sorted(rows.items(), key=lambda kv: (kv[0][0] != "pointing", kv[0])):
+        print(f"| {kind} | {'yes' if amb else 'no'} | {r['labelled']} | {r['found_first_pass']} | {r['found']} | "
+              f"{r['pointing']} | {r['unclear']} | {r['not_pointing']} |")
+    print()
 
 
 def main() -> int:
