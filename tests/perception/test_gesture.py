@@ -104,6 +104,7 @@ def test_edited_shapes_have_the_fingers_they_name(keypoints):
         make_shape("victory", 1, {0: pools[0], 1: pools[1]}, rng)
 
 
+@pytest.mark.slow
 def test_trained_model_on_the_held_out_block(trained):
     """Accuracy of a model trained here, on the contiguous test block of the real rows."""
     _, rep = trained
@@ -119,6 +120,7 @@ def test_trained_model_on_the_held_out_block(trained):
     assert np.mean([r["accuracy"] for r in shapes.values() if "accuracy" in r]) > 0.8
 
 
+@pytest.mark.slow
 def test_shipped_model_is_what_the_recipe_trains(trained, keypoints):
     """``deixis train-gesture --model landmarks`` (same function, same defaults) reproduces it."""
     model_json, _ = trained
@@ -132,6 +134,7 @@ def test_shipped_model_is_what_the_recipe_trains(trained, keypoints):
     assert np.allclose(shipped.predict_landmarks(lm), mine, atol=1e-3)
 
 
+@pytest.mark.slow
 def test_readme_figures_are_current(trained):
     """The README's gesture table (printed by bench_gesture.py) matches a fresh training."""
     _, rep = trained
@@ -164,10 +167,12 @@ def test_training_is_reproducible(csv_path):
         train_landmark_classifier(csv_path, depth=3)
 
 
-def test_score_is_the_probability_of_pointing_and_unclear_abstains(tmp_path, trained, keypoints):
+def test_score_is_the_probability_of_pointing_and_unclear_abstains(tmp_path, keypoints):
+    from importlib.resources import files
+
     lm, labels = keypoints
     path = tmp_path / "m.json"
-    path.write_text(json.dumps(trained[0]))
+    path.write_text(files("deixis").joinpath("data", "gesture_landmarks.json").read_text())
     clf = LandmarkGestureClassifier(path)
     p = clf.predict_landmarks(lm[labels == 2][-50:])
     for row, pr in zip(lm[labels == 2][-50:], p, strict=True):
