@@ -34,8 +34,8 @@ from typing import Any
 import numpy as np
 
 from deixis.errors import InputError
-from deixis.perception.hand_shape import hand_features
 from deixis.io.structured import parse_structured, read_text
+from deixis.perception.hand_shape import hand_features
 from deixis.perception.types import HandDetection
 
 __all__ = [

@@ -245,9 +245,9 @@ def make_shape(name: str, n: int, pools: dict[int, np.ndarray], rng: np.random.G
     if shape.toward_camera:
         # a straight index seen nearly end-on: its bones shorten in the image, and the shorter
         # it looks the more its image direction is free of the palm's
-        f = rng.uniform(*p.foreshorten, n)
-        turn = np.radians(rng.uniform(-1, 1, n) * np.minimum(180.0, 260.0 * (1 - f)))
-        rel = _rot(out[:, 6:9] - out[:, 5:6], turn) * f[:, None, None]
+        short = rng.uniform(*p.foreshorten, n)
+        turn = np.radians(rng.uniform(-1, 1, n) * np.minimum(180.0, 260.0 * (1 - short)))
+        rel = _rot(out[:, 6:9] - out[:, 5:6], turn) * short[:, None, None]
         out[:, 6:9] = out[:, 5:6] + rel
     if shape.rotate_deg:
         out = _rot(out, np.full(n, np.radians(shape.rotate_deg)))
