@@ -109,7 +109,7 @@ def _run_detect(args: argparse.Namespace) -> int:
                       f"in {det.timing_ms.get('total', 0):.1f} ms")
                 for i, h in enumerate(hands):
                     print(f"  hand {i}: box {h['box']} {h['handedness']} {gestures[i].display} "
-                          f"(P(pointing)) score {h['score']:.2f}")
+                          f"(probability of pointing), detection score {h['score']:.2f}")
                 for i, p in enumerate(out["people"]):
                     print(f"  person {i}: box {p['box']} {len(p['keypoints_px'])} keypoints")
             if args.overlay is not None:
