@@ -228,6 +228,7 @@ def section_realsense(max_px: float = 40.0) -> None:
         return
     labelled = _labelled_hands(files)
     clf = LandmarkGestureClassifier()
+    clf_world = LandmarkGestureClassifier(use_world=True)
     rows: dict[tuple[str, bool], dict[str, int]] = {}
     found_first = 0
     with MediaPipeDetector(static_image_mode=True, pose=False, max_hands=4, second_pass=False) as d1, \
@@ -240,7 +241,8 @@ def section_realsense(max_px: float = 40.0) -> None:
             for h in hands:
                 key = (h["kind"], h["ambiguous"])
                 r = rows.setdefault(key, {"labelled": 0, "found": 0, "found_first_pass": 0, "pointing": 0,
-                                          "unclear": 0, "not_pointing": 0})
+                                          "unclear": 0, "not_pointing": 0, "3d pointing": 0, "3d unclear": 0,
+                                          "3d not_pointing": 0})
                 r["labelled"] += 1
                 r["found_first_pass"] += any(np.linalg.norm(x.landmarks_px[0] - h["wrist"]) <= max_px for x in first)
                 dist = [np.linalg.norm(x.landmarks_px[0] - h["wrist"]) if i not in taken else np.inf
@@ -251,16 +253,19 @@ def section_realsense(max_px: float = 40.0) -> None:
                 taken.add(i)
                 r["found"] += 1
                 r[clf(rgb, det[i]).label] += 1
+                r["3d " + clf_world(rgb, det[i]).label] += 1
             found_first += len(first)
     print(f"## RealSense two people ({len(labelled)} frames, {sum(map(len, labelled.values()))} labelled hands "
           f"from {len(files)} label files): MediaPipe hands matched to a labelled wrist within {max_px:.0f} px, "
-          f"and the landmark classifier's answer\n")
+          f"and the landmark classifier's answer (on the image landmarks, the default; "
+          f"and on the 3D world landmarks turned to face the camera, use_world=True)\n")
     print("| labelled hand | ambiguous frame | labelled | found (first pass) | found (with second pass) | "
-          "pointing | unclear | not pointing |")
-    print("|---|---|---|---|---|---|---|---|")
+          "pointing | unclear | not pointing | use_world: pointing / unclear / not |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for (kind, amb), r in sorted(rows.items(), key=lambda kv: (kv[0][0] != "pointing", kv[0])):
         print(f"| {kind} | {'yes' if amb else 'no'} | {r['labelled']} | {r['found_first_pass']} | {r['found']} | "
-              f"{r['pointing']} | {r['unclear']} | {r['not_pointing']} |")
+              f"{r['pointing']} | {r['unclear']} | {r['not_pointing']} | "
+              f"{r['3d pointing']} / {r['3d unclear']} / {r['3d not_pointing']} |")
     print()
 
 

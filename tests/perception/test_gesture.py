@@ -61,6 +61,29 @@ def test_features_are_invariant_to_rotation_scale_and_mirror(keypoints):
     assert np.allclose(hand_features(with_z), f)
 
 
+def test_world_landmarks_are_seen_with_the_palm_facing_the_camera(tfjs, keypoints):
+    from scipy.spatial.transform import Rotation
+
+    from deixis.perception.hand_shape import frontal_from_world
+
+    world = np.asarray(json.loads((tfjs / "asl_hand_3d.full.json").read_text()))[20]  # real, metres
+    front = frontal_from_world(world)
+    assert front.shape == (21, 2)
+    for seed in range(3):  # the hand turned anyhow in 3D gives the same view, so the same features
+        r = Rotation.random(random_state=seed).as_matrix()
+        assert np.allclose(hand_features(frontal_from_world(world @ r.T + 0.3)), hand_features(front), atol=1e-6)
+    assert frontal_from_world(np.zeros((21, 3))) is None
+    assert frontal_from_world(np.full((21, 3), np.nan)) is None
+    # the classifier uses them when asked to and the detector gives them
+    lm = keypoints[0][0]
+    clf = LandmarkGestureClassifier(use_world=True)
+    with_world = clf(None, HandDetection(Box(0, 0, 1, 1), 1.0, landmarks_px=lm, landmarks_world=world))
+    assert with_world.score == pytest.approx(float(clf.predict_landmarks(front)[0]))
+    image_only = LandmarkGestureClassifier()(
+        None, HandDetection(Box(0, 0, 1, 1), 1.0, landmarks_px=lm, landmarks_world=world))
+    assert image_only.score == pytest.approx(float(clf.predict_landmarks(lm)[0]))
+
+
 @pytest.mark.parametrize("test_start", [0.0, 0.425, 0.85])
 def test_block_split_keeps_neighbouring_frames_on_one_side(keypoints, test_start):
     _, labels = keypoints

@@ -35,7 +35,7 @@ import numpy as np
 
 from deixis.errors import InputError
 from deixis.io.structured import parse_structured, read_text
-from deixis.perception.hand_shape import hand_features
+from deixis.perception.hand_shape import frontal_from_world, hand_features
 from deixis.perception.types import HandDetection
 
 __all__ = [
@@ -150,12 +150,17 @@ class LandmarkGestureClassifier:
             default the model's abstain band is used.
         abstain: the band ``(low, high)`` of probabilities called ``"unclear"``; default: the
             model's (the shipped one: 0.3..0.7).
+        use_world: True: classify a hand's 3D world landmarks, turned so the palm faces the
+            camera (:func:`~deixis.perception.hand_shape.frontal_from_world`), when the detector
+            gives them. Off by default: on the real recordings measured (see the README) it
+            helped on resting hands at 2.3 m and hurt on a close index-up hand.
     """
 
     name = "landmarks"
 
     def __init__(self, path: str | Path | None = None, threshold: float | None = None,
-                 abstain: tuple[float, float] | None = None) -> None:
+                 abstain: tuple[float, float] | None = None, use_world: bool = False) -> None:
+        self.use_world = bool(use_world)
         if path is None:
             text = files("deixis").joinpath("data", "gesture_landmarks.json").read_text()
             source = "the shipped model"
@@ -181,7 +186,11 @@ class LandmarkGestureClassifier:
         if hand.landmarks_px is None:
             raise InputError("the landmark classifier needs hand landmarks; this detector gave none "
                              "(use the 'cnn' gesture classifier with box-only detectors)")
-        p = float(self.predict_landmarks(hand.landmarks_px)[0])
+        lm = hand.landmarks_px
+        if self.use_world and hand.landmarks_world is not None:
+            front = frontal_from_world(hand.landmarks_world)
+            lm = front if front is not None else lm
+        p = float(self.predict_landmarks(lm)[0])
         return GestureResult(label_of(p, self.band), p)
 
 

@@ -16,8 +16,11 @@ knuckle (pinch, OK sign, thumb tucked or along the fingers). The aligned coordin
 are left out: on a held-out block of the capture they made the classifier worse (they carry
 how the palm happens to be turned, which drifts during a recording).
 
-The training data of the shipped model are 2D image landmarks, so the features are computed on
-the image-plane ``(x, y)`` of the landmarks.
+The training data of the shipped model are 2D image landmarks of hands that mostly face the
+camera, so the features are computed on 2D landmarks. Where the backend gives 3D world landmarks
+(MediaPipe does), :func:`frontal_from_world` can first turn the 3D hand so that its palm faces
+the camera and project it: a hand seen from the side then looks as it would from the front (the
+classifier's ``use_world`` option; off by default, see its docstring).
 
 Example:
     >>> hand_features(np.zeros((21, 2))).shape  # doctest: +SKIP
@@ -30,7 +33,7 @@ import numpy as np
 
 from deixis.errors import InputError
 
-__all__ = ["FINGERS", "FINGER_NAMES", "N_FEATURES", "align_hand", "hand_features"]
+__all__ = ["FINGERS", "FINGER_NAMES", "N_FEATURES", "align_hand", "frontal_from_world", "hand_features"]
 
 WRIST, THUMB_MCP, INDEX_MCP, MIDDLE_MCP, PINKY_MCP = 0, 2, 5, 9, 17
 FINGER_NAMES = ("thumb", "index", "middle", "ring", "little")
@@ -57,6 +60,30 @@ def align_hand(lm: np.ndarray) -> np.ndarray:
     flip = np.where(q[:, INDEX_MCP, 0] < q[:, PINKY_MCP, 0], -1.0, 1.0)
     q[..., 0] *= flip[:, None]
     return q
+
+
+def frontal_from_world(world: np.ndarray) -> np.ndarray | None:
+    """(21, 2) view of (21, 3) world landmarks with the palm facing the camera, or None.
+
+    The palm plane is the one through the wrist and the index and little-finger knuckles; the
+    view's "up" is wrist -> middle knuckle. None when the palm is degenerate (collinear joints,
+    non-finite values).
+    """
+    w = np.asarray(world, dtype=np.float64)
+    if w.shape != (21, 3) or not np.all(np.isfinite(w)):
+        return None
+    p = w - w[WRIST]
+    normal = np.cross(p[INDEX_MCP], p[PINKY_MCP])
+    up = p[MIDDLE_MCP]
+    if np.linalg.norm(normal) < 1e-12 or np.linalg.norm(up) < 1e-9:
+        return None
+    normal /= np.linalg.norm(normal)
+    up = up - (up @ normal) * normal
+    if np.linalg.norm(up) < 1e-9:
+        return None
+    up /= np.linalg.norm(up)
+    x = np.cross(up, normal)
+    return np.stack([p @ x, -(p @ up)], axis=1)
 
 
 def _norm(v: np.ndarray) -> np.ndarray:
