@@ -131,8 +131,8 @@ def _build_train(p: argparse.ArgumentParser) -> None:
     p.add_argument("--model", dest="kind", default="cnn", choices=["cnn", "landmarks"],
                    help="what to train (default: the seed's CNN)")
     p.add_argument("--out", type=Path, default=None, help="output (default gesture.onnx / gesture_landmarks.json)")
-    p.add_argument("--epochs", type=int, default=20)
-    p.add_argument("--patience", type=int, default=5, help="early stopping patience (epochs)")
+    p.add_argument("--epochs", type=int, default=20, help="cnn: training epochs (landmarks: the shipped recipe's)")
+    p.add_argument("--patience", type=int, default=5, help="cnn: early stopping patience (epochs)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--overwrite", action="store_true")
 
