@@ -167,6 +167,11 @@ class EpisodeTracker:
     def active(self) -> Episode | None:
         return self._ep if self._started else None
 
+    @property
+    def idle(self) -> bool:
+        """No episode, started or pending: the tracker holds no state worth keeping."""
+        return self._ep is None
+
     def update(self, t: float, direction: np.ndarray | None, origin: np.ndarray | None = None,
                extra: dict[str, Any] | None = None) -> list[EpisodeEvent]:
         """Feed one frame (``direction`` None when this arm is not pointing)."""

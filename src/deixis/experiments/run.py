@@ -39,8 +39,9 @@ from deixis.evaluation.targets import (
     deviation_summary,
 )
 from deixis.experiments.simulate import Layout, Trial, e1_layout, e2_layout, simulate_trials
+from deixis.referencing.core import episode_ray as stabilised_ray
 from deixis.targets import resolve_ray
-from deixis.temporal import stabilise
+from deixis.temporal import Episode
 
 __all__ = ["SKELETON_MODELS", "episode_ray", "run_experiment"]
 
@@ -56,22 +57,21 @@ def episode_ray(trial: Trial, model: str, arm: str = "right", max_elbow_angle_de
     def sigma(p: np.ndarray) -> float:
         return joint_sigma_m(float(np.linalg.norm(p - cam_pos)))
 
-    origins, dirs, sigmas = [], [], []
-    for joints in trial.joints:
+    ep = Episode(trial.subject, arm)
+    for k, joints in enumerate(trial.joints):
         pointing, _ = arm_is_pointing(joints, arm, max_elbow_angle_deg=max_elbow_angle_deg)
         if not pointing:
             continue
         r = skeleton_ray(joints, model, arm, joint_sigma=sigma)
         if r is None:
             continue
-        origins.append(r.origin)
-        dirs.append(r.direction)
-        sigmas.append(r.sigma_rad)
-    if not dirs:
+        ep.t.append(float(k))
+        ep.origins.append(r.origin)
+        ep.directions.append(r.direction)
+        ep.extra.append({"sigma": r.sigma_rad})
+    if not ep.directions:
         return None, "no frame recognised as pointing"
-    o, d, sl = stabilise(np.array(origins), np.array(dirs))
-    n = len(dirs[sl])
-    return Ray(o, d, model, arm, float(np.mean(sigmas[sl])) / math.sqrt(max(n, 1)) + 0.02), ""
+    return stabilised_ray(ep, model), ""
 
 
 def _hand_geometry_ray(trial: Trial, seed: int) -> tuple[Ray | None, str]:

@@ -30,10 +30,12 @@ from deixis.direction.skeleton import Ray, assemble_rays, hand_ray, joint_sigma_
 from deixis.errors import DeixisError, InputError
 from deixis.frame import RGBDFrame
 from deixis.pipeline.config import PipelineConfig
+from deixis.pipeline.episodes import EpisodeStage
 from deixis.pipeline.types import Event, FrameResult, PointingRay
 from deixis.recognition import ArmDecider, ArmState, arm_features
+from deixis.referencing.core import Resolved, resolve
 from deixis.sources.base import SourceItem
-from deixis.temporal import EpisodeTracker, OneEuroFilter, PersonTracker
+from deixis.temporal import PersonTracker
 
 __all__ = ["Pipeline"]
 
@@ -74,9 +76,7 @@ class Pipeline:
         self.persons = PersonTracker(gate_m=0.8)
         self.decider = ArmDecider()
         self._finger_rays: dict[tuple[int, str], Ray] = {}
-        self.episodes: dict[tuple[int, str], EpisodeTracker] = {}
-        self._episode_ids: dict[tuple[int, str], int] = {}
-        self._next_episode = 0
+        self.episode_stage = EpisodeStage(self.config, self._resolve)
         self.frames_seen = 0
         self.frames_dropped = 0
         self._last_t = 0.0
@@ -120,49 +120,16 @@ class Pipeline:
         self.close()
 
     # ----------------------------------------------------------------------------------------
-    def _tracker(self, key: tuple[int, str]) -> EpisodeTracker:
-        tr = self.episodes.get(key)
-        if tr is None:
-            sm = OneEuroFilter(**self.config.smoothing) if self.config.smoothing else None
-            tr = EpisodeTracker(key[0], key[1], max_gap=self.config.max_gap, min_frames=self.config.min_frames,
-                                smoother=sm)
-            self.episodes[key] = tr
-        return tr
+    @property
+    def episodes(self) -> dict[tuple[int, str], Any]:
+        """The live episode trackers, per (person, arm)."""
+        return self.episode_stage.trackers
 
-    def _resolve(self, ray: Ray, person: int) -> tuple[np.ndarray | None, str | None, str | None, dict[str, float]]:
+    def _resolve(self, ray: Ray, person: int) -> Resolved | None:
         if self.scene is None:
-            return None, None, None, {}
-        from deixis.targets import resolve_ray
-
-        d = ray.direction
+            return None
         prof = self.profiles.get(str(person)) if self.profiles else None
-        if prof is not None and prof.direction_offset is not None and not prof.planes:
-            d = prof.direction_offset.apply(d)
-        res = resolve_ray(self.scene, ray.origin, d, ray.sigma_rad)
-        hit, target = res.hit, res.target
-        if prof is not None and hit is not None and res.plane in prof.planes:
-            hit = prof.planes[res.plane].apply_world(hit, self.scene.plane(res.plane))
-            cands = [t for t in self.scene.targets if t.plane == res.plane]
-            if cands:
-                target = min(cands, key=lambda t: float(np.linalg.norm(hit - t.center))).id
-        return hit, res.plane, target, res.probabilities
-
-    def _episode_event(self, kind: str, key: tuple[int, str], ep: Any, t: float, index: int,
-                       direction: np.ndarray, origin: np.ndarray, sigma: float) -> Event:
-        if kind == "episode_started":
-            self._episode_ids[key] = self._next_episode
-            self._next_episode += 1
-        ray = Ray(origin, direction, self.config.primary, key[1], sigma)
-        hit, plane, target, probs = self._resolve(ray, key[0])
-        data = {"episode": self._episode_ids.get(key, -1), "person": key[0], "arm": key[1],
-                "ray_model": self.config.primary, "t_start": round(ep.t_start, 6),
-                "origin": [round(float(x), 5) for x in origin], "direction": [round(float(x), 6) for x in direction],
-                "hit": None if hit is None else [round(float(x), 5) for x in hit], "plane": plane, "target": target,
-                "probabilities": {k: round(v, 5) for k, v in probs.items()}, "frames": len(ep.t)}
-        if kind == "episode_ended":
-            data["t_end"] = round(ep.t_end, 6)
-            self._episode_ids.pop(key, None)
-        return Event(kind, t, index, data)
+        return resolve(self.scene, ray, prof)
 
     @staticmethod
     def _person_position(p: Any, depth_z: np.ndarray, cam: Any, k: int) -> np.ndarray:
@@ -208,11 +175,11 @@ class Pipeline:
         rays, primary = self._rays(frame, skeletons, arms, hand_rays)
         t5 = time.perf_counter()
         timing["resolve"] = (t5 - t4) * 1e3
-        events = self._update_episodes(t, idx, primary)
+        events = self.episode_stage.update(t, idx, primary)
         if self.config.heartbeat_every and idx % self.config.heartbeat_every == 0:
             events.append(Event("heartbeat", t, idx, {
                 "people": len(det.people), "hands": len(det.hands), "pointing": len(primary),
-                "episodes_open": sum(1 for tr in self.episodes.values() if tr.active is not None),
+                "episodes_open": self.episode_stage.open_count,
                 "frames_seen": self.frames_seen, "frames_dropped": self.frames_dropped}))
         timing["episodes"] = (time.perf_counter() - t5) * 1e3
         timing["total"] = (time.perf_counter() - t0) * 1e3
@@ -348,45 +315,19 @@ class Pipeline:
             for m, r in per_model.items():
                 if m not in cfg.ray_models:
                     continue
-                hit, plane, target, probs = self._resolve(r, pid)
-                rays.append(PointingRay(pid, arm, m, r.origin, r.direction, r.sigma_rad, hit, plane, target, probs,
+                res = self._resolve(r, pid)
+                rays.append(PointingRay(pid, arm, m, r.origin, r.direction, r.sigma_rad,
+                                        res.hit if res else None, res.plane if res else None,
+                                        res.target if res else None, res.probabilities if res else {},
                                         hbox, transform_points(r.origin, w2c), w2c[:3, :3] @ r.direction))
             r = per_model.get(cfg.primary) or next((per_model[m] for m in cfg.ray_models if m in per_model), None)
             if r is not None:
                 primary[key] = r
         return rays, primary
 
-    def _update_episodes(self, t: float, idx: int, primary: dict[tuple[int, str], Ray]) -> list[Event]:
-        events: list[Event] = []
-        for key in set(primary) | set(self.episodes):
-            r = primary.get(key)
-            tr = self._tracker(key)
-            if r is not None and tr.active is not None and len(tr.active.t) >= self.config.max_episode_frames:
-                r = None  # cap: an endless "episode" is closed and a new one starts
-            for ev in tr.update(t, None if r is None else r.direction, None if r is None else r.origin):
-                ep = ev.episode
-                if ev.kind == "ended":
-                    o, d = ep.stabilised()
-                    events.append(self._episode_event("episode_ended", key, ep, t, idx, d, o, 0.05))
-                else:
-                    d = ev.smoothed if ev.smoothed is not None else ep.directions[-1]
-                    events.append(self._episode_event(f"episode_{ev.kind}", key, ep, t, idx, d, ep.origins[-1],
-                                                      r.sigma_rad if r is not None else 0.1))
-        # forget idle trackers (flat memory over long runs)
-        for key in [k for k, tr in self.episodes.items() if tr.active is None and k not in primary and tr._ep is None]:
-            del self.episodes[key]
-        return events
-
     def finish(self) -> list[Event]:
         """End open episodes (at the end of a finite source)."""
-        events: list[Event] = []
-        for key, tr in list(self.episodes.items()):
-            for ev in tr.flush(self._last_t):
-                o, d = ev.episode.stabilised()
-                events.append(self._episode_event("episode_ended", key, ev.episode, self._last_t,
-                                                  self.frames_seen, d, o, 0.05))
-        self.episodes.clear()
-        return events
+        return self.episode_stage.finish(self._last_t, self.frames_seen)
 
     # ----------------------------------------------------------------------------------------
     def run(self, source: Iterable[SourceItem], sinks: Iterable[Any] = (), *,

@@ -13,7 +13,6 @@ Example:
 
 from __future__ import annotations
 
-import math
 from collections import Counter
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -25,7 +24,8 @@ from deixis.calibration import CalibrationProfile, fit_direction_offset, fit_pla
 from deixis.direction.skeleton import Ray, arm_is_pointing, skeleton_ray
 from deixis.errors import InputError
 from deixis.io.skeletons import SkeletonFrame
-from deixis.targets import Scene, intersect_plane, resolve_ray
+from deixis.referencing.core import episode_ray, resolve
+from deixis.targets import Scene, intersect_plane
 from deixis.temporal import Episode, EpisodeTracker, PersonTracker
 
 __all__ = ["EpisodeResult", "calibrate_from_episodes", "reference_episodes"]
@@ -71,9 +71,7 @@ class EpisodeResult:
         return d
 
 
-def _finish(ep: Episode, scene: Scene, model: str, profiles: dict[str, CalibrationProfile] | None,
-            sigmas: list[float]) -> EpisodeResult:
-    o, d = ep.stabilised()
+def _finish(ep: Episode, scene: Scene, model: str, profiles: dict[str, CalibrationProfile] | None) -> EpisodeResult:
     users = [x.get("user") for x in ep.extra if x.get("user") is not None]
     user = Counter(users).most_common(1)[0][0] if users else None
     truths = [x.get("target") for x in ep.extra if x.get("target") is not None]
@@ -82,26 +80,14 @@ def _finish(ep: Episode, scene: Scene, model: str, profiles: dict[str, Calibrati
     if profiles:
         prof = profiles.get(str(user)) if user is not None else None
         prof = prof or profiles.get(str(ep.person))
-    n = max(len(ep.t) // 2, 1)
-    sigma = float(np.mean(sigmas)) / math.sqrt(n) + 0.02 if sigmas else 0.1
-    if prof is not None and prof.direction_offset is not None and not prof.planes:
-        d = prof.direction_offset.apply(d)
-    res = resolve_ray(scene, o, d, sigma)
-    hit, target, calibrated = res.hit, res.target, False
-    if prof is not None and res.hit is not None and res.plane in prof.planes:
-        plane = scene.plane(res.plane)
-        hit = prof.planes[res.plane].apply_world(res.hit, plane)
-        cands = [t for t in scene.targets if t.plane == res.plane]
-        if cands:
-            target = min(cands, key=lambda t: float(np.linalg.norm(hit - t.center))).id
-        calibrated = True
-    elif prof is not None and prof.direction_offset is not None:
-        calibrated = True
+    ray = episode_ray(ep, model)
+    res = resolve(scene, ray, prof)
     dev = None
-    if true_t is not None and hit is not None:
-        dev = float(np.linalg.norm(hit - scene.target(true_t).center))
-    return EpisodeResult(ep.person, user, ep.arm, model, ep.t_start, ep.t_end, o, d, hit, res.plane, target,
-                         res.probabilities, true_t, dev, calibrated, len(ep.t))
+    if true_t is not None and res.hit is not None:
+        dev = float(np.linalg.norm(res.hit - scene.target(true_t).center))
+    d = res.direction if res.direction is not None else ray.direction
+    return EpisodeResult(ep.person, user, ep.arm, model, ep.t_start, ep.t_end, ray.origin, d, res.hit, res.plane,
+                         res.target, res.probabilities, true_t, dev, res.calibrated, len(ep.t))
 
 
 def reference_episodes(frames: Iterable[SkeletonFrame], scene: Scene, *, ray_model: str = "shoulder_wrist",
@@ -113,7 +99,6 @@ def reference_episodes(frames: Iterable[SkeletonFrame], scene: Scene, *, ray_mod
         raise InputError(f"ray model {ray_model!r} needs depth images of the hand; 3D skeletons alone "
                          f"support shoulder_wrist, elbow_wrist, head_wrist, eye_fingertip, wrist_fingertip")
     trackers: dict[tuple[Any, str], EpisodeTracker] = {}
-    sigmas: dict[tuple[Any, str], list[float]] = {}
     ptrack = PersonTracker()
     out: list[EpisodeResult] = []
     t_last = 0.0
@@ -130,21 +115,20 @@ def reference_episodes(frames: Iterable[SkeletonFrame], scene: Scene, *, ray_mod
                 tr = trackers.setdefault(key, EpisodeTracker(pid, arm, max_gap=max_gap, min_frames=min_frames))
                 pointing, _ = arm_is_pointing(person.joints, arm, max_elbow_angle_deg=max_elbow_angle_deg)
                 ray: Ray | None = skeleton_ray(person.joints, ray_model, arm, joint_sigma=joint_sigma_m) if pointing else None
-                if ray is not None:
-                    sigmas.setdefault(key, []).append(ray.sigma_rad)
-                extra = {"user": person.user, "target": person.target}
+                extra = {"user": person.user, "target": person.target,
+                         "sigma": None if ray is None else ray.sigma_rad}
                 for ev in tr.update(fr.t, None if ray is None else ray.direction,
                                     None if ray is None else ray.origin, extra):
                     if ev.kind == "ended":
-                        out.append(_finish(ev.episode, scene, ray_model, profiles, sigmas.pop(key, [])))
+                        out.append(_finish(ev.episode, scene, ray_model, profiles))
         for key, tr in trackers.items():
             if key not in seen:
                 for ev in tr.update(fr.t, None):
                     if ev.kind == "ended":
-                        out.append(_finish(ev.episode, scene, ray_model, profiles, sigmas.pop(key, [])))
-    for key, tr in trackers.items():
+                        out.append(_finish(ev.episode, scene, ray_model, profiles))
+    for tr in trackers.values():
         for ev in tr.flush(t_last):
-            out.append(_finish(ev.episode, scene, ray_model, profiles, sigmas.pop(key, [])))
+            out.append(_finish(ev.episode, scene, ray_model, profiles))
     out.sort(key=lambda e: e.t_end)
     return out
 
