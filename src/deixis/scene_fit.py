@@ -182,7 +182,7 @@ def panel_grid(plane: FittedPlane, *, cols: int = 3, rows: int = 2, size_m: floa
     centre = (plane.extent_min + plane.extent_max) / 2
     centre = centre - ((centre - plane.point) @ n) * n  # onto the plane
     pitch = size_m + gap_m
-    out = []
+    out: list[dict[str, object]] = []
     for r in range(rows):
         for c in range(cols):
             p = centre + (c - (cols - 1) / 2) * pitch * u + ((rows - 1) / 2 - r) * pitch * v

@@ -57,7 +57,7 @@ class EpisodeStage:
         tr = self.trackers.get(key)
         if tr is None:
             cfg = self.config
-            sm = OneEuroFilter(**cfg.smoothing) if cfg.smoothing else None
+            sm = OneEuroFilter(**cfg.smoothing) if cfg.smoothing else None  # type: ignore[arg-type]
             tr = EpisodeTracker(key[0], key[1], max_gap=cfg.max_gap, min_frames=cfg.min_frames, smoother=sm)
             self.trackers[key] = tr
         return tr

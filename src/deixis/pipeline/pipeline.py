@@ -20,7 +20,7 @@ import logging
 import math
 import time
 from collections.abc import Callable, Iterable, Iterator
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -36,6 +36,13 @@ from deixis.recognition import ArmDecider, ArmState, arm_features
 from deixis.referencing.core import Resolved, resolve
 from deixis.sources.base import SourceItem
 from deixis.temporal import PersonTracker
+
+if TYPE_CHECKING:
+    from deixis.estimate import HandDirection
+    from deixis.lift import Skeleton3D
+    from deixis.perception.gesture import GestureResult
+    from deixis.perception.types import Detections
+    from deixis.pointing import HandReport
 
 __all__ = ["Pipeline"]
 
@@ -188,7 +195,7 @@ class Pipeline:
 
     # stages ----------------------------------------------------------------------------------
     def _detect(self, frame: RGBDFrame, detections: Any, gestures: Any,
-                timing: dict[str, float]) -> tuple[Any, list[Any]]:
+                timing: dict[str, float]) -> tuple[Detections, list[GestureResult]]:
         """detect -> associate hands with people -> classify every hand's gesture."""
         from deixis.perception import associate
 
@@ -207,14 +214,14 @@ class Pipeline:
         timing["classify"] = (time.perf_counter() - t1) * 1e3
         return det, list(gestures)
 
-    def _lift(self, frame: RGBDFrame, det: Any) -> tuple[list[int], dict[int, Any]]:
+    def _lift(self, frame: RGBDFrame, det: Detections) -> tuple[list[int], dict[int, Skeleton3D]]:
         """Track ids for people and their 3D skeletons (when pose is used)."""
         from deixis.lift import lift_keypoints
 
         cam, depth_z = frame.camera, frame.depth_z
         centres = [self._person_position(p, depth_z, cam, k) for k, p in enumerate(det.people)]
         ids = self.persons.update(frame.timestamp, centres)
-        skeletons: dict[int, Any] = {}
+        skeletons: dict[int, Skeleton3D] = {}
         if self.config.needs_pose:
             for pid, p in zip(ids, det.people, strict=True):
                 if p.keypoints_px:
@@ -222,8 +229,8 @@ class Pipeline:
                     skeletons[pid] = lift_keypoints(kp, depth_z, cam, visibility=p.visibility or None, mask=p.mask)
         return ids, skeletons
 
-    def _arms(self, frame: RGBDFrame, det: Any, gestures: list[Any], ids: list[int],
-              skeletons: dict[int, Any]) -> list[ArmState]:
+    def _arms(self, frame: RGBDFrame, det: Detections, gestures: list[GestureResult], ids: list[int],
+              skeletons: dict[int, Skeleton3D]) -> list[ArmState]:
         """Is each arm pointing? 3D kinematics with the hand's gesture as evidence; for a hand
         with no pose (or ``arm_decision: gesture``), its gesture alone."""
         gesture_by_arm: dict[tuple[int, str], float] = {}
@@ -251,8 +258,8 @@ class Pipeline:
                                  f"hand gesture only (no arm pose): {g.label} {g.score:.2f}", None, float(g.score)))
         return arms
 
-    def _hand_directions(self, frame: RGBDFrame, det: Any, gestures: list[Any], ids: list[int],
-                         arms: list[ArmState]) -> tuple[dict[tuple[int, str], tuple[Ray, Any]], list[Any]]:
+    def _hand_directions(self, frame: RGBDFrame, det: Detections, gestures: list[GestureResult], ids: list[int],
+                         arms: list[ArmState]) -> tuple[dict[tuple[int, str], tuple[Ray, HandDirection]], list[HandReport]]:
         """The first system's 3D hand direction for the hand of every pointing arm."""
         from deixis.estimate import estimate_hand_direction
         from deixis.pointing import HandReport, lift_pixel
@@ -262,8 +269,8 @@ class Pipeline:
         want_finger = "index_finger" in cfg.ray_models
         pointing = {(a.person, a.arm) for a in arms if a.pointing}
         cam = frame.camera
-        hand_rays: dict[tuple[int, str], tuple[Ray, Any]] = {}
-        self._finger_rays: dict[tuple[int, str], Ray] = {}
+        hand_rays: dict[tuple[int, str], tuple[Ray, HandDirection]] = {}
+        self._finger_rays = {}
         reports = []
         for h, g in zip(det.hands, gestures, strict=True):
             pid = ids[h.person] if h.person is not None else -1
@@ -286,16 +293,16 @@ class Pipeline:
                                                  method=cfg.method, arm_point=arm_pt)
                 except (DeixisError, ValueError) as exc:
                     log.debug("hand estimate failed: %s", exc)
-                if hd is not None and hd.estimate.ok:
-                    e = hd.estimate
+                e = hd.estimate if hd is not None else None
+                if hd is not None and e is not None and e.ok and e.direction is not None and e.origin is not None:
                     r = hand_ray(e.direction, e.tip if e.tip is not None else e.origin, cam.cam2world, arm,
                                  e.bound_deg)
                     hand_rays[(pid, arm)] = (r, hd)
             reports.append(HandReport(h, g, hd))
         return hand_rays, reports
 
-    def _rays(self, frame: RGBDFrame, skeletons: dict[int, Any], arms: list[ArmState],
-              hand_rays: dict[tuple[int, str], tuple[Ray, Any]]) -> tuple[list[PointingRay], dict[tuple[int, str], Ray]]:
+    def _rays(self, frame: RGBDFrame, skeletons: dict[int, Skeleton3D], arms: list[ArmState],
+              hand_rays: dict[tuple[int, str], tuple[Ray, HandDirection]]) -> tuple[list[PointingRay], dict[tuple[int, str], Ray]]:
         """Every requested ray model for every pointing arm, resolved against the scene."""
         cfg = self.config
         cam = frame.camera
@@ -320,9 +327,9 @@ class Pipeline:
                                         res.hit if res else None, res.plane if res else None,
                                         res.target if res else None, res.probabilities if res else {},
                                         hbox, transform_points(r.origin, w2c), w2c[:3, :3] @ r.direction))
-            r = per_model.get(cfg.primary) or next((per_model[m] for m in cfg.ray_models if m in per_model), None)
-            if r is not None:
-                primary[key] = r
+            best = per_model.get(cfg.primary) or next((per_model[m] for m in cfg.ray_models if m in per_model), None)
+            if best is not None:
+                primary[key] = best
         return rays, primary
 
     def finish(self) -> list[Event]:

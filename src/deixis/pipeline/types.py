@@ -3,11 +3,17 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from deixis.frame import RGBDFrame
+
+if TYPE_CHECKING:
+    from deixis.lift import Skeleton3D
+    from deixis.perception.types import PersonDetection
+    from deixis.pointing import HandReport
+    from deixis.recognition import ArmState
 
 __all__ = ["Event", "FrameResult", "PointingRay"]
 
@@ -80,15 +86,15 @@ class FrameResult:
     index: int
     timestamp: float
     frame: RGBDFrame | None
-    hands: tuple[Any, ...] = ()
-    people: tuple[Any, ...] = ()
-    skeletons: dict[int, Any] = field(default_factory=dict)
+    hands: tuple[HandReport, ...] = ()
+    people: tuple[PersonDetection, ...] = ()
+    skeletons: dict[int, Skeleton3D] = field(default_factory=dict)
     rays: tuple[PointingRay, ...] = ()
     events: tuple[Event, ...] = ()
     timing_ms: dict[str, float] = field(default_factory=dict)
     error: str = ""
     meta: dict[str, Any] = field(default_factory=dict)
-    #: the arm decisions of this frame (:class:`deixis.recognition.ArmState`)
-    arms: tuple[Any, ...] = ()
+    #: the arm decisions of this frame
+    arms: tuple[ArmState, ...] = ()
     #: track id of each entry of ``people``
     person_ids: tuple[int, ...] = ()
