@@ -24,9 +24,9 @@ from deixis.estimate import HandDirection, estimate_hand_direction
 from deixis.frame import RGBDFrame
 from deixis.perception import Detector, associate, get_gesture_classifier
 from deixis.perception.gesture import GestureFn, GestureResult
-from deixis.perception.types import Detections, HandDetection
+from deixis.perception.types import Detections, HandDetection, PersonDetection
 
-__all__ = ["FrameReport", "HandReport", "find_pointing_hands", "lift_pixel"]
+__all__ = ["FrameReport", "HandReport", "find_pointing_hands", "hand_direction", "lift_pixel"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,6 +72,20 @@ def lift_pixel(depth_z: np.ndarray, intr: Intrinsics, uv: np.ndarray, radius: in
     return np.array([(u - intr.cx) / intr.fx * z, (v - intr.cy) / intr.fy * z, z])
 
 
+def hand_direction(frame: RGBDFrame, hand: HandDetection, person: PersonDetection | None, *,
+                   method: str | None = None, **estimate_kwargs: Any) -> HandDirection:
+    """The first system's 3D direction of one detected hand: its box segmented in depth, the sign
+    from its person (box or mask) and from where the arm leaves the box (the wrist landmark
+    lifted with depth)."""
+    arm = None
+    if hand.landmarks_px is not None:
+        arm = lift_pixel(frame.depth_z, frame.camera.intrinsics, hand.landmarks_px[0])
+    return estimate_hand_direction(
+        frame, hand.box, human_box=person.box if person is not None else None,
+        human_mask=person.mask if person is not None else None, method=method, arm_point=arm,
+        **estimate_kwargs)
+
+
 def find_pointing_hands(frame: RGBDFrame, detector: Detector, classifier: str | GestureFn = "landmarks",
                         *, method: str | None = None, detections: Detections | None = None,
                         **estimate_kwargs: Any) -> FrameReport:
@@ -97,13 +111,7 @@ def find_pointing_hands(frame: RGBDFrame, detector: Detector, classifier: str | 
         hd = None
         if g.label == "pointing":
             person = det.people[h.person] if h.person is not None else None
-            arm = None
-            if h.landmarks_px is not None:
-                arm = lift_pixel(frame.depth_z, frame.camera.intrinsics, h.landmarks_px[0])
-            hd = estimate_hand_direction(
-                frame, h.box, human_box=person.box if person is not None else None,
-                human_mask=person.mask if person is not None else None, method=method,
-                arm_point=arm, **estimate_kwargs)
+            hd = hand_direction(frame, h, person, method=method, **estimate_kwargs)
         hands.append(HandReport(h, g, hd))
     t3 = time.perf_counter()
     timing = {"detect": (t1 - t0) * 1e3, "classify": (t2 - t1) * 1e3, "direction": (t3 - t2) * 1e3,

@@ -261,8 +261,7 @@ class Pipeline:
     def _hand_directions(self, frame: RGBDFrame, det: Detections, gestures: list[GestureResult], ids: list[int],
                          arms: list[ArmState]) -> tuple[dict[tuple[int, str], tuple[Ray, HandDirection]], list[HandReport]]:
         """The first system's 3D hand direction for the hand of every pointing arm."""
-        from deixis.estimate import estimate_hand_direction
-        from deixis.pointing import HandReport, lift_pixel
+        from deixis.pointing import HandReport, hand_direction
 
         cfg = self.config
         want = "hand_geometry" in cfg.ray_models or "fused" in cfg.ray_models
@@ -285,12 +284,8 @@ class Pipeline:
                                                         math.radians(fr.sigma_deg))
             if want and (pid, arm) in pointing:
                 person = det.people[h.person] if h.person is not None else None
-                arm_pt = (lift_pixel(frame.depth_z, cam.intrinsics, h.landmarks_px[0])
-                          if h.landmarks_px is not None else None)
                 try:
-                    hd = estimate_hand_direction(frame, h.box, human_box=person.box if person else None,
-                                                 human_mask=person.mask if person else None,
-                                                 method=cfg.method, arm_point=arm_pt)
+                    hd = hand_direction(frame, h, person, method=cfg.method)
                 except (DeixisError, ValueError) as exc:
                     log.debug("hand estimate failed: %s", exc)
                 e = hd.estimate if hd is not None else None
