@@ -11,7 +11,15 @@ ray and the surface normal):
   (Grunnet-Jepsen et al., "Tuning depth cameras for best performance", Intel RealSense white
   paper); defaults for a D435 at 848x480: baseline 0.050 m, focal length 424 px (HFOV 90 deg),
   subpixel 0.08.
+- ``"azure_kinect"``: Azure Kinect time of flight (NFOV unbinned): ``0.0012 + 0.00025 z^2``
+  (about 1.5 mm at 1 m, 5 mm at 4 m, within the random error Tölgyessy et al. 2021 measured),
+  rising at grazing incidence like the Kinect term (less light returns).
 - ``"constant"``: a fixed sigma.
+
+Each model also gives its *quantisation step* (``quantisation_step_m(z)``): the depth step of
+the sensor's disparity resolution (Kinect v1: ``2.85e-3 z^2``, 1/8 px disparity; D4xx: 1/32 px
+subpixel disparity; time of flight: none). :meth:`NoiseModel.effective_sigma` adds its
+``step^2 / 12`` variance to the random noise.
 
 Bounds (for the covariance ``Sigma'`` of a noisy segment, eigenvalues ``l1' >= l2' >= l3'``):
 
@@ -36,6 +44,7 @@ import numpy as np
 from deixis.errors import InputError
 
 __all__ = [
+    "AzureKinectNoise",
     "ConstantNoise",
     "EigenBound",
     "KinectNoise",
@@ -63,6 +72,15 @@ class NoiseModel:
     def sigma(self, z_m: np.ndarray, theta_rad: np.ndarray | float = 0.0) -> np.ndarray:
         raise NotImplementedError
 
+    def quantisation_step_m(self, z_m: np.ndarray | float) -> np.ndarray:
+        """Depth step (m) of the sensor's disparity resolution at depth ``z_m`` (0: none)."""
+        return np.zeros(np.shape(np.asarray(z_m)))
+
+    def effective_sigma(self, z_m: np.ndarray | float, theta_rad: np.ndarray | float = 0.0) -> np.ndarray:
+        """Random noise and quantisation together: ``hypot(sigma, step / sqrt(12))`` (m)."""
+        z = np.asarray(z_m, dtype=np.float64)
+        return np.hypot(self.sigma(z, theta_rad), self.quantisation_step_m(z) / math.sqrt(12.0))
+
 
 @dataclass(frozen=True)
 class KinectNoise(NoiseModel):
@@ -87,6 +105,11 @@ class KinectNoise(NoiseModel):
             out[steep] += 0.0001 / np.sqrt(zs) * t**2 / (math.pi / 2 - t) ** 2
         return out
 
+    def quantisation_step_m(self, z_m: np.ndarray | float) -> np.ndarray:
+        # 1/8 px disparity at f = 580 px, baseline 7.5 cm (Khoshelham and Elberink 2012)
+        z = np.asarray(z_m, dtype=np.float64)
+        return 2.85e-3 * z * z
+
 
 @dataclass(frozen=True)
 class RealSenseD4xxNoise(NoiseModel):
@@ -102,6 +125,28 @@ class RealSenseD4xxNoise(NoiseModel):
         # The white paper's formula has no incidence-angle term, so theta is not used.
         z = np.asarray(z_m, dtype=np.float64)
         return z * z * self.subpixel / (self.focal_px * self.baseline_m)
+
+    def quantisation_step_m(self, z_m: np.ndarray | float) -> np.ndarray:
+        # the D4xx reports disparity in 1/32 px steps
+        z = np.asarray(z_m, dtype=np.float64)
+        return z * z / (32.0 * self.focal_px * self.baseline_m)
+
+
+@dataclass(frozen=True)
+class AzureKinectNoise(NoiseModel):
+    """Azure Kinect time of flight (NFOV): ``a + b z^2``, more at grazing incidence."""
+
+    name = "azure_kinect"
+    monotonic = True
+    a_m: float = 0.0012
+    b_per_m: float = 0.00025
+    max_theta_deg: float = 85.0
+
+    def sigma(self, z_m: np.ndarray, theta_rad: np.ndarray | float = 0.0) -> np.ndarray:
+        z = np.asarray(z_m, dtype=np.float64)
+        th = np.minimum(np.abs(np.asarray(theta_rad, dtype=np.float64)), math.radians(self.max_theta_deg))
+        # the return falls with cos(theta); the noise grows as 1/sqrt(signal)
+        return (self.a_m + self.b_per_m * z * z) / np.sqrt(np.maximum(np.cos(th), 0.1))
 
 
 @dataclass(frozen=True)
@@ -119,12 +164,13 @@ class ConstantNoise(NoiseModel):
 NOISE_MODELS: dict[str, Callable[[], NoiseModel]] = {
     "kinect": KinectNoise,
     "realsense_d4xx": RealSenseD4xxNoise,
+    "azure_kinect": AzureKinectNoise,
     "constant": ConstantNoise,
 }
 
 
 def get_noise_model(model: str | NoiseModel) -> NoiseModel:
-    """A noise model by name (``kinect``, ``realsense_d4xx``, ``constant``) or as given."""
+    """A noise model by name (``kinect``, ``realsense_d4xx``, ``azure_kinect``, ``constant``) or as given."""
     if isinstance(model, NoiseModel):
         return model
     try:

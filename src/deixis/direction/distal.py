@@ -34,9 +34,8 @@ def _noise_sigmas(points: np.ndarray, noise: str | NoiseModel, focal_px: float) 
     center = points.mean(axis=0)
     z = float(max(center[2], 0.1))
     model = get_noise_model(noise)
-    sigma_ax = float(model.sigma(np.array([z]), np.array([0.0]))[0])
-    # disparity quantisation of structured-light sensors adds step^2/12 (Kinect: 2.85e-3 z^2)
-    sigma_ax = float(np.hypot(sigma_ax, 2.85e-3 * z * z / np.sqrt(12)))
+    # random noise and the sensor's quantisation step (step^2 / 12), from the noise model
+    sigma_ax = float(model.effective_sigma(np.array([z]), np.array([0.0]))[0])
     sigma_lat = 0.5 * z / focal_px
     ray = center / max(np.linalg.norm(center), 1e-9)
     return sigma_ax, sigma_lat, ray

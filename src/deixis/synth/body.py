@@ -28,7 +28,11 @@ __all__ = [
     "KEYPOINT_NAMES",
     "PersonModel",
     "PointingArm",
+    "SLEEVES",
+    "THUMBS",
     "build_person",
+    "finger_forearm_deg",
+    "hand_frame",
     "rotate",
 ]
 
@@ -82,6 +86,14 @@ class PointingArm:
         reach: fraction of full arm length between shoulder and wrist when extended.
         fingertip_target: when given, the arm is posed so the index fingertip lands here
             (world frame) and ``direction`` is only used as the finger's direction.
+        wrist_flex_deg: wrist flexion (+, toward the palm) or extension (-) about the hand's
+            lateral axis, on top of ``wrist_dev_deg``.
+        hand_scale: hand size relative to the body's (0.8-1.2 in the wide randomisation).
+        finger_radius_scale: finger thickness relative to the anthropometric radii.
+        thumb: ``"tucked"`` (along the curled fingers / across the palm), ``"out"``
+            (abducted sideways) or ``"up"`` (raised, as in a "gun" hand).
+        sleeve: ``"none"`` (bare forearm), ``"sleeve"`` (a sleeve down to the wrist) or
+            ``"cuff"`` (a wide cuff just behind the wrist).
     """
 
     direction: np.ndarray
@@ -94,6 +106,15 @@ class PointingArm:
     roll_deg: float = 0.0
     reach: float = 1.0
     fingertip_target: np.ndarray | None = None
+    wrist_flex_deg: float = 0.0
+    hand_scale: float = 1.0
+    finger_radius_scale: float = 1.0
+    thumb: str = "tucked"
+    sleeve: str = "none"
+
+
+THUMBS = ("tucked", "out", "up")
+SLEEVES = ("none", "sleeve", "cuff")
 
 
 @dataclass(frozen=True, eq=False)
@@ -114,6 +135,7 @@ class ArmPose:
     mcp: np.ndarray | None = None
     tip: np.ndarray | None = None
     finger_direction: np.ndarray | None = None
+    forearm_direction: np.ndarray | None = None
 
 
 @dataclass(eq=False)
@@ -131,8 +153,20 @@ class PersonModel:
 SKIN = (0.86, 0.66, 0.55)
 
 
+def _thumb(wrist: np.ndarray, a: np.ndarray, n: np.ndarray, s: np.ndarray, k: float, kind: str,
+           pre: str, person: int, default: tuple[np.ndarray, np.ndarray]) -> BodyPart:
+    if kind == "tucked":
+        p0, p1 = default
+    else:
+        p0 = wrist + a * 0.035 * k + s * 0.040 * k
+        way = _unit(0.55 * a + 0.85 * s) if kind == "out" else _unit(0.45 * a + 0.3 * s + 0.85 * n)
+        p1 = p0 + way * 0.055 * k
+    return BodyPart(Capsule(p0, p1, 0.0105 * k), f"{pre}_thumb", person, SKIN)
+
+
 def _hand_parts(wrist: np.ndarray, a: np.ndarray, n: np.ndarray, s: np.ndarray, d: np.ndarray,
                 form: str, bend_deg: float, scale: float, side: str, person: int,
+                radius_scale: float = 1.0, thumb: str = "tucked",
                 ) -> tuple[list[BodyPart], np.ndarray, np.ndarray]:
     """Shapes of a pointing hand; returns (parts, index MCP, index tip).
 
@@ -150,12 +184,12 @@ def _hand_parts(wrist: np.ndarray, a: np.ndarray, n: np.ndarray, s: np.ndarray, 
         knuck = wrist + a * 0.093 * k - n * 0.014 * k
         parts.append(BodyPart(Capsule(knuck - s * 0.030 * k, knuck + s * 0.012 * k, 0.016 * k),
                               f"{pre}_curled", person, SKIN))
-        parts.append(BodyPart(Capsule(wrist + a * 0.035 * k + s * 0.040 * k - n * 0.006 * k,
-                                      wrist + a * 0.080 * k + s * 0.018 * k - n * 0.024 * k,
-                                      0.0105 * k), f"{pre}_thumb", person, SKIN))
+        parts.append(_thumb(wrist, a, n, s, k, thumb, pre, person,
+                            (wrist + a * 0.035 * k + s * 0.040 * k - n * 0.006 * k,
+                             wrist + a * 0.080 * k + s * 0.018 * k - n * 0.024 * k)))
         mcp = wrist + a * 0.090 * k + s * 0.024 * k + n * 0.004 * k
         lengths = np.array([0.045, 0.027, 0.022]) * k
-        radii = np.array([0.0095, 0.0085, 0.0075]) * k
+        radii = np.array([0.0095, 0.0085, 0.0075]) * k * radius_scale
         # curl toward the palm; the chord from MCP to tip is kept along d
         bend = np.radians(bend_deg)
         curl_axis = _perpendicular(d, n) if abs(d @ n) < 0.99 else s
@@ -176,9 +210,9 @@ def _hand_parts(wrist: np.ndarray, a: np.ndarray, n: np.ndarray, s: np.ndarray, 
         parts.append(BodyPart(Ellipsoid(wrist + a * 0.050 * k, rot,
                                         np.array([0.050, 0.042, 0.014]) * k),
                               f"{pre}_palm", person, SKIN))
-        parts.append(BodyPart(Capsule(wrist + a * 0.020 * k + s * 0.036 * k - n * 0.004 * k,
-                                      wrist + a * 0.070 * k + s * 0.002 * k - n * 0.014 * k,
-                                      0.0105 * k), f"{pre}_thumb", person, SKIN))
+        parts.append(_thumb(wrist, a, n, s, k, thumb, pre, person,
+                            (wrist + a * 0.020 * k + s * 0.036 * k - n * 0.004 * k,
+                             wrist + a * 0.070 * k + s * 0.002 * k - n * 0.014 * k)))
         offsets = np.array([0.0265, 0.0088, -0.0088, -0.0260]) * k
         lengths = np.array([0.085, 0.092, 0.087, 0.068]) * k
         base = wrist + a * 0.095 * k
@@ -187,12 +221,39 @@ def _hand_parts(wrist: np.ndarray, a: np.ndarray, n: np.ndarray, s: np.ndarray, 
         for i, (off, L) in enumerate(zip(offsets, lengths, strict=True)):
             start = base + s * off
             end = start + d * L
-            parts.append(BodyPart(Capsule(start, end, 0.0085 * k), f"{pre}_finger{i}", person, SKIN))
+            parts.append(BodyPart(Capsule(start, end, 0.0085 * k * radius_scale), f"{pre}_finger{i}",
+                                  person, SKIN))
             if i == 0:
-                tip = end + d * 0.0085 * k
+                tip = end + d * 0.0085 * k * radius_scale
     else:
         raise ValueError(f"unknown hand form {form!r}; expected one of {HAND_FORMS}")
     return parts, mcp, tip
+
+
+def hand_frame(spec: PointingArm, side: str, up: np.ndarray = np.array([0.0, 0.0, 1.0]),
+               forward: np.ndarray = np.array([1.0, 0.0, 0.0])) -> tuple[np.ndarray, ...]:
+    """The finger direction ``d``, hand axis ``a``, back-of-hand normal ``n``, thumb side ``s``
+    and forearm direction of a pointing arm (world frame), from its deviations and roll."""
+    d = _unit(spec.direction)
+    # the deviations: finger vs hand axis, hand axis vs forearm, around a common azimuth
+    perp0 = _perpendicular(d, up)
+    dev_axis = rotate(perp0, d, spec.dev_azimuth_rad)
+    a = rotate(d, dev_axis, np.radians(spec.hand_dev_deg))
+    fore = rotate(a, dev_axis, np.radians(spec.wrist_dev_deg))
+    # back of the hand: "up" around the hand axis, then rolled
+    n0 = _unit(up - (up @ a) * a) if abs(a @ up) < 0.98 else _perpendicular(a, forward)
+    n = rotate(n0, a, np.radians(spec.roll_deg))
+    s_dir = _unit(np.cross(n, a) * (1.0 if side == "right" else -1.0))  # toward the thumb
+    if spec.wrist_flex_deg:
+        # flexion bends the hand toward the palm (-n): the forearm turns the other way
+        fore = rotate(fore, np.cross(a, n), -np.radians(spec.wrist_flex_deg))
+    return d, a, n, s_dir, fore
+
+
+def finger_forearm_deg(spec: PointingArm, side: str = "right") -> float:
+    """Angle between the finger direction and the forearm of a pointing arm, degrees."""
+    d, _, _, _, fore = hand_frame(spec, side)
+    return float(np.degrees(np.arccos(np.clip(d @ fore, -1.0, 1.0))))
 
 
 def build_person(person: int, position: np.ndarray, yaw_rad: float,
@@ -268,17 +329,7 @@ def build_person(person: int, position: np.ndarray, yaw_rad: float,
             kp[f"{side}_index_tip"] = wrist + fdir * 0.17 * k
             arm_poses[side] = ArmPose(shoulder, elbow, wrist)
             continue
-        d = _unit(spec.direction)
-        # the deviations: finger vs hand axis, hand axis vs forearm, around a common azimuth
-        perp0 = _perpendicular(d, up)
-        dev_axis = rotate(perp0, d, spec.dev_azimuth_rad)
-        a = rotate(d, dev_axis, np.radians(spec.hand_dev_deg))
-        fore = rotate(a, dev_axis, np.radians(spec.wrist_dev_deg))
-        # back of the hand: "up" around the hand axis, then rolled
-        n0 = _unit(up - (up @ a) * a) if abs(a @ up) < 0.98 else _perpendicular(a, f)
-        n = rotate(n0, a, np.radians(spec.roll_deg))
-        s_dir = np.cross(n, a) * (1.0 if side == "right" else -1.0)  # toward the thumb
-        s_dir = _unit(s_dir)
+        d, a, n, s_dir, fore = hand_frame(spec, side, up, f)
         flex = np.radians(spec.elbow_flex_deg)
         if spec.fingertip_target is not None:
             # place the wrist so the tip lands on the target, elbow solved by two-link IK
@@ -298,13 +349,21 @@ def build_person(person: int, position: np.ndarray, yaw_rad: float,
             elbow = shoulder + u_dir * L_up * spec.reach
             wrist = elbow + fore * L_fore * spec.reach
         parts.append(BodyPart(Capsule(shoulder, elbow, 0.042 * k), f"{side}_upper_arm", person, shirt))
-        parts.append(BodyPart(Capsule(elbow, wrist, 0.032 * k), f"{side}_forearm", person, SKIN))
+        if spec.sleeve == "sleeve":
+            parts.append(BodyPart(Capsule(elbow, wrist - fore * 0.005 * k, 0.043 * k), f"{side}_sleeve",
+                                  person, shirt))
+        else:
+            parts.append(BodyPart(Capsule(elbow, wrist, 0.032 * k), f"{side}_forearm", person, SKIN))
+            if spec.sleeve == "cuff":
+                parts.append(BodyPart(Capsule(wrist - fore * 0.075 * k, wrist - fore * 0.02 * k,
+                                              0.045 * k), f"{side}_cuff", person, shirt))
         hand_parts, mcp, tip = _hand_parts(wrist, a, n, s_dir, d, spec.form, spec.finger_bend_deg,
-                                           k, side, person)
+                                           k * spec.hand_scale, side, person,
+                                           spec.finger_radius_scale, spec.thumb)
         parts.extend(hand_parts)
         kp[f"{side}_elbow"], kp[f"{side}_wrist"] = elbow, wrist
         kp[f"{side}_index_mcp"], kp[f"{side}_index_tip"] = mcp, tip
-        arm_poses[side] = ArmPose(shoulder, elbow, wrist, mcp, tip, _unit(tip - mcp))
+        arm_poses[side] = ArmPose(shoulder, elbow, wrist, mcp, tip, _unit(tip - mcp), fore)
         forms[side] = spec.form
     return PersonModel(person, parts, kp, torso_c, arm_poses, forms)
 

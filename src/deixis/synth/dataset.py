@@ -45,10 +45,25 @@ def band_plan(count: int | None = None, mix: dict[str, int] | None = None) -> li
 
 
 def iter_synth_samples(count: int | None = None, seed: int = 0,
-                       mix: dict[str, int] | None = None, **scene_kwargs: Any) -> Iterator[SynthSample]:
-    """Render the frames of a data set one by one (deterministic in ``seed``)."""
+                       mix: dict[str, int] | None = None, family: str | None = None,
+                       **scene_kwargs: Any) -> Iterator[SynthSample]:
+    """Render the frames of a data set one by one (deterministic in ``seed``).
+
+    ``family``: None for the seed's variations (the original generator, same frames as
+    before), ``"wide"`` or a family name of :data:`deixis.synth.variation.FAMILIES` for the
+    wide randomisation; each family draws its own scenes (its index joins the seed).
+    """
+    if family is None:
+        for i, band in enumerate(band_plan(count, mix)):
+            yield render_pointing_scene(seed=[seed, i], band=band, **scene_kwargs)  # type: ignore[arg-type]
+        return
+    from deixis.synth.variation import FAMILIES, get_family
+
+    var = get_family(family)
+    fam_idx = list(FAMILIES).index(var.name) + 1 if var.name in FAMILIES else 99
     for i, band in enumerate(band_plan(count, mix)):
-        yield render_pointing_scene(seed=[seed, i], band=band, **scene_kwargs)  # type: ignore[arg-type]
+        yield render_pointing_scene(seed=[seed, fam_idx, i], band=band, variation=var,  # type: ignore[arg-type]
+                                    **scene_kwargs)
 
 
 def sample_meta(sample: SynthSample) -> dict[str, Any]:
@@ -69,12 +84,18 @@ def sample_meta(sample: SynthSample) -> dict[str, Any]:
         "direction_world": h.direction_world.tolist(),
         "cam2world": sample.frame.camera.cam2world.tolist(),
         "keypoints_cam": {k: v.tolist() for k, v in person.keypoints_cam.items()},
+        # the pointing hand's 2D index keypoints (what a hand-landmark detector gives)
+        "index_mcp_px": person.keypoints_px[f"{h.arm}_index_mcp"].tolist(),
+        "index_tip_px": person.keypoints_px[f"{h.arm}_index_tip"].tolist(),
+        "angle_to_los_deg": h.angle_to_los_deg,
+        "factors": dict(h.factors),
     }
 
 
 def write_synth_dataset(out: str | Path, count: int | None = None, seed: int = 0, *,
                         fmt: str = "isl", overwrite: bool = False,
-                        progress: Callable[[int, int], None] | None = None) -> Path:
+                        progress: Callable[[int, int], None] | None = None,
+                        family: str | None = None) -> Path:
     """Render a data set and write it (``fmt="isl"``: the seed's layout plus ``meta/``).
 
     Args:
@@ -83,6 +104,8 @@ def write_synth_dataset(out: str | Path, count: int | None = None, seed: int = 0
         seed: the generator seed.
         overwrite: replace existing files.
         progress: called as ``progress(done, total)`` after each frame.
+        family: the wide randomisation's family (see :func:`iter_synth_samples`); None: the
+            seed's variations.
     """
     if fmt != "isl":
         raise InputError(f"format must be 'isl', got {fmt!r}")
@@ -90,7 +113,7 @@ def write_synth_dataset(out: str | Path, count: int | None = None, seed: int = 0
 
     folder = Path(out)
     plan = band_plan(count)
-    for i, sample in enumerate(iter_synth_samples(count, seed)):
+    for i, sample in enumerate(iter_synth_samples(count, seed, family=family)):
         h = sample.truth.hand
         write_isl_sample(folder, i, sample.frame, h.hand_point, h.direction, h.hand_box,
                          sample_meta(sample), overwrite=overwrite)

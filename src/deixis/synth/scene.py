@@ -21,9 +21,10 @@ import numpy as np
 
 from deixis.camera import Camera, Intrinsics, project_points, transform_directions, transform_points
 from deixis.frame import Box, RGBDFrame
-from deixis.synth.body import HAND_FORMS, PersonModel, PointingArm, build_person, rotate
+from deixis.synth.body import HAND_FORMS, PersonModel, PointingArm, build_person, finger_forearm_deg, rotate
 from deixis.synth.primitives import Box3, Ellipsoid, Plane3, Shape, Sphere, raycast
-from deixis.synth.sensor import SensorArtefacts, apply_depth_noise
+from deixis.synth.sensor import SensorArtefacts, apply_depth_noise, sensor_artefacts
+from deixis.synth.variation import Variation, get_family, occluder_item, sample_wide_arm, toward_camera
 
 __all__ = [
     "BANDS",
@@ -94,6 +95,9 @@ class SceneSpec:
     noise_seed: int = 0
     timestamp: float = 0.0
     side_wall_y_m: float | None = None
+    sensor: str = "kinect_v1"
+    family: str = "seed"
+    occluder: str = "none"
 
 
 @dataclass(frozen=True, eq=False)
@@ -113,6 +117,10 @@ class HandTruth:
         visible_pixels: how many pixels of the hand are visible.
         distance_m: distance of the hand centre from the camera.
         band: ``close``, ``far``, ``distant`` or ``out``.
+        angle_to_los_deg: angle between the finger axis and the line of sight from the camera
+            to the hand (0: pointing straight at or away from the camera), degrees.
+        factors: every randomised factor of this hand (form, finger-forearm angle, wrist
+            flexion, roll, thumb, hand size, finger thickness, sleeve, occluder, sensor, ...).
     """
 
     person: int
@@ -127,6 +135,8 @@ class HandTruth:
     visible_pixels: int
     distance_m: float
     band: str
+    angle_to_los_deg: float = float("nan")
+    factors: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True, eq=False)
@@ -235,6 +245,7 @@ def sample_scene(
     intrinsics: Intrinsics = DEFAULT_INTRINSICS,
     artefacts: SensorArtefacts | None = None,
     max_tries: int = 400,
+    variation: Variation | str | None = None,
 ) -> SceneSpec:
     """Draw a scene with the seed's variations.
 
@@ -247,7 +258,11 @@ def sample_scene(
         n_people: people in the scene; all of them point.
         both_hands: each person points with both hands.
         clutter: clutter objects; random 0-8 when None.
+        variation: the wide randomisation (a :class:`deixis.synth.variation.Variation`, a
+            family name or ``"wide"``); None draws the seed's variations only (the same
+            frames as before the wide randomisation existed).
     """
+    var = None if variation is None else get_family(variation)
     if band is not None and band not in BANDS:
         raise ValueError(f"band must be one of {sorted(BANDS)}, got {band!r}")
     lo, hi = BANDS[band] if band else (0.5, 4.5)
@@ -266,29 +281,36 @@ def sample_scene(
             facing_yaw = np.pi + rng.uniform(-np.radians(60), np.radians(60))
             facing = np.array([np.cos(facing_yaw), np.sin(facing_yaw), 0.0])
             arms_used = ("left", "right") if both_hands else (str(rng.choice(["left", "right"])),)
-            arms = {a: _sample_arm(rng, _sample_direction(rng, facing, a), form) for a in arms_used}
-            scale = float(rng.uniform(0.92, 1.06))
+            if var is None:
+                arms = {a: _sample_arm(rng, _sample_direction(rng, facing, a), form) for a in arms_used}
+                scale = float(rng.uniform(0.92, 1.06))
+            else:
+                arms = {a: sample_wide_arm(rng, _sample_direction(rng, facing, a), form, var, a)
+                        for a in arms_used}
+                scale = float(rng.uniform(*var.person_scale))
             # the hand's offset from the body origin, then solve the body distance
             probe = build_person(pid, np.zeros(2), facing_yaw, arms, scale=scale, rng=rng)
             main_arm = arms_used[0]
-            hand_off = probe.arms[main_arm].mcp
             lateral = rng.uniform(-0.6, 0.6) * half_fov
             if n_people > 1:
                 lateral = (pid - (n_people - 1) / 2) * 1.4 * half_fov / max(n_people, 2) + rng.uniform(-0.05, 0.05)
             dir_xy = np.array([np.cos(lateral), np.sin(lateral)])
             cam_pos = cam2world[:3, 3]
-            # |f * dir_xy + hand_off_xy - cam_xy|^2 + dz^2 = target^2  (quadratic in f)
-            off = hand_off[:2] - cam_pos[:2]
-            dz = hand_off[2] - cam_pos[2]
-            b = float(dir_xy @ off)
-            c = float(off @ off + dz * dz - target * target)
-            disc = b * b - c
-            if disc < 0:
+            pos = _solve_position(probe.arms[main_arm].mcp, dir_xy, cam_pos, target)
+            if pos is not None and var is not None and rng.random() < var.near_los_p:
+                # point near the camera: aim the finger a few degrees off the line of sight,
+                # re-pose and re-place (the hand moves a little with the arm)
+                for _ in range(3):
+                    d = toward_camera(rng, probe.arms[main_arm].mcp + np.r_[pos, 0.0], cam_pos,
+                                      var.near_los_deg)
+                    arms[main_arm] = replace(arms[main_arm], direction=d)
+                    probe = build_person(pid, np.zeros(2), facing_yaw, arms, scale=scale,
+                                         rng=np.random.default_rng(pid))
+                    pos = _solve_position(probe.arms[main_arm].mcp, dir_xy, cam_pos, target)
+                    if pos is None:
+                        break
+            if pos is None:
                 continue
-            fdist = -b + np.sqrt(disc)
-            if fdist < 0.3:
-                continue
-            pos = dir_xy * fdist
             if any(np.linalg.norm(pos - p.position) < 0.8 for p in people):
                 continue
             spec = PersonSpec(pid, pos, facing_yaw, arms, scale,
@@ -306,8 +328,9 @@ def sample_scene(
     wall_x = far + float(rng.uniform(0.8, 3.0))
     n_clutter = int(rng.integers(0, 9)) if clutter is None else int(clutter)
     items = []
+    kinds = ["box", "ellipsoid", "sphere"] if var is None else list(var.clutter_kinds)
     for _ in range(n_clutter):
-        kind = str(rng.choice(["box", "ellipsoid", "sphere"]))
+        kind = str(rng.choice(kinds))
         x = float(rng.uniform(0.8, wall_x - 0.2))
         y = float(rng.uniform(-1.0, 1.0) * np.tan(half_fov) * x)
         if any(np.linalg.norm(np.array([x, y]) - p.position) < 0.7 for p in people):
@@ -317,6 +340,19 @@ def sample_scene(
         yaw = rng.uniform(0, np.pi)
         rot = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1.0]])
         items.append((kind, center, rot, size / 2, tuple(float(c) for c in rng.uniform(0.1, 0.9, 3))))
+    occluder = "none"
+    if var is not None:
+        if rng.random() < var.occlusion_p:
+            p0 = people[0]
+            arm0 = next(iter(p0.arms))
+            model0 = build_person(p0.person, p0.position, p0.yaw_rad, p0.arms, scale=p0.scale,
+                                  rng=np.random.default_rng(p0.person + 7))
+            pose = model0.arms[arm0]
+            occluder = str(rng.choice(var.occluders))
+            items.append(occluder_item(rng, (pose.mcp + pose.wrist) / 2, cam2world[:3, 3], occluder,
+                                       p0.arms[arm0].hand_scale * p0.scale))
+        if artefacts is None:
+            artefacts = sensor_artefacts(var.sensor)
     return SceneSpec(
         camera=camera,
         people=tuple(people),
@@ -326,7 +362,27 @@ def sample_scene(
         artefacts=artefacts or SensorArtefacts(),
         noise_seed=int(rng.integers(0, 2**31 - 1)),
         side_wall_y_m=float(rng.uniform(2.0, 4.0)) if rng.random() < 0.5 else None,
+        sensor="kinect_v1" if var is None else var.sensor,
+        family="seed" if var is None else var.name,
+        occluder=occluder,
     )
+
+
+def _solve_position(hand_off: np.ndarray, dir_xy: np.ndarray, cam_pos: np.ndarray,
+                    target: float) -> np.ndarray | None:
+    """Floor position along ``dir_xy`` that puts the hand ``target`` m from the camera."""
+    # |f * dir_xy + hand_off_xy - cam_xy|^2 + dz^2 = target^2  (quadratic in f)
+    off = hand_off[:2] - cam_pos[:2]
+    dz = hand_off[2] - cam_pos[2]
+    b = float(dir_xy @ off)
+    c = float(off @ off + dz * dz - target * target)
+    disc = b * b - c
+    if disc < 0:
+        return None
+    fdist = -b + np.sqrt(disc)
+    if fdist < 0.3:
+        return None
+    return dir_xy * fdist
 
 
 def _world_shapes(spec: SceneSpec) -> tuple[list[tuple[Shape, str, tuple[float, float, float]]], list[PersonModel]]:
@@ -338,12 +394,14 @@ def _world_shapes(spec: SceneSpec) -> tuple[list[tuple[Shape, str, tuple[float, 
         models.append(model)
         shapes.extend((bp.shape, f"p{p.person}/{bp.part}", bp.color) for bp in model.parts)
     for kind, center, rot, half, color in spec.clutter:
+        name = "occluder" if kind.startswith("occluder_") else "clutter"
+        kind = kind.removeprefix("occluder_")
         if kind == "box":
-            shapes.append((Box3(center, rot, half), "clutter", color))
+            shapes.append((Box3(center, rot, half), name, color))
         elif kind == "ellipsoid":
-            shapes.append((Ellipsoid(center, rot, half), "clutter", color))
+            shapes.append((Ellipsoid(center, rot, half), name, color))
         else:
-            shapes.append((Sphere(center, float(half[0])), "clutter", color))
+            shapes.append((Sphere(center, float(half[0])), name, color))
     shapes.append((Plane3(np.array([0, 0, 0.0]), np.array([0, 0, 1.0])), "floor", spec.floor_color))
     shapes.append((Plane3(np.array([spec.wall_x_m, 0, 0]), np.array([-1.0, 0, 0])), "wall", spec.wall_color))
     if spec.side_wall_y_m is not None:
@@ -395,7 +453,7 @@ def render(spec: SceneSpec, *, noise: bool = True) -> SynthSample:
     # shading: a light above and beside the camera, ambient term, mild sensor noise
     light = _unit(np.array([-0.3, -0.8, -0.5]))
     cos_view, lambert = hit.surface_terms(light)
-    depth = apply_depth_noise(hit.depth, cos_view, rng, art)
+    depth = apply_depth_noise(hit.depth, cos_view, rng, art, focal_px=intr.fx)
     idx = hit.shape_index
     shade = 0.45 + 0.55 * lambert
     shade += rng.integers(-4, 5, shade.shape, dtype=np.int8) * np.float32(1 / 200)
@@ -460,11 +518,27 @@ def render(spec: SceneSpec, *, noise: bool = True) -> SynthSample:
                 hand_point = center
                 hand_center = center
             dist = float(np.linalg.norm(hand_center))
+            los = float(np.degrees(np.arccos(min(1.0, abs(float(d_cam @ _unit(hand_center)))))))
             hands.append(HandTruth(pid, arm, form, d_cam, d_world, hand_point, tip_c, mcp_c,
                                    _bbox(hmask, 0.1) if n_vis else None, n_vis, dist,
-                                   distance_band(dist)))
+                                   distance_band(dist), los, _hand_factors(spec, pid, arm, los)))
     labels = np.where(idx >= 0, idx, -1).astype(np.int32)
     return SynthSample(frame, SynthTruth(tuple(hands), tuple(people)), hit.depth, labels, names, spec)
+
+
+def _hand_factors(spec: SceneSpec, pid: int, arm: str, los_deg: float) -> dict:
+    p = next(q for q in spec.people if q.person == pid)
+    a = p.arms[arm]
+    return {
+        "family": spec.family, "sensor": spec.sensor, "form": a.form,
+        "finger_forearm_deg": finger_forearm_deg(a, arm), "angle_to_los_deg": los_deg,
+        "wrist_flex_deg": a.wrist_flex_deg, "hand_dev_deg": a.hand_dev_deg,
+        "wrist_dev_deg": a.wrist_dev_deg, "roll_deg": a.roll_deg,
+        "elbow_flex_deg": a.elbow_flex_deg, "finger_bend_deg": a.finger_bend_deg,
+        "thumb": a.thumb, "hand_scale": a.hand_scale, "finger_radius_scale": a.finger_radius_scale,
+        "sleeve": a.sleeve, "occluder": spec.occluder, "person_scale": p.scale,
+        "clutter": len([c for c in spec.clutter if not c[0].startswith("occluder_")]),
+    }
 
 
 def render_pointing_scene(seed: int | list[int] = 0, *, min_visible_px: int = 40, noise: bool = True,

@@ -10,6 +10,17 @@
 - missing readings at grazing angles (probability rising from 0 at 70 deg to 1 at 85 deg) and
   beyond the range limit;
 - flying pixels: at depth edges a fraction of pixels take a depth between the two sides.
+
+Three sensor presets (:data:`SENSORS`, by name through :func:`sensor_artefacts`):
+
+- ``kinect_v1`` (the defaults above);
+- ``realsense_d435``: stereo disparity noise growing with ``z^2`` (Intel's RMS formula), 1/32 px
+  disparity steps, *edge fattening* (the matcher's window drags foreground depth 1-3 px over
+  the background), the occlusion *shadow* left of foreground objects (background the second
+  imager cannot see, ``f b (1/z_bg - 1/z_fg)`` px wide) and speckle holes;
+- ``azure_kinect``: time of flight, small noise and no quantisation, wide *flying pixels*
+  (mixed returns stretched along the viewing ray over two pixels at every depth edge) and
+  *multipath* (a surface within 15 cm in front of another reads farther, by a share of the gap).
 """
 
 from __future__ import annotations
@@ -21,7 +32,7 @@ import numpy as np
 
 from deixis.noise import NoiseModel, get_noise_model
 
-__all__ = ["SensorArtefacts", "apply_depth_noise"]
+__all__ = ["SENSORS", "SensorArtefacts", "apply_depth_noise", "sensor_artefacts"]
 
 
 @lru_cache(maxsize=4)
@@ -48,11 +59,82 @@ class SensorArtefacts:
     min_range_m: float = 0.4
     max_range_m: float = 6.0
     noise_scale: float = 1.0
+    #: stereo: foreground depth spreads this many pixels over the background at edges
+    edge_fattening_px: int = 0
+    #: stereo: baseline (m) for the occlusion shadow left of foreground objects (0: none)
+    shadow_baseline_m: float = 0.0
+    #: fraction of pixels lost in speckle holes (clusters of about 4x4 px)
+    hole_fraction: float = 0.0
+    #: time of flight: flying pixels over this many pixels on each side of an edge
+    flying_width_px: int = 1
+    #: time of flight: share of the gap to a surface behind (within 15 cm) added to the depth
+    multipath: float = 0.0
+
+
+#: Sensor presets by name (see the module docstring).
+SENSORS: dict[str, SensorArtefacts] = {
+    "kinect_v1": SensorArtefacts(),
+    "realsense_d435": SensorArtefacts(noise="realsense_d4xx", lateral_jitter_px=0.3,
+                                      quantisation=1.0 / (32 * 424.0 * 0.050),
+                                      grazing_start_deg=75.0, grazing_end_deg=88.0,
+                                      flying_pixel_fraction=0.1, edge_fattening_px=2,
+                                      shadow_baseline_m=0.050, hole_fraction=0.02,
+                                      min_range_m=0.3, max_range_m=8.0),
+    "azure_kinect": SensorArtefacts(noise="azure_kinect", lateral_jitter_px=0.2,
+                                    quantisation=0.0, grazing_start_deg=72.0, grazing_end_deg=86.0,
+                                    flying_pixel_fraction=0.6, flying_width_px=2, multipath=0.3,
+                                    min_range_m=0.5, max_range_m=5.5),
+}
+
+
+def sensor_artefacts(name: str) -> SensorArtefacts:
+    """A sensor preset by name (``kinect_v1``, ``realsense_d435``, ``azure_kinect``)."""
+    try:
+        return SENSORS[name]
+    except KeyError:
+        from deixis.errors import InputError
+
+        raise InputError(f"unknown sensor {name!r}; expected one of {sorted(SENSORS)}") from None
+
+
+def _edge_fatten(z: np.ndarray, out: np.ndarray, k: int, step: float, rng: np.random.Generator) -> None:
+    """Background pixels within ``k`` px (horizontally) of a nearer edge take its depth."""
+    import cv2
+
+    far = np.where(z > 0, z, np.float32(1e3)).astype(np.float32)
+    nearest = cv2.erode(far, np.ones((1, 2 * k + 1), np.uint8))
+    fat = (nearest < far - step) & (nearest < 1e3) & (rng.random(z.shape, dtype=np.float32) < 0.7)
+    out[fat] = nearest[fat]
+
+
+def _stereo_shadow(z: np.ndarray, focal_px: float, baseline_m: float) -> np.ndarray:
+    """Mask of background pixels the second imager (to the right) cannot see."""
+    disp = np.where(z > 0, focal_px * baseline_m / np.maximum(z, 1e-3), 0.0).astype(np.float32)
+    shadow = np.zeros(z.shape, bool)
+    max_shift = int(min(48, np.ceil(float(disp.max(initial=0.0)))))
+    for s in range(1, max_shift + 1):
+        # a pixel s columns to the right with s px more disparity hides this one
+        shadow[:, :-s] |= disp[:, s:] - disp[:, :-s] > s
+    return shadow
+
+
+def _multipath(z: np.ndarray, out: np.ndarray, share: float) -> None:
+    """A surface in front of another one within 15 cm reads farther by ``share`` of the gap."""
+    import cv2
+
+    valid = (z > 0).astype(np.float32)
+    win = (15, 15)
+    s = cv2.blur(np.where(z > 0, z, 0).astype(np.float32), win)
+    n = cv2.blur(valid, win)
+    mean = np.where(n > 0, s / np.maximum(n, 1e-6), 0)
+    gap = mean - z
+    near = (z > 0) & (gap > 0) & (gap < 0.15)
+    out[near] += np.float32(share) * gap[near] * (1.0 - gap[near] / 0.15)
 
 
 def apply_depth_noise(depth_m: np.ndarray, cos_view: np.ndarray,
                       rng: np.random.Generator,
-                      artefacts: SensorArtefacts | None = None) -> np.ndarray:
+                      artefacts: SensorArtefacts | None = None, focal_px: float = 525.0) -> np.ndarray:
     """Apply sensor artefacts to an ideal z-depth image.
 
     Args:
@@ -62,6 +144,7 @@ def apply_depth_noise(depth_m: np.ndarray, cos_view: np.ndarray,
         rng: the random generator (seeded by the caller for determinism).
         artefacts: settings; ``SensorArtefacts(noise_scale=0)`` gives the ideal image back
             apart from range limits.
+        focal_px: the camera's focal length (the stereo shadow's width).
 
     Returns:
         (H, W) float32 noisy z depth, 0 = no reading.
@@ -103,6 +186,10 @@ def apply_depth_noise(depth_m: np.ndarray, cos_view: np.ndarray,
             p_drop = np.clip((theta.reshape(-1)[grazing] - lo) / max(hi - lo, 1e-6), 0.0, 1.0)
             drop = grazing[rng.random(grazing.size) < p_drop]
             out.reshape(-1)[drop] = 0.0
+        if a.multipath > 0:
+            _multipath(z, out, a.multipath)
+        if a.edge_fattening_px > 0:
+            _edge_fatten(z, out, a.edge_fattening_px, a.edge_step_m, rng)
         # flying pixels between the two sides of a depth edge
         if a.flying_pixel_fraction > 0:
             zc = np.where(valid, z, np.float32(0.0))
@@ -119,5 +206,19 @@ def apply_depth_noise(depth_m: np.ndarray, cos_view: np.ndarray,
                 other = zc[rr, cc + 1] if axis == 1 else zc[rr + 1, cc]
                 mix = rng.random(rr.size, dtype=np.float32)
                 out[rr, cc] = near * (1 - mix) + other * mix
+                for extra in range(1, a.flying_width_px):
+                    # wider mixed returns: the neighbour on the far side of the edge too
+                    r2, c2 = (rr, np.minimum(cc + 1 + extra - 1, w - 1)) if axis == 1 else \
+                        (np.minimum(rr + 1 + extra - 1, h - 1), cc)
+                    m2 = rng.random(rr.size, dtype=np.float32)
+                    out[r2, c2] = near * (1 - m2) + other * m2
+        if a.hole_fraction > 0:
+            import cv2
+
+            small = (rng.random((h // 4 + 1, w // 4 + 1)) < a.hole_fraction).astype(np.uint8)
+            holes = cv2.resize(small, (w, h), interpolation=cv2.INTER_NEAREST).astype(bool)
+            out[holes] = 0.0
+        if a.shadow_baseline_m > 0:
+            out[_stereo_shadow(z, focal_px, a.shadow_baseline_m)] = 0.0
     out[(out < a.min_range_m) | (out > a.max_range_m) | ~valid] = 0.0
     return out.astype(np.float32)
