@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from deixis.direction.hand_geometry import DirectionEstimate, estimate_direction
+from deixis.direction.registry import check_method_params
 from deixis.errors import InputError
 from deixis.frame import Box, RGBDFrame, check_box
 from deixis.segment import PERSON_AREA_M2, Segment, segment_box
@@ -46,6 +47,40 @@ def box_exit_point(seg: Segment, min_pixels: int = 3) -> np.ndarray | None:
     return seg.points_cam[edge].mean(axis=0)
 
 
+def _near_finger(seg: Segment, mcp: np.ndarray, tip: np.ndarray, radius_px: float) -> int:
+    """How many of the segment's pixels lie within ``radius_px`` of the 2D segment MCP-tip."""
+    uv = seg.pixels_uv.astype(np.float64)
+    d = tip - mcp
+    L2 = float(d @ d)
+    t = np.clip(((uv - mcp) @ d) / L2, 0.0, 1.0) if L2 > 1e-9 else np.zeros(len(uv))
+    gap = uv - (mcp + t[:, None] * d)
+    return int((np.einsum("ij,ij->i", gap, gap) <= radius_px * radius_px).sum())
+
+
+def _segment_on_keypoints(frame: RGBDFrame, box: Box, seg: Segment, mcp: np.ndarray, tip: np.ndarray,
+                          hand_mask: np.ndarray | None, threshold_m: float, min_points: int | str,
+                          score: str, tries: int = 3) -> Segment:
+    """The segment the 2D finger lies on: when the chosen one (e.g. an object in front of the
+    hand) holds hardly any pixels along the finger, the next one without it is taken."""
+    best, best_n = seg, _near_finger(seg, mcp, tip, 4.0)
+    if best_n >= 3:
+        return seg
+    mask = np.ones(frame.shape, bool) if hand_mask is None else np.asarray(hand_mask, bool).copy()
+    cur = seg
+    for _ in range(tries):
+        mask[cur.pixels_uv[:, 1], cur.pixels_uv[:, 0]] = False
+        cur = segment_box(frame.depth_z, frame.camera.intrinsics, box, mask=mask, threshold_m=threshold_m,
+                          min_points=min_points, score=score)  # type: ignore[arg-type]
+        if not cur.ok:
+            break
+        n = _near_finger(cur, mcp, tip, 4.0)
+        if n > best_n:
+            best, best_n = cur, n
+        if n >= 3:
+            break
+    return best
+
+
 @dataclass(frozen=True, eq=False)
 class HandDirection:
     """Everything the box-to-direction stage produced.
@@ -65,6 +100,16 @@ class HandDirection:
     human_center: np.ndarray | None
     estimate: DirectionEstimate
     timing_ms: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def sigma_deg(self) -> float | None:
+        """The estimate's predicted angular error (68% radius), degrees; None on failure."""
+        return self.estimate.sigma_deg
+
+    @property
+    def uncertain(self) -> bool:
+        """True when the estimate should not be trusted (see ``estimate.uncertain_reasons``)."""
+        return self.estimate.uncertain
 
     def to_dict(self) -> dict[str, Any]:
         out = self.estimate.to_dict()
@@ -122,6 +167,8 @@ def estimate_hand_direction(
     noise: str = "kinect",
     sign: str = "auto",
     arm_point: np.ndarray | None = None,
+    index_mcp_px: tuple[float, float] | np.ndarray | None = None,
+    index_tip_px: tuple[float, float] | np.ndarray | None = None,
     **method_params: Any,
 ) -> HandDirection:
     """Segment the hand inside ``hand_box`` and estimate its pointing direction.
@@ -142,7 +189,12 @@ def estimate_hand_direction(
             ``"human"``: the seed's rule (away from the human), else the thin end.
         arm_point: (3,) camera-frame point on the arm side (e.g. a detected wrist); overrides
             the box-exit point.
-        **method_params: passed to the direction method.
+        index_mcp_px, index_tip_px: (u, v) pixels of the index knuckle and fingertip from a
+            hand-landmark detector (MediaPipe Hands landmarks 5 and 8, in pixels of this
+            frame); the default method ``keypoint_line`` fits the finger along them and falls
+            back to ``distal_line`` without them.
+        **method_params: passed to the direction method (checked first: an unknown one
+            raises :class:`~deixis.errors.InputError` before any work).
 
     Returns:
         A :class:`HandDirection`; failures are in ``estimate.status``/``reason``.
@@ -150,11 +202,24 @@ def estimate_hand_direction(
     t0 = time.perf_counter()
     if sign not in SIGN_RULES:
         raise InputError(f"sign must be one of {SIGN_RULES}, got {sign!r}")
+    check_method_params(method, method_params)
+    kp = {}
+    for key, val in (("index_mcp_px", index_mcp_px), ("index_tip_px", index_tip_px)):
+        if val is not None:
+            arr = np.asarray(val, dtype=np.float64)
+            if arr.shape != (2,) or not np.all(np.isfinite(arr)):
+                raise InputError(f"{key} must be a finite (u, v) pixel pair, got {val!r}")
+            kp[key] = arr
+    if len(kp) == 1:
+        raise InputError("give both index_mcp_px and index_tip_px, or neither")
     h, w = frame.shape
     box = check_box(hand_box, w, h, "hand_box")
     seg = segment_box(frame.depth_z, frame.camera.intrinsics, box, mask=hand_mask,
                       threshold_m=threshold_m, min_points=min_points,  # type: ignore[arg-type]
                       score=score)
+    if seg.ok and kp:
+        seg = _segment_on_keypoints(frame, box, seg, kp["index_mcp_px"], kp["index_tip_px"],
+                                    hand_mask, threshold_m, min_points, score)
     t1 = time.perf_counter()
     human_seg = None
     center = None if human_center is None else np.asarray(human_center, dtype=np.float64)
@@ -165,9 +230,11 @@ def estimate_hand_direction(
     t2 = time.perf_counter()
     if seg.ok:
         arm = arm_point if arm_point is not None else (box_exit_point(seg) if sign == "auto" else None)
+        intr = frame.camera.intrinsics
         est = estimate_direction(seg.points_cam, method=method, human_center=center,
-                                 arm_point=arm, noise=noise, focal_px=frame.camera.intrinsics.fx,
-                                 **method_params)
+                                 arm_point=arm, noise=noise, focal_px=intr.fx,
+                                 pixels_uv=seg.pixels_uv, intrinsics=(intr.fx, intr.fy, intr.cx, intr.cy),
+                                 **kp, **method_params)
     else:
         est = DirectionEstimate(status="failed", reason=f"segmentation: {seg.reason}",
                                 method=method or "")

@@ -21,8 +21,6 @@ The direction returned is unit, pointing end first.
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from deixis.noise import NoiseModel, get_noise_model
@@ -99,7 +97,7 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
                 finger_radius_m: float = 0.011, cone_deg: float = 25.0,
                 flat_ratio: float = 0.5, plate_ratio: float = 0.5, refine: int = 2,
                 candidates: int = 160, score_points: int = 800, max_points: int = 2500, seed: int = 0,
-                **_: Any) -> tuple[np.ndarray, list[str], np.ndarray | None]:
+                ) -> tuple[np.ndarray, list[str], np.ndarray | None]:
     """Select the pointing part and fit it (see the module docstring).
 
     Returns:

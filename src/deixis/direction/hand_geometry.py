@@ -14,7 +14,9 @@ Methods, selectable by name through :func:`estimate_direction`:
   ``min_refined_points`` remain it retries, alternately with one plane fewer and a smaller
   divisor ``k`` (i.e. a *wider* neighbourhood), until one plane is left.
 - ``"pca"``: the principal eigenvector of the whole segment (the baseline).
-- ``"distal_line"`` is in :mod:`deixis.direction.distal` (registered here by name).
+- ``"distal_line"`` is in :mod:`deixis.direction.distal`, ``"keypoint_line"`` (the default:
+  2D index keypoints lifted with depth, ``distal_line`` without them) in
+  :mod:`deixis.direction.keypoints` (registered here by name).
 
 The sign: the end of the axis away from the human is the pointing end (seed: compare with the
 vector from the human centre to the hand centre). Without a human the *thin end* rule is used
@@ -41,6 +43,10 @@ from typing import Any
 
 import numpy as np
 
+from deixis.direction.distal import distal_line
+from deixis.direction.keypoints import keypoint_line
+from deixis.direction.registry import check_method_params, context_for
+from deixis.direction.uncertainty import predict_sigma
 from deixis.errors import InputError
 from deixis.noise import NoiseModel, davis_kahan_bound, sigma_star
 
@@ -81,7 +87,7 @@ class DirectionEstimate:
         eigenvalues: (3,) descending, of the covariance the direction came from (m^2).
         eigenvalues_segment: (3,) descending, of the whole segment's covariance (m^2).
         sign_resolved: True when an arm or human reference fixed the sign.
-        sign_source: ``"arm"``, ``"human"``, ``"thin_end"`` or ``"none"``.
+        sign_source: ``"keypoints"``, ``"arm"``, ``"human"``, ``"thin_end"`` or ``"none"``.
         bound_deg: Davis-Kahan bound on the axis error from sensor noise, degrees, with the
             finite-sample term (see :func:`deixis.noise.davis_kahan_bound`).
         bound_seed_deg: the seed's eq. 5 alone (``asin(sigma*^2 / eigengap)``), degrees.
@@ -90,6 +96,13 @@ class DirectionEstimate:
         method: the method's name.
         time_ms: time spent in the estimate, milliseconds.
         notes: fallbacks taken (e.g. the refined set was too small).
+        sigma_deg: predicted angular error, degrees: the error is within ``sigma_deg`` in about
+            68% of cases and within ``2 * sigma_deg`` in about 95% (calibrated on held-out
+            generator families, see :mod:`deixis.direction.uncertainty`); None on failure.
+        uncertain: True when the estimate should not be trusted (``uncertain_reasons`` says
+            why: a near end-on finger, too few finger points, a large sigma).
+        angle_to_los_deg: angle between the estimated axis and the line of sight to the hand.
+        info: the method's diagnostics (e.g. ``length_px`` of the 2D finger).
     """
 
     status: str
@@ -110,6 +123,11 @@ class DirectionEstimate:
     method: str = ""
     time_ms: float = 0.0
     notes: tuple[str, ...] = field(default_factory=tuple)
+    sigma_deg: float | None = None
+    uncertain: bool = True
+    uncertain_reasons: tuple[str, ...] = field(default_factory=tuple)
+    angle_to_los_deg: float | None = None
+    info: dict[str, float] = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
@@ -139,6 +157,10 @@ class DirectionEstimate:
             "method": self.method,
             "time_ms": self.time_ms,
             "notes": list(self.notes),
+            "sigma_deg": self.sigma_deg,
+            "uncertain": self.uncertain,
+            "uncertain_reasons": list(self.uncertain_reasons),
+            "angle_to_los_deg": self.angle_to_los_deg,
         }
 
 
@@ -290,50 +312,50 @@ def pca_axis(points: np.ndarray) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------------------------
-# methods: each takes (points, mean, eigenvalues, eigenvectors, params) and returns
-# (mask of the pointing part, notes)
+# methods: each takes (points, axes, <the context arguments it names>, <its parameters>) and
+# returns (mask of the pointing part, notes[, direction[, info]]); see deixis.direction.registry
 
-#: ``fn(points, axes, **params) -> (mask, notes)`` or ``(mask, notes, direction)``; params
-#: include ``human_center``, ``noise``, ``focal_px`` and ``min_refined_points``.
+#: ``fn(points, axes, **params) -> (mask, notes)`` or ``(mask, notes, direction[, info])``;
+#: context arguments it names (``human_center``, ``noise``, ``focal_px``, ``pixels_uv``, ...)
+#: are filled in by :func:`estimate_direction`.
 MethodFn = Callable[..., tuple[Any, ...]]
 
 
-def _method_pca(points: np.ndarray, axes: np.ndarray, **_: Any) -> tuple[np.ndarray, list[str]]:
+def _method_pca(points: np.ndarray, axes: np.ndarray) -> tuple[np.ndarray, list[str]]:
     return np.ones(len(points), bool), []
 
 
 def _method_paper(points: np.ndarray, axes: np.ndarray, n2: int = 4, eps2: float = 0.33,
-                  n3: int = 3, eps3: float = 0.33, **_: Any) -> tuple[np.ndarray, list[str]]:
+                  n3: int = 3, eps3: float = 0.33) -> tuple[np.ndarray, list[str]]:
     return plane_sweep_paper(points, axes, n2=n2, eps2=eps2, n3=n3, eps3=eps3), []
 
 
 def _method_reference(points: np.ndarray, axes: np.ndarray, n_first: int = 4,
                       div_first: int = 3, n_second: int = 3, div_second: int = 3,
-                      min_refined_points: int = 10, **_: Any) -> tuple[np.ndarray, list[str]]:
+                      min_refined_points: int = 10) -> tuple[np.ndarray, list[str]]:
     return plane_sweep_reference(points, axes, n_first=n_first, div_first=div_first,
                                  n_second=n_second, div_second=div_second,
                                  min_refined_points=min_refined_points)
-
-
-def _method_distal(points: np.ndarray, axes: np.ndarray, **params: Any) -> tuple[Any, ...]:
-    from deixis.direction.distal import distal_line
-
-    return distal_line(points, axes, **params)
 
 
 DIRECTION_METHODS: dict[str, MethodFn] = {
     "plane_sweep": _method_paper,
     "plane_sweep_ref": _method_reference,
     "pca": _method_pca,
-    "distal_line": _method_distal,
+    "distal_line": distal_line,
+    "keypoint_line": keypoint_line,
 }
 
 #: The default method, chosen by measurement (see README, "Accuracy").
-DEFAULT_METHOD = "distal_line"
+DEFAULT_METHOD = "keypoint_line"
 
 
 def register_method(name: str, fn: MethodFn) -> None:
-    """Add a direction method: ``fn(points, axes, **params) -> (mask, notes)``."""
+    """Add a direction method: ``fn(points, axes, **params) -> (mask, notes)``.
+
+    Its parameters are the keyword arguments it names (besides the context arguments of
+    :data:`deixis.direction.registry.CONTEXT_ARGS`); a method taking ``**kwargs`` accepts any.
+    """
     DIRECTION_METHODS[name] = fn
 
 
@@ -348,6 +370,10 @@ def estimate_direction(
     min_points: int = MIN_SEGMENT_POINTS,
     min_refined_points: int = 10,
     focal_px: float = 525.0,
+    pixels_uv: np.ndarray | None = None,
+    index_mcp_px: np.ndarray | tuple[float, float] | None = None,
+    index_tip_px: np.ndarray | tuple[float, float] | None = None,
+    intrinsics: tuple[float, float, float, float] | None = None,
     **params: Any,
 ) -> DirectionEstimate:
     """Estimate the 3D pointing direction of a hand segment.
@@ -366,14 +392,20 @@ def estimate_direction(
         min_refined_points: fewest points of the pointing part before falling back to the
             whole segment's axis.
         focal_px: the camera's focal length in pixels (lateral noise of ``distal_line``).
+        pixels_uv: (N, 2) int pixel (u, v) of each point (``keypoint_line``).
+        index_mcp_px, index_tip_px: (2,) pixel (u, v) of the index knuckle and fingertip from a
+            hand-landmark detector (MediaPipe landmarks 5 and 8); ``keypoint_line`` uses them.
+        intrinsics: ``(fx, fy, cx, cy)`` of the depth image (``keypoint_line``).
         **params: method parameters (``n2, eps2, n3, eps3`` for ``plane_sweep``; ``n_first,
-            div_first, n_second, div_second`` for ``plane_sweep_ref``).
+            div_first, n_second, div_second`` for ``plane_sweep_ref``; see
+            :func:`deixis.direction.registry.method_parameters`). An unknown one raises.
 
     Returns:
         A :class:`DirectionEstimate`; degenerate input gives ``status="failed"`` and a reason.
 
     Raises:
-        InputError: ``points_cam`` not (N, 3) or not finite; an unknown method name.
+        InputError: ``points_cam`` not (N, 3) or not finite; an unknown method name or
+            parameter.
     """
     t0 = time.perf_counter()
     p = np.asarray(points_cam, dtype=np.float64)
@@ -390,6 +422,7 @@ def estimate_direction(
                 f"unknown direction method {name!r}; expected one of {sorted(DIRECTION_METHODS)}"
             )
         fn = DIRECTION_METHODS[name]
+    check_method_params(fn if callable(method) else name, params)
 
     def failed(reason: str, **kw: Any) -> DirectionEstimate:
         return DirectionEstimate(status="failed", reason=reason, n_points=len(p), method=name,
@@ -406,10 +439,13 @@ def estimate_direction(
             f"{100 * MIN_RELATIVE_EIGENGAP:.0f}% ({lam[0]:.3g}, {lam[1]:.3g} m^2)",
             eigenvalues_segment=lam,
         )
-    out = fn(p, axes, min_refined_points=min_refined_points, human_center=human_center,
-             arm_point=arm_point, noise=noise, focal_px=focal_px, **params)
+    context = {"min_refined_points": min_refined_points, "human_center": human_center,
+               "arm_point": arm_point, "noise": noise, "focal_px": focal_px, "pixels_uv": pixels_uv,
+               "index_mcp_px": index_mcp_px, "index_tip_px": index_tip_px, "intrinsics": intrinsics}
+    out = fn(p, axes, **context_for(fn, context), **params)
     mask, notes = out[0], list(out[1])
     method_direction = out[2] if len(out) > 2 else None
+    info = dict(out[3]) if len(out) > 3 else {}
     part = p[mask]
     if len(part) < max(min_refined_points, 3):
         notes.append(f"pointing part too small ({len(part)} points); used the whole segment")
@@ -432,6 +468,11 @@ def estimate_direction(
     tip = part[int(np.argmax(tip_t))]
     s_star = sigma_star_m if sigma_star_m is not None else sigma_star(part, noise, axes[:, 2])
     bound = davis_kahan_bound(plam, s_star, n_points=len(part))
+    if info.get("length_px") is not None:
+        # the 2D keypoints give the sign (knuckle -> tip)
+        resolved, source = True, "keypoints"
+    sig = predict_sigma(name, direction=direction, origin=pmean, points_used=len(part),
+                        n_points=len(p), bound_deg=bound.bound_deg, notes=notes, info=info)
     return DirectionEstimate(
         status="ok",
         direction=direction,
@@ -450,4 +491,9 @@ def estimate_direction(
         method=name,
         time_ms=(time.perf_counter() - t0) * 1e3,
         notes=tuple(notes),
+        sigma_deg=sig.sigma_deg,
+        uncertain=sig.uncertain,
+        uncertain_reasons=sig.reasons,
+        angle_to_los_deg=sig.angle_to_los_deg,
+        info=info,
     )

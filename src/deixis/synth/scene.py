@@ -349,8 +349,8 @@ def sample_scene(
                                   rng=np.random.default_rng(p0.person + 7))
             pose = model0.arms[arm0]
             occluder = str(rng.choice(var.occluders))
-            items.append(occluder_item(rng, (pose.mcp + pose.wrist) / 2, cam2world[:3, 3], occluder,
-                                       p0.arms[arm0].hand_scale * p0.scale))
+            items.append(occluder_item(rng, pose.wrist, cam2world[:3, 3], occluder,
+                                       p0.arms[arm0].hand_scale * p0.scale, pose.finger_direction))
         if artefacts is None:
             artefacts = sensor_artefacts(var.sensor)
     return SceneSpec(

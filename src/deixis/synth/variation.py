@@ -164,18 +164,21 @@ def toward_camera(rng: np.random.Generator, hand_world: np.ndarray, cam_world: n
 
 
 def occluder_item(rng: np.random.Generator, hand_world: np.ndarray, cam_world: np.ndarray,
-                  kind: str, hand_scale: float = 1.0,
+                  kind: str, hand_scale: float = 1.0, finger_dir: np.ndarray | None = None,
                   ) -> tuple[str, np.ndarray, np.ndarray, np.ndarray, tuple[float, float, float]]:
     """A clutter item between the camera and the hand that hides part of it.
 
     ``kind``: ``"object"`` (a sphere or box of 2.5-5 cm) or ``"other_hand"`` (a palm-sized
-    ellipsoid). It sits 8-25 cm in front of the hand, shifted sideways so part of the hand
-    stays visible.
+    ellipsoid). It sits 8-25 cm in front of the hand (``hand_world``: the wrist end), shifted
+    sideways away from ``finger_dir`` so it hides the palm, thumb or wrist, not the finger.
     """
     los = cam_world - hand_world
     dist = float(np.linalg.norm(los))
     los = los / dist
+    # sideways, but never over the finger: the side away from where the hand points
     side = np.cross(los, rng.normal(size=3))
+    if finger_dir is not None and float(side @ finger_dir) > 0:
+        side = -side
     side /= np.linalg.norm(side)
     gap = min(float(rng.uniform(0.08, 0.25)), 0.5 * dist)
     center = hand_world + los * gap + side * float(rng.uniform(0.04, 0.08)) * hand_scale

@@ -1,0 +1,280 @@
+"""``keypoint_line``: the finger axis from 2D hand landmarks lifted with depth (beyond the seed).
+
+A hand-landmark detector (MediaPipe Hands: landmarks 5 ``INDEX_FINGER_MCP`` and 8
+``INDEX_FINGER_TIP``) says where the index finger is in the image, which is exactly what depth
+geometry alone finds hardest: telling the finger from the knuckles, the thumb, a cuff or the
+forearm. This method:
+
+1. keeps the hand-segment points whose pixels lie within a finger's radius (at their depth,
+   plus ``margin_px``) of the 2D segment MCP -> TIP (a little beyond both ends);
+2. fits them as a 3D line (PCA, then one trimmed refit), oriented from the MCP to the tip;
+3. lifts the keypoints with a *length prior*: the tip where depth sees it, the knuckle on its
+   viewing ray one finger length away; for a finger near end-on (short in the image) this
+   is what fixes how much it points at the camera; the two lines are averaged with weights
+   from their uncertainties;
+4. uses the *interpretation plane* (the plane through the camera centre and the two
+   keypoints' viewing rays, which holds the true finger axis up to keypoint noise): the
+   out-of-plane part of the depth line is shrunk toward the plane by the ratio of the two
+   uncertainties (the plane's, about ``sigma_px * sqrt(2) / length_px``, against the line
+   fit's), so a long 2D finger sets the azimuth and depth sets how much it points at the
+   camera, while a short (end-on) 2D finger leaves the depth line as it is.
+
+Without keypoints (or with too few finger points) it falls back to ``distal_line``, with a note.
+
+The sign comes from the keypoints (MCP -> tip), so it is resolved without a human or arm.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from deixis.noise import NoiseModel
+
+__all__ = ["KEYPOINT_CONTEXT", "keypoint_line", "pixel_rays"]
+
+#: Context arguments this method reads (set by :func:`deixis.direction.estimate_direction`).
+KEYPOINT_CONTEXT = ("pixels_uv", "index_mcp_px", "index_tip_px", "intrinsics")
+
+
+def pixel_rays(uv: np.ndarray, fx: float, fy: float, cx: float, cy: float) -> np.ndarray:
+    """(N, 3) unnormalised viewing rays ``((u - cx) / fx, (v - cy) / fy, 1)`` of (N, 2) pixels."""
+    uv = np.asarray(uv, dtype=np.float64).reshape(-1, 2)
+    return np.stack([(uv[:, 0] - cx) / fx, (uv[:, 1] - cy) / fy, np.ones(len(uv))], axis=1)
+
+
+def _line(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    c = p.mean(axis=0)
+    q = p - c
+    _, sv, vt = np.linalg.svd(q, full_matrices=False)
+    return c, vt[0], sv
+
+
+def _depth_regression(uv: np.ndarray, z: np.ndarray, e0: np.ndarray, fx: float, fy: float, cx: float,
+                      cy: float, refine_2d: bool = True) -> tuple[np.ndarray | None, np.ndarray, float]:
+    """3D direction (toward +``e0``), centre and angular sigma of a finger from its pixels and depths."""
+    c2 = uv.mean(axis=0)
+    q2 = uv - c2
+    _, _, vt = np.linalg.svd(q2, full_matrices=False)
+    e = (vt[0] if vt[0] @ e0 >= 0 else -vt[0]) if refine_2d else e0
+    sp = q2 @ e
+    keep = np.ones(len(z), bool)
+    for _ in range(3):
+        a = np.c_[np.ones(int(keep.sum())), sp[keep]]
+        coef, *_ = np.linalg.lstsq(a, z[keep], rcond=None)
+        res = z - (coef[0] + coef[1] * sp)
+        mad = float(np.median(np.abs(res[keep]))) * 1.4826 + 1e-4
+        new = np.abs(res) <= 2.5 * mad
+        if new.sum() < 4 or np.array_equal(new, keep):
+            break
+        keep = new
+    z0, b = float(coef[0]), float(coef[1])
+    ray0 = np.array([(c2[0] - cx) / fx, (c2[1] - cy) / fy, 1.0])
+    ray_e = np.array([e[0] / fx, e[1] / fy, 0.0])
+    dp = ray_e * z0 + ray0 * b
+    nd = float(np.linalg.norm(dp))
+    if nd < 1e-12:
+        return None, ray0 * z0, float(np.pi / 2)
+    n = int(keep.sum())
+    sd = float(np.std(sp[keep])) + 1e-6
+    sigma_b = float(np.sqrt(float((res[keep] ** 2).sum()) / max(n - 2, 1)) / (sd * np.sqrt(n)))
+    sigma = float(np.arctan2(np.linalg.norm(ray0) * sigma_b, nd))
+    return dp / nd, ray0 * z0, sigma
+
+
+def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
+                  human_center: np.ndarray | None = None, arm_point: np.ndarray | None = None,
+                  noise: str | NoiseModel = "kinect", focal_px: float = 525.0,
+                  min_refined_points: int = 10,
+                  pixels_uv: np.ndarray | None = None, index_mcp_px: np.ndarray | None = None,
+                  index_tip_px: np.ndarray | None = None,
+                  intrinsics: tuple[float, float, float, float] | None = None,
+                  finger_radius_m: float = 0.011, margin_px: float = 1.5,
+                  keypoint_sigma_px: float = 3.0, min_finger_points: int = 6,
+                  finger_length_m: float = 0.09, line_floor_deg: float = 3.0, distal_from: float = 0.2,
+                  use_length_prior: bool = True, use_plane: bool = True, band_sigma: float = 0.0,
+                  fit: str = "regression", search: str = "auto", flat_ratio: float = 0.5,
+                  side_on_min: float = 0.8, front_layer: bool = False,
+                  depth_sigma_deg: float = 8.0, max_disagree_deg: float = 90.0,
+                  ) -> tuple[np.ndarray, list[str], np.ndarray | None, dict[str, float]]:
+    """Fit the index finger between two 2D keypoints (see the module docstring).
+
+    Args:
+        points: (N, 3) metres, the hand segment (camera frame).
+        axes: (3, 3) the segment's principal axes (columns), for the fallback.
+        pixels_uv: (N, 2) int pixel (u, v) of each point.
+        index_mcp_px, index_tip_px: (2,) pixel (u, v) of the index knuckle and fingertip.
+        intrinsics: ``(fx, fy, cx, cy)`` of the depth image the points came from.
+        finger_radius_m: finger radius used to pick the finger's pixels.
+        finger_length_m: the knuckle-tip length of the length prior.
+        line_floor_deg: model-error floor of the depth line's sigma.
+        distal_from: the finger's pixels start this fraction of the way from the knuckle.
+        margin_px: extra pixels around the finger (keypoint noise, blur).
+        keypoint_sigma_px: the detector's keypoint noise (for the interpretation plane's weight).
+        min_finger_points: fewest finger points before falling back to ``distal_line``.
+
+    Returns:
+        (mask of the finger points, notes, direction toward the tip or None, info) where info
+        holds ``length_px``, ``finger_points``, ``line_sigma_deg`` (the line fit's statistical
+        angular sigma) and ``plane_sigma_deg``.
+    """
+    from deixis.direction.distal import distal_line
+
+    def fallback(why: str) -> tuple[np.ndarray, list[str], np.ndarray | None, dict[str, float]]:
+        mask, notes, direction = distal_line(points, axes, human_center=human_center,
+                                             arm_point=arm_point, noise=noise, focal_px=focal_px)
+        return mask, [why, *notes], direction, {}
+
+    if pixels_uv is None or index_mcp_px is None or index_tip_px is None or intrinsics is None:
+        return fallback("no 2D index keypoints: distal_line")
+    fx, fy, cx, cy = (float(x) for x in intrinsics)
+    m = np.asarray(index_mcp_px, dtype=np.float64).reshape(2)
+    t = np.asarray(index_tip_px, dtype=np.float64).reshape(2)
+    if not (np.all(np.isfinite(m)) and np.all(np.isfinite(t))):
+        return fallback("2D index keypoints not finite: distal_line")
+    seg2 = t - m
+    length = float(np.linalg.norm(seg2))
+    uv = np.asarray(pixels_uv, dtype=np.float64)
+    rel = uv - m
+    z_med = float(np.median(points[:, 2]))
+    r_px = finger_radius_m * fx / max(z_med, 0.1) + margin_px + band_sigma * keypoint_sigma_px
+    if length > 1e-6:
+        s = rel @ seg2 / (length * length)
+        perp = np.abs(rel[:, 0] * seg2[1] - rel[:, 1] * seg2[0]) / length
+        ext = min(0.25, 1.5 * r_px / length)
+        # the knuckle end is crowded by the palm and the curled fingers: start a little out
+        near = (s >= min(distal_from, 0.5 - ext)) & (s <= 1.0 + ext) & (perp <= r_px)
+    else:
+        s = np.zeros(len(uv))
+        near = np.hypot(rel[:, 0], rel[:, 1]) <= r_px
+    # how long the finger looks against how long it would look side on (~ sin of its angle to
+    # the line of sight)
+    side_on = length / (finger_length_m * fx / max(z_med, 0.1))
+    searched = False
+    if (search == "distal" or (search == "auto" and side_on >= side_on_min)) and length > 1e-6:
+        # the keypoints are a few px off on a 3-px finger: search the finger with distal_line
+        # among the points of a wider band, its sign fixed by the keypoints
+        wide = (s >= -0.5) & (s <= 1.0 + 2 * ext + 3 * keypoint_sigma_px / length) & \
+            (perp <= r_px + 2.5 * keypoint_sigma_px)
+        widx = np.flatnonzero(wide)
+        if widx.size >= 3 * min_finger_points:
+            from deixis.direction.hand_geometry import principal_axes
+
+            sub = points[widx]
+            back = sub[s[widx] < 0.3]
+            ref = back.mean(axis=0) if len(back) else None
+            fmask, fnotes, _ = distal_line(sub, principal_axes(sub)[2], arm_point=ref, noise=noise,
+                                           focal_px=focal_px, flat_ratio=flat_ratio)
+            if fmask.sum() >= min_finger_points:
+                near = np.zeros(len(points), bool)
+                near[widx[fmask]] = True
+                searched = True
+    idx = np.flatnonzero(near)
+    if idx.size < min_finger_points:
+        return fallback(f"only {idx.size} segment points along the 2D finger: distal_line")
+    p = points[idx]
+    # the finger is the nearest layer along its pixels: drop what lies far behind it (palm
+    # seen past the finger's edge, flying pixels)
+    zf = p[:, 2]
+    front = zf <= np.percentile(zf, 10) + 0.11
+    if not searched and length > 1e-6 and front_layer:
+        # along the finger's pixels the finger is the front layer: in each 1-px slice across
+        # the 2D finger keep what lies within a finger's thickness of the nearest point
+        sl = np.floor(s[idx] * length).astype(np.int64)
+        sl -= sl.min()
+        zmin = np.full(int(sl.max()) + 1, np.inf)
+        np.minimum.at(zmin, sl, zf)
+        front &= zf <= zmin[sl] + 2.5 * finger_radius_m
+    idx, p = idx[front], p[front]
+    if idx.size < min_finger_points:
+        return fallback(f"only {idx.size} finger points in front: distal_line")
+    c, d, sv = _line(p)
+    # one trimmed refit: drop the 20% farthest from the line
+    q = p - c
+    along = q @ d
+    rad = np.linalg.norm(q - np.outer(along, d), axis=1)
+    keep = rad <= np.percentile(rad, 80) + 1e-4
+    if keep.sum() >= min_finger_points:
+        idx, p = idx[keep], p[keep]
+        c, d, sv = _line(p)
+    # orient from the knuckle to the tip: along the 2D segment's parameter
+    s_f = s[idx]
+    q = p - c
+    if length > 1e-6 and float(((s_f - s_f.mean()) * (q @ d)).sum()) < 0:
+        d = -d
+    elif length <= 1e-6 and d[2] > 0:
+        d = -d  # an end-on finger seen as a dot points at the camera
+    n = len(p)
+    if fit == "regression" and length > 2.0 * r_px:
+        # depth is the noisy coordinate, the pixels are not: the finger's image line from
+        # its pixels, its depth as a straight function of the position along it (robust least
+        # squares); PCA would tilt toward the viewing ray as depth noise grows
+        d, c, line_sigma = _depth_regression(uv[idx], p[:, 2], seg2 / length, fx, fy, cx, cy,
+                                             refine_2d=True)
+        if d is None:
+            return fallback("finger depth regression failed: distal_line")
+    else:
+        resid = np.sqrt(max(float((sv[1:] ** 2).sum()) / max(n - 2, 1), 1e-12))
+        line_sigma = float(np.arctan2(resid, max(float(sv[0]), 1e-6)))
+    los = float(np.degrees(np.arccos(min(1.0, abs(float(d @ c)) / max(float(np.linalg.norm(c)), 1e-9)))))
+    # the line fit's own statistics, a floor for model error (a bent finger, the knuckle end),
+    # growing as the finger turns end-on (depth then sees the finger's rounded front)
+    line_sigma = float(np.hypot(line_sigma, np.radians(line_floor_deg)))
+    line_sigma /= max(np.sin(np.radians(los)), 0.25)
+    notes: list[str] = []
+    rays = pixel_rays(np.stack([m, t]), fx, fy, cx, cy)
+    # 3. the finger lifted with a length prior: the tip where depth sees it, the knuckle on its
+    # viewing ray one finger length away (behind the tip when depth says it points at us)
+    near_tip = np.flatnonzero(np.hypot(uv[idx, 0] - t[0], uv[idx, 1] - t[1]) <= r_px + 1.0)
+    len_sigma = float("inf")
+    if use_length_prior and near_tip.size >= 2:
+        z_tip = float(np.sort(p[near_tip, 2])[: max(2, near_tip.size // 4)].mean()) + 0.5 * finger_radius_m
+        p_tip = rays[1] * z_tip
+        r = rays[0]
+        rr, rp, pp = float(r @ r), float(r @ p_tip), float(p_tip @ p_tip)
+        disc = rp * rp - rr * (pp - finger_length_m**2)
+        if disc > 0:
+            z_m = (rp + np.sqrt(disc)) / rr if d[2] < 0 else (rp - np.sqrt(disc)) / rr
+            d_len = p_tip - r * z_m
+            d_len /= np.linalg.norm(d_len)
+            lateral = float(np.linalg.norm(np.cross(d_len, p_tip / np.linalg.norm(p_tip))))
+            cos_t = float(np.sqrt(max(1.0 - lateral * lateral, 1e-4)))
+            dl = np.sqrt(2.0) * keypoint_sigma_px * z_tip / fx / finger_length_m
+            len_sigma = float(np.hypot(dl / cos_t, 0.15 * lateral / cos_t))
+            w_line, w_len = 1.0 / line_sigma**2, 1.0 / len_sigma**2
+            d = (w_line * d + w_len * d_len * (1.0 if d_len @ d >= 0 else -1.0))
+            d /= np.linalg.norm(d)
+            notes.append(f"length-prior weight {w_len / (w_line + w_len):.2f}")
+    plane_sigma = float("inf")
+    if use_plane and length > 1e-6:
+        normal = np.cross(rays[0], rays[1])
+        nn = float(np.linalg.norm(normal))
+        if nn > 1e-12:
+            normal /= nn
+            plane_sigma = float(np.arctan2(np.sqrt(2.0) * keypoint_sigma_px, length))
+            comb = 1.0 / np.sqrt(1.0 / line_sigma**2 + 1.0 / len_sigma**2)
+            alpha = plane_sigma**2 / (plane_sigma**2 + comb**2)
+            # shrink the out-of-plane part toward the plane by (1 - alpha)
+            d = d - (1.0 - alpha) * float(d @ normal) * normal
+            d = d / np.linalg.norm(d)
+            notes.append(f"interpretation plane weight {1 - alpha:.2f}")
+    agree = float("nan")
+    if depth_sigma_deg > 0:
+        # 5. the depth geometry's own line (distal_line on the whole segment), averaged in by
+        # the two uncertainties; how far apart they are tells the sigma model a lot
+        _, _, d_geo = distal_line(points, axes, arm_point=None if length <= 1e-6 else
+                                  rays[0] * float(np.median(points[:, 2])), noise=noise, focal_px=focal_px)
+        if d_geo is not None:
+            d_geo = d_geo if d_geo @ d >= 0 else -d_geo
+            agree = float(np.degrees(np.arccos(np.clip(d_geo @ d, -1.0, 1.0))))
+            comb = 1.0 / np.sqrt(1.0 / line_sigma**2 + 1.0 / len_sigma**2)
+            wk, wg = 1.0 / comb**2, 1.0 / np.radians(depth_sigma_deg) ** 2
+            if agree < max_disagree_deg:
+                d = wk * d + wg * d_geo
+                d /= np.linalg.norm(d)
+                notes.append(f"depth-geometry weight {wg / (wk + wg):.2f}")
+    mask = np.zeros(len(points), bool)
+    mask[idx] = True
+    info = {"length_px": length, "disagree_deg": agree, "finger_points": float(n), "line_sigma_deg": float(np.degrees(line_sigma)),
+            "plane_sigma_deg": float(np.degrees(plane_sigma)) if np.isfinite(plane_sigma) else 90.0,
+            "length_sigma_deg": float(np.degrees(len_sigma)) if np.isfinite(len_sigma) else 90.0}
+    return mask, notes, d, info

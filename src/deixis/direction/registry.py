@@ -1,0 +1,91 @@
+"""The direction methods' parameters: which a method takes, checked before anything runs.
+
+Every method is called as ``fn(points, axes, **context, **params)``. *Context* arguments are
+set by :func:`deixis.direction.estimate_direction` from its own arguments (the human centre,
+the arm point, the noise model, the camera, the 2D keypoints); *parameters* are what a user
+tunes (``--param n2=3``). A method receives only the context arguments its signature names
+(all of them when it takes ``**kwargs``); a parameter it does not name is an error that lists
+the ones it has (:func:`check_method_params`), raised before any sample runs.
+
+Example:
+    >>> sorted(method_parameters("plane_sweep"))
+    ['eps2', 'eps3', 'n2', 'n3']
+    >>> check_method_params("pca", {"n2": 3})
+    Traceback (most recent call last):
+    ...
+    deixis.errors.InputError: direction method 'pca' has no parameter 'n2'; its parameters: (none)
+"""
+
+from __future__ import annotations
+
+import inspect
+from collections.abc import Callable, Mapping
+from typing import Any
+
+from deixis.errors import InputError
+
+__all__ = ["CONTEXT_ARGS", "check_method_params", "context_for", "list_methods", "method_parameters"]
+
+#: Arguments :func:`deixis.direction.estimate_direction` passes to methods that name them.
+CONTEXT_ARGS = ("human_center", "arm_point", "noise", "focal_px", "min_refined_points",
+                "pixels_uv", "index_mcp_px", "index_tip_px", "intrinsics")
+
+
+def _signature(fn: Callable[..., Any]) -> tuple[dict[str, Any] | None, tuple[str, ...] | None]:
+    """(tunable parameters with defaults, or None for any; context names, or None for all)."""
+    try:
+        sig = inspect.signature(fn)
+    except (TypeError, ValueError):
+        return None, None
+    ps = list(sig.parameters.values())[2:]  # after (points, axes)
+    var_kw = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in ps)
+    named = [p for p in ps if p.kind in (inspect.Parameter.KEYWORD_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)]
+    params = {p.name: p.default for p in named if p.name not in CONTEXT_ARGS}
+    context = tuple(p.name for p in named if p.name in CONTEXT_ARGS)
+    return (None if var_kw else params), (None if var_kw else context)
+
+
+def _resolve(method: str | Callable[..., Any]) -> tuple[str, Callable[..., Any]]:
+    from deixis.direction.hand_geometry import DEFAULT_METHOD, DIRECTION_METHODS
+
+    if callable(method):
+        return getattr(method, "__name__", "custom"), method
+    name = method or DEFAULT_METHOD
+    if name not in DIRECTION_METHODS:
+        raise InputError(f"unknown direction method {name!r}; expected one of {sorted(DIRECTION_METHODS)}")
+    return name, DIRECTION_METHODS[name]
+
+
+def method_parameters(method: str | Callable[..., Any]) -> dict[str, Any] | None:
+    """The tunable parameters of a method and their defaults (None: it takes any keyword)."""
+    return _signature(_resolve(method)[1])[0]
+
+
+def list_methods() -> dict[str, dict[str, Any] | None]:
+    """Every registered method with its parameters (for a CLI's ``--method`` / ``--param``)."""
+    from deixis.direction.hand_geometry import DIRECTION_METHODS
+
+    return {name: _signature(fn)[0] for name, fn in DIRECTION_METHODS.items()}
+
+
+def check_method_params(method: str | Callable[..., Any], params: Mapping[str, Any]) -> None:
+    """Raise :class:`~deixis.errors.InputError` when ``params`` holds a name the method lacks."""
+    name, fn = _resolve(method)
+    allowed, _ = _signature(fn)
+    if allowed is None:
+        return
+    for key in params:
+        if key in CONTEXT_ARGS:
+            raise InputError(f"{key!r} is set by estimate_direction itself, not a parameter of "
+                             f"direction method {name!r}")
+        if key not in allowed:
+            valid = ", ".join(sorted(allowed)) or "(none)"
+            raise InputError(f"direction method {name!r} has no parameter {key!r}; its parameters: {valid}")
+
+
+def context_for(fn: Callable[..., Any], context: Mapping[str, Any]) -> dict[str, Any]:
+    """The context arguments ``fn`` takes."""
+    _, names = _signature(fn)
+    if names is None:
+        return dict(context)
+    return {k: context[k] for k in names if k in context}

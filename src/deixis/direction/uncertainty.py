@@ -1,0 +1,122 @@
+"""A predicted angular error for every direction estimate, and when not to trust one.
+
+``sigma_deg`` is the radius the axis error stays within in about 68% of cases (and, if the
+error's tail behaves, within ``2 * sigma_deg`` in about 95%). It is a log-linear model of
+features every estimate has:
+
+    log(sigma_deg) = w . [1, log(points used), log(hand depth), |cos(angle to line of sight)|,
+                          log(Davis-Kahan bound + 0.1), flat-hand fallback,
+                          log(2D finger length px + 1), log(line-fit sigma + 0.1), no keypoints]
+
+with one weight vector per method (:data:`SIGMA_WEIGHTS`), fitted by least squares of the log
+error on the *tuning* family only (``kinect_v1-a`` of :mod:`deixis.synth.variation`; the fit is
+``fit_sigma_weights``, run by ``benchmarks/bench_accuracy.py --fit-sigma``) and shifted so 68%
+of that family's errors fall inside. The reliability tables of the README check it on the
+held-out families.
+
+An estimate is ``uncertain`` when the finger is near end-on (estimated axis within 15 deg of
+the line of sight: depth sees a blob), when fewer than 15 points carry the axis, or when
+``sigma_deg`` exceeds 25 deg.
+
+Example:
+    >>> p = predict_sigma("pca", direction=np.array([1.0, 0, 0]), origin=np.array([0, 0, 1.0]),
+    ...                   points_used=800, n_points=800, bound_deg=3.0, notes=[], info={})
+    >>> p.sigma_deg > 0, p.uncertain
+    (True, False)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+__all__ = ["SIGMA_WEIGHTS", "SigmaPrediction", "fit_sigma_weights", "sigma_features", "predict_sigma"]
+
+#: Below this angle to the line of sight a finger is near end-on (``uncertain``).
+END_ON_DEG = 15.0
+#: Fewest points carrying the axis for a trusted estimate.
+MIN_TRUSTED_POINTS = 15
+#: Above this sigma an estimate is ``uncertain``.
+MAX_TRUSTED_SIGMA_DEG = 25.0
+
+#: Fitted weights per method (see the module docstring); a method without weights gets
+#: ``_GENERIC`` (a constant 10 deg).
+SIGMA_WEIGHTS: dict[str, tuple[float, ...]] = {}
+_GENERIC = (float(np.log(10.0)),) + (0.0,) * 8
+
+
+@dataclass(frozen=True)
+class SigmaPrediction:
+    sigma_deg: float
+    uncertain: bool
+    reasons: tuple[str, ...]
+    angle_to_los_deg: float
+
+
+def _los_angle(direction: np.ndarray, origin: np.ndarray) -> float:
+    o = np.asarray(origin, dtype=np.float64)
+    no = float(np.linalg.norm(o))
+    if no < 1e-9:
+        return 90.0
+    c = abs(float(np.asarray(direction, dtype=np.float64) @ o)) / no
+    return float(np.degrees(np.arccos(min(c, 1.0))))
+
+
+def sigma_features(*, direction: np.ndarray, origin: np.ndarray, points_used: int, n_points: int,
+                   bound_deg: float | None, notes: Sequence[str], info: dict[str, Any]) -> np.ndarray:
+    """The feature vector of the sigma model (see the module docstring)."""
+    los = _los_angle(direction, origin)
+    z = max(float(np.linalg.norm(origin)), 0.1)
+    flat = any(n.startswith("flat hand") for n in notes)
+    has_kp = info.get("length_px") is not None
+    return np.array([
+        1.0,
+        np.log(max(points_used, 1)),
+        np.log(z),
+        abs(np.cos(np.radians(los))),
+        np.log(min(bound_deg if bound_deg is not None else 90.0, 90.0) + 0.1),
+        float(flat),
+        np.log(float(info.get("length_px", 0.0)) + 1.0),
+        np.log(float(info.get("line_sigma_deg", 0.0)) + 0.1),
+        0.0 if has_kp else 1.0,
+    ])
+
+
+def predict_sigma(method: str, *, direction: np.ndarray, origin: np.ndarray, points_used: int,
+                  n_points: int, bound_deg: float | None, notes: Sequence[str],
+                  info: dict[str, Any]) -> SigmaPrediction:
+    """``sigma_deg`` and the ``uncertain`` flag of one estimate."""
+    f = sigma_features(direction=direction, origin=origin, points_used=points_used, n_points=n_points,
+                       bound_deg=bound_deg, notes=notes, info=info)
+    w = np.asarray(SIGMA_WEIGHTS.get(method, _GENERIC))
+    sigma = float(np.clip(np.exp(float(f @ w)), 0.5, 90.0))
+    los = _los_angle(direction, origin)
+    reasons = []
+    if los < END_ON_DEG:
+        reasons.append(f"near end-on finger ({los:.0f} deg from the line of sight)")
+    if points_used < MIN_TRUSTED_POINTS:
+        reasons.append(f"too few finger points ({points_used})")
+    if sigma > MAX_TRUSTED_SIGMA_DEG:
+        reasons.append(f"sigma {sigma:.0f} deg")
+    return SigmaPrediction(sigma, bool(reasons), tuple(reasons), los)
+
+
+def fit_sigma_weights(features: np.ndarray, errors_deg: np.ndarray, coverage: float = 0.68,
+                      ridge: float = 1e-3) -> tuple[float, ...]:
+    """Least-squares weights of ``log(error)`` on ``features`` (M, 9), then the intercept
+    shifted so that ``coverage`` of the errors fall within the predicted sigma."""
+    x = np.asarray(features, dtype=np.float64)
+    y = np.log(np.maximum(np.asarray(errors_deg, dtype=np.float64), 0.05))
+    # constant columns (e.g. "no keypoints" for a method that never has them) get no weight
+    active = np.r_[True, np.ptp(x[:, 1:], axis=0) > 1e-9]
+    xa = x[:, active]
+    reg = ridge * np.eye(xa.shape[1])
+    reg[0, 0] = 0.0
+    wa = np.linalg.solve(xa.T @ xa + reg * len(y), xa.T @ y)
+    w = np.zeros(x.shape[1])
+    w[active] = wa
+    w[0] += float(np.quantile(y - x @ w, coverage))
+    return tuple(float(v) for v in w)
