@@ -167,20 +167,20 @@ def skeleton_ray(joints: Mapping[str, np.ndarray], model: str, arm: str, *,
 
 
 def hand_ray(direction_cam: np.ndarray, origin_cam: np.ndarray, cam2world: np.ndarray, arm: str,
-             bound_deg: float | None, floor_deg: float = 6.0) -> Ray:
+             bound_deg: float | None, floor_deg: float = 6.0, sigma_deg: float | None = None) -> Ray:
     """The hand-geometry direction lifted to the world frame, as a :class:`Ray`.
 
-    ``sigma`` combines the noise part, a third of the Davis-Kahan bound (the bound sits at
-    about three standard deviations; an uninformative bound counts as 30 deg), with
-    ``floor_deg`` for the method's own error (the measured mean error of ``distal_line`` is
-    about 7 deg).
+    ``sigma_deg`` (the estimate's calibrated ``DirectionEstimate.sigma_deg``) is the ray's
+    sigma when given. Without it, ``sigma`` combines the noise part, a third of the
+    Davis-Kahan bound (the bound sits at about three standard deviations; an uninformative
+    bound counts as 30 deg), with ``floor_deg`` for the method's own error.
     """
     r, t = cam2world[:3, :3], cam2world[:3, 3]
     d = r @ np.asarray(direction_cam, float)
     o = r @ np.asarray(origin_cam, float) + t
     b = min(bound_deg if bound_deg is not None else 90.0, 90.0)
     noise = math.radians(b / 3.0) if b < 90.0 else math.radians(30.0)
-    sigma = math.hypot(noise, math.radians(floor_deg))
+    sigma = math.hypot(noise, math.radians(floor_deg)) if sigma_deg is None else math.radians(sigma_deg)
     return Ray(o, d / np.linalg.norm(d), "hand_geometry", arm, sigma)
 
 

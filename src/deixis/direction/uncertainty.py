@@ -6,7 +6,8 @@ features every estimate has:
 
     log(sigma_deg) = w . [1, log(points used), log(hand depth), |cos(angle to line of sight)|,
                           log(Davis-Kahan bound + 0.1), flat-hand fallback,
-                          log(2D finger length px + 1), log(line-fit sigma + 0.1), no keypoints]
+                          log(2D finger length px + 1), log(line-fit sigma + 0.1), no keypoints,
+                          log(angle between keypoint and depth-geometry lines + 1)]
 
 with one weight vector per method (:data:`SIGMA_WEIGHTS`), fitted by least squares of the log
 error on the *tuning* family only (``kinect_v1-a`` of :mod:`deixis.synth.variation`; the fit is
@@ -44,8 +45,15 @@ MAX_TRUSTED_SIGMA_DEG = 25.0
 
 #: Fitted weights per method (see the module docstring); a method without weights gets
 #: ``_GENERIC`` (a constant 10 deg).
-SIGMA_WEIGHTS: dict[str, tuple[float, ...]] = {}
-_GENERIC = (float(np.log(10.0)),) + (0.0,) * 8
+SIGMA_WEIGHTS: dict[str, tuple[float, ...]] = {
+    # python benchmarks/bench_accuracy.py --fit-sigma (kinect_v1-a, 184 frames, seed 20261214)
+    "keypoint_line": (-1.9171, 0.1394, 0.1980, 0.1602, 0.2274, 0.0000, 0.3412, 0.2844, 0.0000, 0.4940),
+    "distal_line": (2.4636, -0.0932, -0.8741, -0.4466, 0.4296, 1.1305, 0.0000, 0.0000, 0.0000, 0.0000),
+    "pca": (2.8843, 0.0025, -0.7612, -0.2866, 0.3846, 0.0000, 0.0000, 0.0000, 0.0000, 0.0000),
+    "plane_sweep": (2.7100, 0.0197, -0.7203, -0.2757, 0.3919, 0.0000, 0.0000, 0.0000, 0.0000, 0.0000),
+    "plane_sweep_ref": (2.6571, 0.0080, -0.7035, -0.2240, 0.3951, 0.0000, 0.0000, 0.0000, 0.0000, 0.0000),
+}
+_GENERIC = (float(np.log(10.0)),) + (0.0,) * 9
 
 
 @dataclass(frozen=True)
@@ -82,6 +90,7 @@ def sigma_features(*, direction: np.ndarray, origin: np.ndarray, points_used: in
         np.log(float(info.get("length_px", 0.0)) + 1.0),
         np.log(float(info.get("line_sigma_deg", 0.0)) + 0.1),
         0.0 if has_kp else 1.0,
+        np.log(float(np.nan_to_num(info.get("disagree_deg", 0.0), nan=0.0)) + 1.0),
     ])
 
 
@@ -91,6 +100,8 @@ def predict_sigma(method: str, *, direction: np.ndarray, origin: np.ndarray, poi
     """``sigma_deg`` and the ``uncertain`` flag of one estimate."""
     f = sigma_features(direction=direction, origin=origin, points_used=points_used, n_points=n_points,
                        bound_deg=bound_deg, notes=notes, info=info)
+    if method == "keypoint_line" and info.get("length_px") is None:
+        method = "distal_line"  # it fell back to distal_line
     w = np.asarray(SIGMA_WEIGHTS.get(method, _GENERIC))
     sigma = float(np.clip(np.exp(float(f @ w)), 0.5, 90.0))
     los = _los_angle(direction, origin)
@@ -106,7 +117,7 @@ def predict_sigma(method: str, *, direction: np.ndarray, origin: np.ndarray, poi
 
 def fit_sigma_weights(features: np.ndarray, errors_deg: np.ndarray, coverage: float = 0.68,
                       ridge: float = 1e-3) -> tuple[float, ...]:
-    """Least-squares weights of ``log(error)`` on ``features`` (M, 9), then the intercept
+    """Least-squares weights of ``log(error)`` on ``features`` (M, 10), then the intercept
     shifted so that ``coverage`` of the errors fall within the predicted sigma."""
     x = np.asarray(features, dtype=np.float64)
     y = np.log(np.maximum(np.asarray(errors_deg, dtype=np.float64), 0.05))
