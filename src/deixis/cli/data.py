@@ -17,6 +17,9 @@ def _build_synth(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, help="generator seed")
     p.add_argument("--format", dest="fmt", default="isl", choices=["isl"], help="data-set layout")
     p.add_argument("--overwrite", action="store_true", help="replace existing files")
+    p.add_argument("--family", default=None,
+                   help="wide randomisation: 'wide' or a family (sensor-variant, e.g. realsense_d435-b); "
+                        "default: the seed's variations")
 
 
 def _run_synth(args: argparse.Namespace) -> int:
@@ -36,8 +39,12 @@ def _run_synth(args: argparse.Namespace) -> int:
     def tick(done: int, total: int) -> None:
         next(it, None)
 
+    if args.family is not None:
+        from deixis.synth.variation import get_family
+
+        get_family(args.family)  # a bad name fails before any frame is rendered
     write_synth_dataset(args.out, args.count, args.seed, fmt=args.fmt, overwrite=args.overwrite,
-                        progress=tick)
+                        progress=tick, family=args.family)
     counts = {b: plan.count(b) for b in dict.fromkeys(plan)}
     print(f"wrote {len(plan)} samples to {args.out} ({', '.join(f'{n} {b}' for b, n in counts.items())})")
     return 0
@@ -62,6 +69,9 @@ def _build_eval(p: argparse.ArgumentParser) -> None:
     from deixis.cli.perception import add_detector_args
 
     add_detector_args(p)
+    p.add_argument("--keypoints", default="noisy", choices=["noisy", "truth", "none"],
+                   help="2D index keypoints of deixis-written sets: ground truth with simulated detector "
+                        "noise (default), exact, or none (depth only)")
     p.add_argument("--sweep", action="store_true", help="also run the seed's Table VII parameter sweep")
     p.add_argument("--json", type=Path, default=None, help="write the full report as JSON")
     p.add_argument("--plots", type=Path, default=None, help="write PNG plots to this folder")
@@ -99,7 +109,7 @@ def _run_eval(args: argparse.Namespace) -> int:
     try:
         rep = evaluate_isl(args.dir, method=args.method, camera=args.camera, method_params=params,
                            limit=args.limit, show_progress=True, detector=detector,
-                           engine=args.engine, workers=args.workers)
+                           engine=args.engine, workers=args.workers, keypoints=args.keypoints)
     finally:
         if detector is not None:
             detector.close()
@@ -116,6 +126,7 @@ def _run_eval(args: argparse.Namespace) -> int:
             print(f"wrote plot {name}: {path}")
     if args.json is not None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
+        rep.pop("rows", None)
         args.json.write_text(dumps(rep) + "\n")
         print(f"wrote {args.json}")
     return 0

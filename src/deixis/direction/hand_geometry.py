@@ -38,14 +38,15 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from deixis.direction.distal import distal_line
 from deixis.direction.keypoints import keypoint_line
+from deixis.direction.plane_sweep import plane_sweep_paper, plane_sweep_reference
 from deixis.direction.registry import check_method_params, context_for
+from deixis.direction.result import DirectionEstimate
 from deixis.direction.uncertainty import predict_sigma
 from deixis.errors import InputError
 from deixis.noise import NoiseModel, davis_kahan_bound, sigma_star
@@ -68,100 +69,6 @@ __all__ = [
 MIN_SEGMENT_POINTS = 10
 #: A covariance whose two largest eigenvalues are this close (relative gap) has no axis.
 MIN_RELATIVE_EIGENGAP = 0.05
-
-
-@dataclass(frozen=True, eq=False)
-class DirectionEstimate:
-    """A 3D pointing direction from a hand segment, or the reason there is none.
-
-    All vectors are in the frame of the input points (the camera frame unless lifted).
-
-    Attributes:
-        status: ``"ok"`` or ``"failed"``.
-        reason: why it failed (empty when ok); notes on fallbacks otherwise go in ``notes``.
-        direction: (3,) unit vector, pointing end first; None on failure.
-        origin: (3,) metres, a point on the pointing axis (centroid of the pointing part).
-        tip: (3,) metres, the extreme point of the pointing part along ``direction``.
-        points_used: points the final axis was fitted to.
-        n_points: points in the segment.
-        eigenvalues: (3,) descending, of the covariance the direction came from (m^2).
-        eigenvalues_segment: (3,) descending, of the whole segment's covariance (m^2).
-        sign_resolved: True when an arm or human reference fixed the sign.
-        sign_source: ``"keypoints"``, ``"arm"``, ``"human"``, ``"thin_end"`` or ``"none"``.
-        bound_deg: Davis-Kahan bound on the axis error from sensor noise, degrees, with the
-            finite-sample term (see :func:`deixis.noise.davis_kahan_bound`).
-        bound_seed_deg: the seed's eq. 5 alone (``asin(sigma*^2 / eigengap)``), degrees.
-        bound_informative: False when the bound is 90 deg (eigengap too small for the noise).
-        sigma_star_m: the noise upper bound used for the bound, metres.
-        method: the method's name.
-        time_ms: time spent in the estimate, milliseconds.
-        notes: fallbacks taken (e.g. the refined set was too small).
-        sigma_deg: predicted angular error, degrees: the error is within ``sigma_deg`` in about
-            68% of cases and within ``2 * sigma_deg`` in about 95% (calibrated on held-out
-            generator families, see :mod:`deixis.direction.uncertainty`); None on failure.
-        uncertain: True when the estimate should not be trusted (``uncertain_reasons`` says
-            why: a near end-on finger, too few finger points, a large sigma).
-        angle_to_los_deg: angle between the estimated axis and the line of sight to the hand.
-        info: the method's diagnostics (e.g. ``length_px`` of the 2D finger).
-    """
-
-    status: str
-    reason: str = ""
-    direction: np.ndarray | None = None
-    origin: np.ndarray | None = None
-    tip: np.ndarray | None = None
-    points_used: int = 0
-    n_points: int = 0
-    eigenvalues: np.ndarray | None = None
-    eigenvalues_segment: np.ndarray | None = None
-    sign_resolved: bool = False
-    sign_source: str = "none"
-    bound_deg: float | None = None
-    bound_seed_deg: float | None = None
-    bound_informative: bool = False
-    sigma_star_m: float | None = None
-    method: str = ""
-    time_ms: float = 0.0
-    notes: tuple[str, ...] = field(default_factory=tuple)
-    sigma_deg: float | None = None
-    uncertain: bool = True
-    uncertain_reasons: tuple[str, ...] = field(default_factory=tuple)
-    angle_to_los_deg: float | None = None
-    info: dict[str, float] = field(default_factory=dict)
-
-    @property
-    def ok(self) -> bool:
-        return self.status == "ok"
-
-    def to_dict(self) -> dict[str, Any]:
-        """A JSON-ready mapping (the ``deixis estimate --json`` fields)."""
-
-        def vec(a: np.ndarray | None) -> list[float] | None:
-            return None if a is None else [float(x) for x in a]
-
-        return {
-            "status": self.status,
-            "reason": self.reason,
-            "direction": vec(self.direction),
-            "origin": vec(self.origin),
-            "tip": vec(self.tip),
-            "sign_resolved": self.sign_resolved,
-            "sign_source": self.sign_source,
-            "bound_deg": self.bound_deg,
-            "bound_seed_deg": self.bound_seed_deg,
-            "bound_informative": self.bound_informative,
-            "sigma_star_m": self.sigma_star_m,
-            "points": self.points_used,
-            "segment_points": self.n_points,
-            "eigenvalues": vec(self.eigenvalues),
-            "method": self.method,
-            "time_ms": self.time_ms,
-            "notes": list(self.notes),
-            "sigma_deg": self.sigma_deg,
-            "uncertain": self.uncertain,
-            "uncertain_reasons": list(self.uncertain_reasons),
-            "angle_to_los_deg": self.angle_to_los_deg,
-        }
 
 
 # --------------------------------------------------------------------------------------------
@@ -192,72 +99,6 @@ def principal_axes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarr
     skew = ((q @ vecs) ** 3).sum(axis=0)
     vecs = vecs * np.where(skew < 0, -1.0, 1.0)
     return mean, np.maximum(vals[order], 0.0), vecs
-
-
-def _fullest_plane(s: np.ndarray, positions: np.ndarray, half_width: float) -> np.ndarray:
-    """Mask of the points within ``half_width`` of the plane position holding the most points."""
-    near = np.abs(s[:, None] - positions[None, :]) < half_width
-    best = int(np.argmax(near.sum(axis=0)))
-    return near[:, best]
-
-
-def plane_sweep_paper(points: np.ndarray, axes: np.ndarray, *, n2: int = 4, eps2: float = 0.33,
-                      n3: int = 3, eps3: float = 0.33) -> np.ndarray:
-    """The paper's selection ``H2 & H3`` as a boolean mask over ``points``.
-
-    ``n`` planes span the outermost points (positions ``min + k * delta``, ``k = 0..n-1``,
-    ``delta = range / (n - 1)``), a point is near a plane when closer than ``eps * delta``.
-    """
-    if n2 < 2 or n3 < 2:
-        raise InputError(f"n2 and n3 must be >= 2 planes, got n2={n2}, n3={n3}")
-    masks = []
-    for axis, n, eps in ((axes[:, 1], n2, eps2), (axes[:, 2], n3, eps3)):
-        s = points @ axis
-        lo, hi = float(s.min()), float(s.max())
-        delta = (hi - lo) / (n - 1)
-        if delta <= 0:
-            masks.append(np.ones(len(points), bool))
-            continue
-        masks.append(_fullest_plane(s, lo + delta * np.arange(n), eps * delta))
-    return masks[0] & masks[1]
-
-
-def _crowded_slab(points: np.ndarray, normal: np.ndarray, division: int, divisor: float) -> np.ndarray:
-    s = points @ normal
-    lo, hi = float(s.min()), float(s.max())
-    inc = (hi - lo) / division
-    if inc <= 0 or division < 2:
-        return np.ones(len(points), bool)
-    return _fullest_plane(s, lo + inc * np.arange(1, division), inc / divisor)
-
-
-def plane_sweep_reference(points: np.ndarray, axes: np.ndarray, *, n_first: int = 4,
-                          div_first: int = 3, n_second: int = 3, div_second: int = 3,
-                          min_refined_points: int = 10) -> tuple[np.ndarray, list[str]]:
-    """The reference implementation's selection, with its retry loop.
-
-    Returns:
-        (mask over ``points``, notes on retries).
-    """
-    notes: list[str] = []
-    n1, k1 = n_first, div_first
-    counter = 0
-    while True:
-        slab = _crowded_slab(points, axes[:, 2], n1, k1)
-        sub = np.flatnonzero(slab)
-        inner = _crowded_slab(points[sub], axes[:, 1], n_second, div_second)
-        mask = np.zeros(len(points), bool)
-        mask[sub[inner]] = True
-        if mask.sum() >= min_refined_points:
-            return mask, notes
-        if counter % 2 == 0:
-            n1 -= 1
-        else:
-            k1 = max(k1 - 1, 1)
-        notes.append(f"retry {counter + 1}: planes={n1}, divisor={k1}")
-        if n1 <= 1:
-            return mask, notes
-        counter += 1
 
 
 def thin_end_sign(points: np.ndarray, axis: np.ndarray, center: np.ndarray) -> float:

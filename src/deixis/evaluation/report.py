@@ -48,6 +48,23 @@ def format_direction_report(rep: dict[str, Any]) -> str:
         for form, v in rep["per_form"].items():
             lines.append(f"{form:<12}{v['count']:>7}{_f(v['mean_axis_error_deg']):>14}°"
                          f"{_pct((v['accuracy_axis'] or {}).get('20')):>13}")
+    labels = {"los": "angle to line of sight", "forearm": "finger-forearm angle", "sensor": "sensor",
+              "family": "family"}
+    for key, label in labels.items():
+        table = rep.get("by_factor", {}).get(key)
+        if not table or set(table) == {"unknown"}:
+            continue
+        lines.append("")
+        lines.append(f"{label:<24}{'count':>7}{'mean axis err':>15}{'median':>9}{'acc@20 axis':>13}")
+        for value, v in table.items():
+            lines.append(f"{value:<24}{v['count']:>7}{_f(v['mean_axis_error_deg']):>14}°"
+                         f"{_f(v['median_axis_error_deg']):>8}°{_pct(v['within_20']):>13}")
+    rel = rep.get("reliability") or {}
+    if rel.get("count"):
+        lines.append("")
+        lines.append(f"sigma: {_pct(rel['within_1sigma'])} of errors within 1 sigma, "
+                     f"{_pct(rel['within_2sigma'])} within 2 (median sigma {_f(rel['median_sigma_deg'])}°); "
+                     f"uncertain: {_pct(rel['uncertain'])}")
     t = rep.get("timing_ms", {})
     lines.append("")
     lines.append(f"time per sample: median {_f(t.get('median'), '{:.2f}')} ms, p90 {_f(t.get('p90'), '{:.2f}')} ms")

@@ -230,10 +230,12 @@ def _hand_parts(wrist: np.ndarray, a: np.ndarray, n: np.ndarray, s: np.ndarray, 
     return parts, mcp, tip
 
 
-def hand_frame(spec: PointingArm, side: str, up: np.ndarray = np.array([0.0, 0.0, 1.0]),
-               forward: np.ndarray = np.array([1.0, 0.0, 0.0])) -> tuple[np.ndarray, ...]:
+def hand_frame(spec: PointingArm, side: str, up: np.ndarray | None = None,
+               forward: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
     """The finger direction ``d``, hand axis ``a``, back-of-hand normal ``n``, thumb side ``s``
     and forearm direction of a pointing arm (world frame), from its deviations and roll."""
+    up = np.array([0.0, 0.0, 1.0]) if up is None else up
+    forward = np.array([1.0, 0.0, 0.0]) if forward is None else forward
     d = _unit(spec.direction)
     # the deviations: finger vs hand axis, hand axis vs forearm, around a common azimuth
     perp0 = _perpendicular(d, up)

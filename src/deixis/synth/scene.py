@@ -21,10 +21,24 @@ import numpy as np
 
 from deixis.camera import Camera, Intrinsics, project_points, transform_directions, transform_points
 from deixis.frame import Box, RGBDFrame
-from deixis.synth.body import HAND_FORMS, PersonModel, PointingArm, build_person, finger_forearm_deg, rotate
+from deixis.synth.body import (
+    HAND_FORMS,
+    PersonModel,
+    PointingArm,
+    build_person,
+    rotate,
+)
 from deixis.synth.primitives import Box3, Ellipsoid, Plane3, Shape, Sphere, raycast
 from deixis.synth.sensor import SensorArtefacts, apply_depth_noise, sensor_artefacts
-from deixis.synth.variation import Variation, get_family, occluder_item, sample_wide_arm, toward_camera
+from deixis.synth.truth import HandTruth, PersonTruth, SynthSample, SynthTruth
+from deixis.synth.variation import (
+    Variation,
+    get_family,
+    hand_factors,
+    occluder_item,
+    sample_wide_arm,
+    toward_camera,
+)
 
 __all__ = [
     "BANDS",
@@ -98,105 +112,6 @@ class SceneSpec:
     sensor: str = "kinect_v1"
     family: str = "seed"
     occluder: str = "none"
-
-
-@dataclass(frozen=True, eq=False)
-class HandTruth:
-    """Ground truth of one pointing hand (camera frame unless named ``_world``).
-
-    Attributes:
-        person: the person's id.
-        arm: ``"left"`` or ``"right"``.
-        form: ``"one_finger"`` or ``"flat"``.
-        direction: (3,) unit finger direction (index MCP to tip chord), camera frame.
-        direction_world: the same in the world frame.
-        hand_point: (3,) a point on the rendered hand surface near the finger.
-        fingertip, mcp: (3,) index fingertip and knuckle.
-        hand_box: the pointing hand's pixel box (visible pixels, 10% margin), or None when the
-            hand is not visible.
-        visible_pixels: how many pixels of the hand are visible.
-        distance_m: distance of the hand centre from the camera.
-        band: ``close``, ``far``, ``distant`` or ``out``.
-        angle_to_los_deg: angle between the finger axis and the line of sight from the camera
-            to the hand (0: pointing straight at or away from the camera), degrees.
-        factors: every randomised factor of this hand (form, finger-forearm angle, wrist
-            flexion, roll, thumb, hand size, finger thickness, sleeve, occluder, sensor, ...).
-    """
-
-    person: int
-    arm: str
-    form: str
-    direction: np.ndarray
-    direction_world: np.ndarray
-    hand_point: np.ndarray
-    fingertip: np.ndarray
-    mcp: np.ndarray
-    hand_box: Box | None
-    visible_pixels: int
-    distance_m: float
-    band: str
-    angle_to_los_deg: float = float("nan")
-    factors: dict = field(default_factory=dict)
-
-
-@dataclass(frozen=True, eq=False)
-class PersonTruth:
-    """Ground truth of one person: box, centre and keypoints."""
-
-    person: int
-    box: Box | None
-    center: np.ndarray
-    center_world: np.ndarray
-    keypoints_world: dict[str, np.ndarray]
-    keypoints_cam: dict[str, np.ndarray]
-    keypoints_px: dict[str, np.ndarray]
-    keypoints_visible: dict[str, bool]
-    pointing_arms: tuple[str, ...]
-
-
-@dataclass(frozen=True, eq=False)
-class SynthTruth:
-    hands: tuple[HandTruth, ...]
-    people: tuple[PersonTruth, ...]
-
-    @property
-    def hand(self) -> HandTruth:
-        """The first pointing hand."""
-        return self.hands[0]
-
-    @property
-    def hand_box(self) -> Box | None:
-        return self.hands[0].hand_box if self.hands else None
-
-    @property
-    def person_box(self) -> Box | None:
-        return self.people[self.hands[0].person].box if self.hands else None
-
-
-@dataclass(frozen=True, eq=False)
-class SynthSample:
-    """A rendered frame with its ground truth and the per-pixel part labels.
-
-    Attributes:
-        frame: the RGB-D frame (z depth, metres, with sensor artefacts).
-        truth: the ground truth.
-        ideal_depth: (H, W) float32 depth before sensor artefacts.
-        part_labels: (H, W) int32 index into ``part_names`` (-1 = background/nothing).
-        part_names: names like ``"p0/right_hand_index1"``, ``"wall"``, ``"floor"``.
-        spec: the scene specification (render it again to get the same frame).
-    """
-
-    frame: RGBDFrame
-    truth: SynthTruth
-    ideal_depth: np.ndarray
-    part_labels: np.ndarray
-    part_names: tuple[str, ...]
-    spec: SceneSpec
-
-    def mask_of(self, prefix: str) -> np.ndarray:
-        """(H, W) bool mask of pixels whose part name starts with ``prefix``."""
-        ids = [i for i, n in enumerate(self.part_names) if n.startswith(prefix)]
-        return np.isin(self.part_labels, ids)
 
 
 DEFAULT_INTRINSICS = Intrinsics(525.0, 525.0, 319.5, 239.5, 640, 480)
@@ -521,24 +436,9 @@ def render(spec: SceneSpec, *, noise: bool = True) -> SynthSample:
             los = float(np.degrees(np.arccos(min(1.0, abs(float(d_cam @ _unit(hand_center)))))))
             hands.append(HandTruth(pid, arm, form, d_cam, d_world, hand_point, tip_c, mcp_c,
                                    _bbox(hmask, 0.1) if n_vis else None, n_vis, dist,
-                                   distance_band(dist), los, _hand_factors(spec, pid, arm, los)))
+                                   distance_band(dist), los, hand_factors(spec, pid, arm, los)))
     labels = np.where(idx >= 0, idx, -1).astype(np.int32)
     return SynthSample(frame, SynthTruth(tuple(hands), tuple(people)), hit.depth, labels, names, spec)
-
-
-def _hand_factors(spec: SceneSpec, pid: int, arm: str, los_deg: float) -> dict:
-    p = next(q for q in spec.people if q.person == pid)
-    a = p.arms[arm]
-    return {
-        "family": spec.family, "sensor": spec.sensor, "form": a.form,
-        "finger_forearm_deg": finger_forearm_deg(a, arm), "angle_to_los_deg": los_deg,
-        "wrist_flex_deg": a.wrist_flex_deg, "hand_dev_deg": a.hand_dev_deg,
-        "wrist_dev_deg": a.wrist_dev_deg, "roll_deg": a.roll_deg,
-        "elbow_flex_deg": a.elbow_flex_deg, "finger_bend_deg": a.finger_bend_deg,
-        "thumb": a.thumb, "hand_scale": a.hand_scale, "finger_radius_scale": a.finger_radius_scale,
-        "sleeve": a.sleeve, "occluder": spec.occluder, "person_scale": p.scale,
-        "clutter": len([c for c in spec.clutter if not c[0].startswith("occluder_")]),
-    }
 
 
 def render_pointing_scene(seed: int | list[int] = 0, *, min_visible_px: int = 40, noise: bool = True,

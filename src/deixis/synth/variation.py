@@ -38,6 +38,7 @@ Example:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -50,6 +51,7 @@ __all__ = [
     "TUNING_FAMILIES",
     "Variation",
     "get_family",
+    "hand_factors",
     "occluder_item",
     "sample_wide_arm",
     "toward_camera",
@@ -192,3 +194,19 @@ def occluder_item(rng: np.random.Generator, hand_world: np.ndarray, cam_world: n
     if rng.random() < 0.5:
         return ("occluder_sphere", center, rot, np.array([r, r, r]), color)  # type: ignore[return-value]
     return ("occluder_box", center, rot, np.array([r, r * 0.8, r * 1.4]), color)  # type: ignore[return-value]
+
+
+def hand_factors(spec: Any, pid: int, arm: str, los_deg: float) -> dict[str, Any]:
+    """Every randomised factor of one pointing hand of a scene (``SceneSpec``)."""
+    p = next(q for q in spec.people if q.person == pid)
+    a = p.arms[arm]
+    return {
+        "family": spec.family, "sensor": spec.sensor, "form": a.form,
+        "finger_forearm_deg": finger_forearm_deg(a, arm), "angle_to_los_deg": los_deg,
+        "wrist_flex_deg": a.wrist_flex_deg, "hand_dev_deg": a.hand_dev_deg,
+        "wrist_dev_deg": a.wrist_dev_deg, "roll_deg": a.roll_deg,
+        "elbow_flex_deg": a.elbow_flex_deg, "finger_bend_deg": a.finger_bend_deg,
+        "thumb": a.thumb, "hand_scale": a.hand_scale, "finger_radius_scale": a.finger_radius_scale,
+        "sleeve": a.sleeve, "occluder": spec.occluder, "person_scale": p.scale,
+        "clutter": len([c for c in spec.clutter if not c[0].startswith("occluder_")]),
+    }
