@@ -63,3 +63,28 @@ def test_to_dict_keys(close_scene):
     for key in ("status", "reason", "direction", "origin", "sign_resolved", "bound_deg", "points",
                 "time_ms", "hand_box", "timing_ms"):
         assert key in d
+
+
+def test_index_keypoints_fix_finger_sign_and_sigma():
+    s = render_pointing_scene(seed=23, band="close", form="one_finger")  # 36 deg off the camera
+    h = s.truth.hand
+    kp = s.truth.people[h.person].keypoints_px
+    res = estimate_hand_direction(s.frame, h.hand_box, index_mcp_px=kp[f"{h.arm}_index_mcp"],
+                                  index_tip_px=kp[f"{h.arm}_index_tip"])
+    e = res.estimate
+    assert e.ok and e.method == "keypoint_line" and e.sign_source == "keypoints"
+    assert _axis_err(e.direction, h.direction) < 10.0 and float(e.direction @ h.direction) > 0
+    assert res.sigma_deg == e.sigma_deg and res.sigma_deg > 0 and isinstance(res.uncertain, bool)
+    d = res.to_dict()
+    assert {"sigma_deg", "uncertain", "uncertain_reasons", "angle_to_los_deg"} <= set(d)
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    ({"index_mcp_px": (1.0, 2.0)}, "give both index_mcp_px and index_tip_px"),
+    ({"index_mcp_px": (1.0, 2.0, 3.0), "index_tip_px": (1.0, 2.0)}, r"index_mcp_px must be a finite \(u, v\)"),
+    ({"index_mcp_px": (np.nan, 2.0), "index_tip_px": (1.0, 2.0)}, "index_mcp_px must be a finite"),
+    ({"method": "pca", "n2": 3}, "direction method 'pca' has no parameter 'n2'"),
+])
+def test_bad_keypoints_and_parameters_raise_before_work(close_scene, kwargs, match):
+    with pytest.raises(InputError, match=match):
+        estimate_hand_direction(close_scene.frame, close_scene.truth.hand_box, **kwargs)

@@ -12,7 +12,7 @@ Example:
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -78,7 +78,23 @@ def _segment_on_keypoints(frame: RGBDFrame, box: Box, seg: Segment, mcp: np.ndar
             best, best_n = cur, n
         if n >= 3:
             break
-    return best
+    if best_n >= 3:
+        return best
+    # a finger pointing at the camera is its own small segment in front of the hand (a depth
+    # step of several cm at its outline): add it to the hand's segment
+    h, w = frame.shape
+    lo, hi = np.minimum(mcp, tip) - 6.0, np.maximum(mcp, tip) + 7.0
+    fbox = Box(int(max(lo[0], 0)), int(max(lo[1], 0)), int(min(hi[0], w)), int(min(hi[1], h)))
+    if fbox.x1 <= fbox.x0 or fbox.y1 <= fbox.y0:
+        return seg
+    finger = segment_box(frame.depth_z, frame.camera.intrinsics, fbox, mask=hand_mask,
+                         threshold_m=threshold_m, min_points=4, score="nearest")
+    if not finger.ok or _near_finger(finger, mcp, tip, 4.0) < 3:
+        return seg
+    have = set(map(tuple, seg.pixels_uv.tolist()))
+    new = np.array([(u, v) not in have for u, v in finger.pixels_uv.tolist()], bool)
+    return replace(seg, points_cam=np.r_[seg.points_cam, finger.points_cam[new]],
+                   pixels_uv=np.r_[seg.pixels_uv, finger.pixels_uv[new]])
 
 
 @dataclass(frozen=True, eq=False)
