@@ -12,7 +12,7 @@ Example:
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -48,7 +48,10 @@ def box_exit_point(seg: Segment, min_pixels: int = 3) -> np.ndarray | None:
 
 
 def _near_finger(seg: Segment, mcp: np.ndarray, tip: np.ndarray, radius_px: float) -> int:
-    """How many of the segment's pixels lie within ``radius_px`` of the 2D segment MCP-tip."""
+    """How many of the segment's pixels lie within ``radius_px`` of the 2D segment MCP-tip.
+
+    (Counting only the finger's distal half, or a wider radius, was measured worse on the tuning
+    family: with detector noise it switches away from the hand more often than it should.)"""
     uv = seg.pixels_uv.astype(np.float64)
     d = tip - mcp
     L2 = float(d @ d)
@@ -57,13 +60,18 @@ def _near_finger(seg: Segment, mcp: np.ndarray, tip: np.ndarray, radius_px: floa
     return int((np.einsum("ij,ij->i", gap, gap) <= radius_px * radius_px).sum())
 
 
+#: Pixels of the finger's distal half a segment needs to count as the hand's.
+FINGER_PIXELS = 3
+
+
 def _segment_on_keypoints(frame: RGBDFrame, box: Box, seg: Segment, mcp: np.ndarray, tip: np.ndarray,
                           hand_mask: np.ndarray | None, threshold_m: float, min_points: int | str,
                           score: str, tries: int = 3) -> Segment:
     """The segment the 2D finger lies on: when the chosen one (e.g. an object in front of the
-    hand) holds hardly any pixels along the finger, the next one without it is taken."""
+    hand) holds hardly any pixels along the finger, the next segment without it is tried, and
+    the one with most such pixels taken."""
     best, best_n = seg, _near_finger(seg, mcp, tip, 4.0)
-    if best_n >= 3:
+    if best_n >= FINGER_PIXELS:
         return seg
     mask = np.ones(frame.shape, bool) if hand_mask is None else np.asarray(hand_mask, bool).copy()
     cur = seg
@@ -76,25 +84,9 @@ def _segment_on_keypoints(frame: RGBDFrame, box: Box, seg: Segment, mcp: np.ndar
         n = _near_finger(cur, mcp, tip, 4.0)
         if n > best_n:
             best, best_n = cur, n
-        if n >= 3:
+        if n >= FINGER_PIXELS:
             break
-    if best_n >= 3:
-        return best
-    # a finger pointing at the camera is its own small segment in front of the hand (a depth
-    # step of several cm at its outline): add it to the hand's segment
-    h, w = frame.shape
-    lo, hi = np.minimum(mcp, tip) - 6.0, np.maximum(mcp, tip) + 7.0
-    fbox = Box(int(max(lo[0], 0)), int(max(lo[1], 0)), int(min(hi[0], w)), int(min(hi[1], h)))
-    if fbox.x1 <= fbox.x0 or fbox.y1 <= fbox.y0:
-        return seg
-    finger = segment_box(frame.depth_z, frame.camera.intrinsics, fbox, mask=hand_mask,
-                         threshold_m=threshold_m, min_points=4, score="nearest")
-    if not finger.ok or _near_finger(finger, mcp, tip, 4.0) < 3:
-        return seg
-    have = set(map(tuple, seg.pixels_uv.tolist()))
-    new = np.array([(u, v) not in have for u, v in finger.pixels_uv.tolist()], bool)
-    return replace(seg, points_cam=np.r_[seg.points_cam, finger.points_cam[new]],
-                   pixels_uv=np.r_[seg.pixels_uv, finger.pixels_uv[new]])
+    return best
 
 
 @dataclass(frozen=True, eq=False)

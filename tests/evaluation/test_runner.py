@@ -80,3 +80,21 @@ def test_detector_boxes_are_used_and_misses_counted(dataset, capsys):
     assert main(["eval", str(dataset), "--boxes", "detector", "--limit", "2"]) == 0
     out = capsys.readouterr().out
     assert "failed: 2" in out and "the detector found no hand" in out
+
+
+def test_cli_family_synth_and_factor_tables(tmp_path, capsys):
+    out = tmp_path / "fam"
+    assert main(["synth", str(out), "--count", "3", "--seed", "4", "--family", "azure_kinect-b"]) == 0
+    meta = json.loads((out / "meta" / "img0.json").read_text())
+    assert meta["factors"]["sensor"] == "azure_kinect" and len(meta["index_tip_px"]) == 2
+    assert main(["synth", str(tmp_path / "x"), "--count", "1", "--family", "nope"]) == 2
+    assert "unknown family 'nope'" in capsys.readouterr().err
+    js = tmp_path / "r.json"
+    assert main(["eval", str(out), "--json", str(js), "--keypoints", "truth"]) == 0
+    text = capsys.readouterr().out
+    assert "angle to line of sight" in text and "sigma:" in text
+    rep = json.loads(js.read_text())
+    assert rep["keypoints"] == "truth" and rep["by_factor"]["sensor"]["azure_kinect"]["count"] == 3
+    assert rep["reliability"]["count"] + rep["failed"] == 3
+    assert main(["eval", str(out), "--method", "pca", "--param", "n2=3"]) == 2
+    assert "direction method 'pca' has no parameter 'n2'" in capsys.readouterr().err
