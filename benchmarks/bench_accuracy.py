@@ -51,13 +51,14 @@ METHODS = [
     ("plane_sweep_ref", "plane_sweep_ref", {}, "none"),
 ]
 SEED_CONFIGS = [
-    ("pca (baseline)", "pca", {"score": "nearest"}),
-    ("plane_sweep, seed's segmentation and sign", "plane_sweep", {"score": "inverse_depth", "sign": "human"}),
-    ("plane_sweep_ref, seed's segmentation and sign", "plane_sweep_ref", {"score": "inverse_depth", "sign": "human"}),
-    ("plane_sweep", "plane_sweep", {"score": "nearest"}),
-    ("plane_sweep_ref", "plane_sweep_ref", {"score": "nearest"}),
-    ("distal_line", "distal_line", {"score": "nearest"}),
-    ("keypoint_line (default), simulated keypoints", "keypoint_line", {"score": "nearest"}),
+    ("pca (baseline)", "pca", {"score": "nearest"}, "none"),
+    ("plane_sweep, seed's segmentation and sign", "plane_sweep", {"score": "inverse_depth", "sign": "human"}, "none"),
+    ("plane_sweep_ref, seed's segmentation and sign", "plane_sweep_ref", {"score": "inverse_depth", "sign": "human"},
+     "none"),
+    ("plane_sweep", "plane_sweep", {"score": "nearest"}, "none"),
+    ("plane_sweep_ref", "plane_sweep_ref", {"score": "nearest"}, "none"),
+    ("distal_line", "distal_line", {"score": "nearest"}, "none"),
+    ("keypoint_line (default), simulated keypoints", "keypoint_line", {"score": "nearest"}, "noisy"),
 ]
 #: The staleness test's fixed set: a held-out family, few frames, its own seed.
 CHECK = {"family": "realsense_d435-b", "count": 24, "seed": 7}
@@ -106,6 +107,7 @@ def main() -> None:
     ap.add_argument("--fit-sigma", action="store_true")
     ap.add_argument("--check", action="store_true", help="only the staleness test's fixed-set figure")
     ap.add_argument("--skip-seed-mix", action="store_true")
+    ap.add_argument("--skip-families", action="store_true", help="only part 2 (the seed's mix)")
     args = ap.parse_args()
     print(f"machine: {machine()}")
     if args.fit_sigma:
@@ -117,6 +119,18 @@ def main() -> None:
         return
     t0 = time.perf_counter()
     results: dict[str, dict] = {}
+    if not args.skip_families:
+        part1(args, results, t0)
+    if not args.skip_seed_mix:
+        part2(args)
+    if args.json:
+        slim = {k: {kk: vv for kk, vv in v.items() if not kk.endswith("rows")} for k, v in results.items()}
+        args.json.write_text(json.dumps({"seed": args.seed, "count": args.count, "results": slim},
+                                        indent=1, default=str))
+        print(f"\nwrote {args.json}")
+
+
+def part1(args: argparse.Namespace, results: dict, t0: float) -> None:
     print(f"families: {', '.join(FAMILIES)}; tuning: {', '.join(TUNING_FAMILIES)}; the rest held out")
     print(f"{args.count} frames per family (seed {args.seed}), cached in {args.cache}\n")
     print("| method | tuning: mean | held out: mean axis err | median | ≤20° | near camera (15-30°) | "
@@ -164,24 +178,21 @@ def main() -> None:
     print(f"\nfixed check set ({CHECK['count']} frames of {CHECK['family']}, seed {CHECK['seed']}): "
           f"default mean axis error {check_figure(args.cache):.2f}°")
     print(f"(part 1 took {time.perf_counter() - t0:.0f} s)")
-    if not args.skip_seed_mix:
-        out = Path(tempfile.mkdtemp(prefix="deixis-acc-"))
-        write_synth_dataset(out, seed=args.seed, overwrite=True)
-        print(f"\nthe original generator's seed mix (184 frames, seed {args.seed}; simulated keypoints):\n")
-        print("| configuration | mean axis err | ≤10° | ≤15° | ≤20° | mean signed err | signed ≤20° | close | far | distant |")
-        print("|---|---|---|---|---|---|---|---|---|---|")
-        for name, method, params in SEED_CONFIGS:
-            rep = evaluate_isl(out, method=method, method_params=params)
-            a, pb = rep["accuracy_axis"], rep["per_band"]
-            print(f"| {name} | {_f(rep['mean_axis_error_deg'])} | {_p(a['10'])} | {_p(a['15'])} | {_p(a['20'])} | "
-                  f"{_f(rep['mean_error_deg'])} | {_p(rep['accuracy']['20'])} | "
-                  f"{pb['close']['mean_axis_error_deg']:.1f}° | {pb['far']['mean_axis_error_deg']:.1f}° | "
-                  f"{pb['distant']['mean_axis_error_deg']:.1f}° |", flush=True)
-    if args.json:
-        slim = {k: {kk: vv for kk, vv in v.items() if not kk.endswith("rows")} for k, v in results.items()}
-        args.json.write_text(json.dumps({"seed": args.seed, "count": args.count, "results": slim},
-                                        indent=1, default=str))
-        print(f"\nwrote {args.json}")
+
+
+def part2(args: argparse.Namespace) -> None:
+    out = Path(tempfile.mkdtemp(prefix="deixis-acc-"))
+    write_synth_dataset(out, seed=args.seed, overwrite=True)
+    print(f"\nthe original generator's seed mix (184 frames, seed {args.seed}):\n")
+    print("| configuration | mean axis err | ≤10° | ≤15° | ≤20° | mean signed err | signed ≤20° | close | far | distant |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for name, method, params, kp in SEED_CONFIGS:
+        rep = evaluate_isl(out, method=method, method_params=params, keypoints=kp)
+        a, pb = rep["accuracy_axis"], rep["per_band"]
+        print(f"| {name} | {_f(rep['mean_axis_error_deg'])} | {_p(a['10'])} | {_p(a['15'])} | {_p(a['20'])} | "
+              f"{_f(rep['mean_error_deg'])} | {_p(rep['accuracy']['20'])} | "
+              f"{pb['close']['mean_axis_error_deg']:.1f}° | {pb['far']['mean_axis_error_deg']:.1f}° | "
+              f"{pb['distant']['mean_axis_error_deg']:.1f}° |", flush=True)
 
 
 if __name__ == "__main__":

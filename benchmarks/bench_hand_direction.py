@@ -3,7 +3,8 @@
 Renders a one-finger hand at 0.5, 1.5, 2.5 and 4 m with the synthetic generator (Kinect noise),
 takes its ground-truth box (realistic size: the visible hand plus 10%) and, for ``keypoint_line``
 (the default), its 2D index keypoints with simulated detector noise, and times ``segment_box`` +
-``estimate_direction`` on one core. Prints the median of 7 runs of 50 calls.
+``estimate_direction`` on one core. Prints the median of 7 runs of 50 calls (CPU time of the
+process, one thread).
 
 Run: python benchmarks/bench_hand_direction.py [--method keypoint_line|distal_line|plane_sweep|pca]
 """
@@ -16,13 +17,29 @@ import os
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+import statistics  # noqa: E402
+import time  # noqa: E402
+
 import numpy as np  # noqa: E402
 
-from _common import machine, median_ms  # noqa: E402
+from _common import machine  # noqa: E402
 from deixis.direction import estimate_direction  # noqa: E402
 from deixis.evaluation.factors import simulate_detector_keypoints  # noqa: E402
 from deixis.segment import segment_box  # noqa: E402
 from deixis.synth import render_pointing_scene  # noqa: E402
+
+
+def median_ms(fn, repeat: int = 7, number: int = 50) -> tuple[float, list[float]]:
+    """Median over ``repeat`` runs of the mean *CPU* time of ``number`` calls, in ms: the
+    process's own time, so other jobs sharing the machine inflate it less than wall time."""
+    fn()
+    runs = []
+    for _ in range(repeat):
+        t0 = time.process_time()
+        for _ in range(number):
+            fn()
+        runs.append((time.process_time() - t0) / number * 1e3)
+    return statistics.median(runs), runs
 
 
 def main() -> None:

@@ -26,7 +26,7 @@ def test_los_bins(x, want):
 
 
 def test_forearm_bins_and_tables():
-    assert forearm_bin(50.0) == "40-50" and forearm_bin(3.0) == "0-10"
+    assert forearm_bin(49.9) == "40-50" and forearm_bin(3.0) == "0-10" and forearm_bin(51.0) == "50-90"
     rows = [{"los": "15-30", "axis_error_deg": 10.0}, {"los": "15-30", "axis_error_deg": None},
             {"los": "75-90", "axis_error_deg": 30.0}]
     t = factor_table(rows, "los")

@@ -95,6 +95,7 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
                   fit: str = "regression", search: str = "auto", flat_ratio: float = 0.5,
                   side_on_min: float = 0.8, front_layer: bool = False,
                   depth_sigma_deg: float = 8.0, max_disagree_deg: float = 90.0,
+                  distal_points: int = 1000, distal_candidates: int = 80,
                   ) -> tuple[np.ndarray, list[str], np.ndarray | None, dict[str, float]]:
     """Fit the index finger between two 2D keypoints (see the module docstring).
 
@@ -133,6 +134,8 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
         return fallback("2D index keypoints not finite: distal_line")
     seg2 = t - m
     length = float(np.linalg.norm(seg2))
+    # distal_line as a helper here: on fewer points and candidate lines than on its own
+    fast = {"max_points": distal_points, "candidates": distal_candidates, "score_points": 400}
     uv = np.asarray(pixels_uv, dtype=np.float64)
     rel = uv - m
     z_med = float(np.median(points[:, 2]))
@@ -163,7 +166,7 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
             back = sub[s[widx] < 0.3]
             ref = back.mean(axis=0) if len(back) else None
             fmask, fnotes, _ = distal_line(sub, principal_axes(sub)[2], arm_point=ref, noise=noise,
-                                           focal_px=focal_px, flat_ratio=flat_ratio)
+                                           focal_px=focal_px, flat_ratio=flat_ratio, **fast)
             if fmask.sum() >= min_finger_points:
                 near = np.zeros(len(points), bool)
                 near[widx[fmask]] = True
@@ -262,7 +265,8 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
         # 5. the depth geometry's own line (distal_line on the whole segment), averaged in by
         # the two uncertainties; how far apart they are tells the sigma model a lot
         _, _, d_geo = distal_line(points, axes, arm_point=None if length <= 1e-6 else
-                                  rays[0] * float(np.median(points[:, 2])), noise=noise, focal_px=focal_px)
+                                  rays[0] * float(np.median(points[:, 2])), noise=noise, focal_px=focal_px,
+                                  **fast)
         if d_geo is not None:
             d_geo = d_geo if d_geo @ d >= 0 else -d_geo
             agree = float(np.degrees(np.arccos(np.clip(d_geo @ d, -1.0, 1.0))))

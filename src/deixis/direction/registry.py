@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import inspect
 from collections.abc import Callable, Mapping
+from functools import lru_cache
 from typing import Any
 
 from deixis.errors import InputError
@@ -31,6 +32,7 @@ CONTEXT_ARGS = ("human_center", "arm_point", "noise", "focal_px", "min_refined_p
                 "pixels_uv", "index_mcp_px", "index_tip_px", "intrinsics")
 
 
+@lru_cache(maxsize=64)
 def _signature(fn: Callable[..., Any]) -> tuple[dict[str, Any] | None, tuple[str, ...] | None]:
     """(tunable parameters with defaults, or None for any; context names, or None for all)."""
     try:
@@ -58,14 +60,15 @@ def _resolve(method: str | Callable[..., Any]) -> tuple[str, Callable[..., Any]]
 
 def method_parameters(method: str | Callable[..., Any]) -> dict[str, Any] | None:
     """The tunable parameters of a method and their defaults (None: it takes any keyword)."""
-    return _signature(_resolve(method)[1])[0]
+    params = _signature(_resolve(method)[1])[0]
+    return None if params is None else dict(params)
 
 
 def list_methods() -> dict[str, dict[str, Any] | None]:
     """Every registered method with its parameters (for a CLI's ``--method`` / ``--param``)."""
     from deixis.direction.hand_geometry import DIRECTION_METHODS
 
-    return {name: _signature(fn)[0] for name, fn in DIRECTION_METHODS.items()}
+    return {name: method_parameters(fn) for name, fn in DIRECTION_METHODS.items()}
 
 
 def check_method_params(method: str | Callable[..., Any], params: Mapping[str, Any]) -> None:

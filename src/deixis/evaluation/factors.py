@@ -26,8 +26,9 @@ __all__ = [
 
 #: Bins of the angle between the pointing axis and the line of sight to the hand (degrees).
 LOS_BINS = ((0, 15), (15, 30), (30, 45), (45, 60), (60, 75), (75, 90))
-#: Bins of the finger-forearm angle (degrees).
-FOREARM_BINS = ((0, 10), (10, 20), (20, 30), (30, 40), (40, 50))
+#: Bins of the finger-forearm angle (degrees); the generator draws 0-50, re-aiming a finger at
+#: the camera can push a few just past 50.
+FOREARM_BINS = ((0, 10), (10, 20), (20, 30), (30, 40), (40, 50), (50, 90))
 #: The noise model a user would set for each generator sensor.
 SENSOR_NOISE = {"kinect_v1": "kinect", "realsense_d435": "realsense_d4xx", "azure_kinect": "azure_kinect"}
 #: Row keys the factor tables group by (README order).
