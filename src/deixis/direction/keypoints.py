@@ -95,7 +95,7 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
                   fit: str = "regression", search: str = "auto", flat_ratio: float = 0.5,
                   side_on_min: float = 0.8, front_layer: bool = False,
                   depth_sigma_deg: float = 8.0, max_disagree_deg: float = 90.0,
-                  distal_points: int = 1000, distal_candidates: int = 80,
+                  distal_points: int = 1000, distal_candidates: int = 80, length_sigma_scale: float = 0.5,
                   ) -> tuple[np.ndarray, list[str], np.ndarray | None, dict[str, float]]:
     """Fit the index finger between two 2D keypoints (see the module docstring).
 
@@ -242,7 +242,8 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
             lateral = float(np.linalg.norm(np.cross(d_len, p_tip / np.linalg.norm(p_tip))))
             cos_t = float(np.sqrt(max(1.0 - lateral * lateral, 1e-4)))
             dl = np.sqrt(2.0) * keypoint_sigma_px * z_tip / fx / finger_length_m
-            len_sigma = float(np.hypot(dl / cos_t, 0.15 * lateral / cos_t))
+            # the prior is trusted more for a finger near end-on (the case it is there for)
+            len_sigma = float(np.hypot(dl / cos_t, 0.15 * lateral / cos_t)) * (1.0 if searched else length_sigma_scale)
             w_line, w_len = 1.0 / line_sigma**2, 1.0 / len_sigma**2
             d = (w_line * d + w_len * d_len * (1.0 if d_len @ d >= 0 else -1.0))
             d /= np.linalg.norm(d)
