@@ -77,3 +77,19 @@ def test_hand_ray_to_world():
     assert r.sigma_rad == pytest.approx(math.radians(math.hypot(1.0, 6.0)))
     assert hand_ray(np.array([0, 0, 1.0]), np.zeros(3), cam2world, "right", 90.0).sigma_rad == pytest.approx(
         math.radians(math.hypot(30.0, 6.0)))
+
+
+def test_hand_ray_takes_the_estimates_sigma():
+    import math
+
+    from deixis.direction.skeleton import fuse_rays, hand_ray
+
+    eye = np.eye(4)
+    r = hand_ray(np.array([1.0, 0, 0]), np.zeros(3), eye, "right", bound_deg=3.0, sigma_deg=12.0)
+    assert r.sigma_rad == pytest.approx(math.radians(12.0))
+    old = hand_ray(np.array([1.0, 0, 0]), np.zeros(3), eye, "right", bound_deg=3.0)
+    assert old.sigma_rad == pytest.approx(math.hypot(math.radians(1.0), math.radians(6.0)))
+    # a confident hand ray dominates a vague one in the fused ray
+    vague = hand_ray(np.array([0.0, 1.0, 0]), np.zeros(3), eye, "right", bound_deg=3.0, sigma_deg=40.0)
+    fused = fuse_rays([r, vague])
+    assert fused.direction[0] > 0.9
