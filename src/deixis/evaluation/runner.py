@@ -221,7 +221,14 @@ def evaluate_isl(folder: str | Path, *, method: str | None = None,
 
     Returns:
         The report: ``count``, ``failed``, errors, accuracies, ``per_band``, ``per_form``,
-        ``timing_ms``, ``samples`` (see :mod:`deixis.evaluation.metrics`).
+        ``by_factor`` (angle to the line of sight, finger-forearm angle, sensor, family, when
+        the set's ``meta/`` has them), ``reliability`` (errors within 1 and 2 predicted
+        sigmas), ``timing_ms``, ``samples`` (see :mod:`deixis.evaluation.metrics`) and ``rows``
+        (the per-sample records, with the sigma model's features).
+
+    Raises:
+        InputError: an unknown method, or a parameter the method does not take (before any
+            sample runs).
     """
     from deixis.direction.registry import check_method_params
 
