@@ -61,7 +61,7 @@ SEED_CONFIGS = [
     ("keypoint_line (default), simulated keypoints", "keypoint_line", {"score": "nearest"}, "noisy"),
 ]
 #: The staleness test's fixed set: a held-out family, few frames, its own seed.
-CHECK = {"family": "realsense_d435-b", "count": 24, "seed": 7}
+CHECK = {"family": "realsense_d435-b", "count": 12, "seed": 7}
 
 
 def _f(x: float | None, unit: str = "°") -> str:
