@@ -1,7 +1,8 @@
 """Rendering speed of the synthetic generator: 640x480 frames per second on one core.
 
 Times ``deixis.synth.render`` (ray casting, Kinect-like sensor artefacts, shading, ground
-truth) on 30 pre-sampled scenes of the seed's mix; prints the median of 5 passes.
+truth) on 30 pre-sampled scenes of the seed's mix; prints the median of 5 passes. Then the same
+for 12 scenes of each wide-randomisation family (the three sensor models), median of 3 passes.
 
 Run: python benchmarks/bench_synth.py
 """
@@ -21,6 +22,7 @@ import numpy as np
 from _common import machine
 from deixis.synth import render, sample_scene
 from deixis.synth.dataset import band_plan
+from deixis.synth.variation import FAMILIES
 
 
 def main() -> None:
@@ -46,6 +48,18 @@ def main() -> None:
         render(s, noise=False)
         noiseless.append(time.perf_counter() - t0)
     print(f"without sensor artefacts: median {1e3 * statistics.median(noiseless):.1f} ms per frame")
+    for fam in FAMILIES:
+        fspecs = [sample_scene(np.random.default_rng([8, i]), band=b, variation=fam)
+                  for i, b in enumerate(band_plan(12))]
+        passes = []
+        for _ in range(3):
+            ts = []
+            for s in fspecs:
+                t0 = time.perf_counter()
+                render(s)
+                ts.append(time.perf_counter() - t0)
+            passes.append(statistics.median(ts))
+        print(f"family {fam}: median {1e3 * statistics.median(passes):.1f} ms per frame")
 
 
 if __name__ == "__main__":
