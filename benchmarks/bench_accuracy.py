@@ -91,7 +91,7 @@ def fit_sigma(args: argparse.Namespace) -> None:
                 rows = [r for r in rows if r["estimate_features"][8] == 0.0]  # with keypoints
             x = np.array([r["estimate_features"] for r in rows])
             e = np.array([r["axis_error_deg"] for r in rows])
-            out[method] = fit_sigma_weights(x, e)
+            out[method] = fit_sigma_weights(x, e, coverage_2sigma=0.95)
     print("SIGMA_WEIGHTS = {")
     for k, w in out.items():
         print(f'    "{k}": ({", ".join(f"{v:.4f}" for v in w)}),')

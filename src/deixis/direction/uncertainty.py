@@ -11,8 +11,10 @@ features every estimate has:
 
 with one weight vector per method (:data:`SIGMA_WEIGHTS`), fitted by least squares of the log
 error on the *tuning* family only (``kinect_v1-a`` of :mod:`deixis.synth.variation`; the fit is
-``fit_sigma_weights``, run by ``benchmarks/bench_accuracy.py --fit-sigma``) and shifted so 68%
-of that family's errors fall inside. The reliability tables of the README check it on the
+``fit_sigma_weights``, run by ``benchmarks/bench_accuracy.py --fit-sigma``), then spread (its
+non-constant weights scaled) and shifted so 68% of that family's errors fall within 1 sigma and
+about 95% within 2 (chosen over the plain shift by cross-validation by capture inside the tuning
+family). The reliability tables of the README check it on the
 held-out families.
 
 An estimate is ``uncertain`` when the finger is near end-on (estimated axis within 15 deg of
@@ -47,11 +49,11 @@ MAX_TRUSTED_SIGMA_DEG = 25.0
 #: ``_GENERIC`` (a constant 10 deg).
 SIGMA_WEIGHTS: dict[str, tuple[float, ...]] = {
     # python benchmarks/bench_accuracy.py --fit-sigma (kinect_v1-a, 184 frames, seed 20261214)
-    "keypoint_line": (-1.4686, 0.1859, 0.1643, 0.0067, 0.2576, 0.0000, 0.1527, 0.2268, 0.0000, 0.5131),
-    "distal_line": (2.4636, -0.0932, -0.8741, -0.4466, 0.4296, 1.1305, 0.0000, 0.0000, 0.0000, 0.0000),
-    "pca": (2.8843, 0.0025, -0.7612, -0.2866, 0.3846, 0.0000, 0.0000, 0.0000, 0.0000, 0.0000),
-    "plane_sweep": (2.7100, 0.0197, -0.7203, -0.2757, 0.3919, 0.0000, 0.0000, 0.0000, 0.0000, 0.0000),
-    "plane_sweep_ref": (2.6571, 0.0080, -0.7035, -0.2240, 0.3951, 0.0000, 0.0000, 0.0000, 0.0000, 0.0000),
+    "keypoint_line": (-1.0444, 0.1674, 0.1479, 0.0061, 0.2319, 0.0000, 0.1374, 0.2041, 0.0000, 0.4618),
+    "distal_line": (2.4927, -0.0885, -0.8304, -0.4243, 0.4082, 1.0740, 0.0000, 0.0000, 0.0000, 0.0000),
+    "pca": (2.9027, 0.0022, -0.6851, -0.2580, 0.3461, 0.0000, 0.0000, 0.0000, 0.0000, 0.0000),
+    "plane_sweep": (2.7586, 0.0178, -0.6482, -0.2481, 0.3527, 0.0000, 0.0000, 0.0000, 0.0000, 0.0000),
+    "plane_sweep_ref": (2.8764, 0.0052, -0.4573, -0.1456, 0.2568, 0.0000, 0.0000, 0.0000, 0.0000, 0.0000),
 }
 _GENERIC = (float(np.log(10.0)),) + (0.0,) * 9
 
@@ -116,9 +118,10 @@ def predict_sigma(method: str, *, direction: np.ndarray, origin: np.ndarray, poi
 
 
 def fit_sigma_weights(features: np.ndarray, errors_deg: np.ndarray, coverage: float = 0.68,
-                      ridge: float = 1e-3) -> tuple[float, ...]:
+                      ridge: float = 1e-3, coverage_2sigma: float | None = None) -> tuple[float, ...]:
     """Least-squares weights of ``log(error)`` on ``features`` (M, 10), then the intercept
-    shifted so that ``coverage`` of the errors fall within the predicted sigma."""
+    shifted so that ``coverage`` of the errors fall within the predicted sigma; with
+    ``coverage_2sigma`` the weights are also scaled so that share falls within 2 sigma."""
     x = np.asarray(features, dtype=np.float64)
     y = np.log(np.maximum(np.asarray(errors_deg, dtype=np.float64), 0.05))
     # constant columns (e.g. "no keypoints" for a method that never has them) get no weight
@@ -129,5 +132,17 @@ def fit_sigma_weights(features: np.ndarray, errors_deg: np.ndarray, coverage: fl
     wa = np.linalg.solve(xa.T @ xa + reg * len(y), xa.T @ y)
     w = np.zeros(x.shape[1])
     w[active] = wa
-    w[0] += float(np.quantile(y - x @ w, coverage))
-    return tuple(float(v) for v in w)
+    if coverage_2sigma is None:
+        w[0] += float(np.quantile(y - x @ w, coverage))
+        return tuple(float(v) for v in w)
+    # spread the predicted sigmas by a power (scale the non-constant weights) so that, with the
+    # intercept shifted to ``coverage`` within 1 sigma, ``coverage_2sigma`` fall within 2
+    best = None
+    for gamma in np.linspace(0.5, 2.5, 41):
+        wg = w * gamma
+        wg[0] = 0.0
+        wg[0] = float(np.quantile(y - x @ wg, coverage))
+        cov2 = float(np.mean(y <= x @ wg + np.log(2.0)))
+        if best is None or abs(cov2 - coverage_2sigma) < best[0]:
+            best = (abs(cov2 - coverage_2sigma), wg)
+    return tuple(float(v) for v in best[1])
