@@ -117,3 +117,16 @@ def test_fit_sigma_weights_covers_68_percent():
     sigma = np.exp(x @ w)
     assert np.mean(err <= sigma) == pytest.approx(0.68, abs=0.01)
     assert w[1] == pytest.approx(1.0, abs=0.25)  # it found the scale feature
+
+
+def test_fit_sigma_weights_with_two_sigma_coverage():
+    rng = np.random.default_rng(5)
+    n = 600
+    scale = rng.uniform(2, 20, n)
+    x = np.c_[np.ones(n), np.log(scale), rng.normal(size=(n, 8))]
+    # heavier-tailed than Rayleigh: per-sample scale known only roughly
+    err = scale * np.exp(rng.normal(0, 0.5, n)) * np.sqrt(rng.chisquare(2, n) / 2)
+    w = np.array(fit_sigma_weights(x, err, coverage_2sigma=0.95))
+    sigma = np.exp(x @ w)
+    assert np.mean(err <= sigma) == pytest.approx(0.68, abs=0.01)
+    assert np.mean(err <= 2 * sigma) == pytest.approx(0.95, abs=0.03)
