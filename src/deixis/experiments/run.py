@@ -94,7 +94,7 @@ def _hand_geometry_ray(trial: Trial, seed: int) -> tuple[Ray | None, str]:
         return None, res.estimate.reason
     e = res.estimate
     return hand_ray(e.direction, e.tip if e.tip is not None else e.origin, trial.cam2world, info["arm"],
-                    e.bound_deg), ""
+                    e.bound_deg, sigma_deg=e.sigma_deg), ""
 
 
 def _rays_for(trials: list[Trial], models: list[str], hand_geometry: bool, seed: int) -> dict[str, list[tuple[Ray | None, str]]]:

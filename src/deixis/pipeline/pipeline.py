@@ -291,7 +291,7 @@ class Pipeline:
                 e = hd.estimate if hd is not None else None
                 if hd is not None and e is not None and e.ok and e.direction is not None and e.origin is not None:
                     r = hand_ray(e.direction, e.tip if e.tip is not None else e.origin, cam.cam2world, arm,
-                                 e.bound_deg)
+                                 e.bound_deg, sigma_deg=e.sigma_deg)
                     hand_rays[(pid, arm)] = (r, hd)
             reports.append(HandReport(h, g, hd))
         return hand_rays, reports
