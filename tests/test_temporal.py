@@ -55,3 +55,12 @@ def test_person_tracker_keeps_ids():
     assert tr.update(2, None) == []
     c = tr.update(3, [np.array([5.0, 0, 0])])
     assert c[0] not in a
+
+
+def test_person_tracker_assigns_optimally():
+    tr = PersonTracker(gate_m=0.6)
+    a, b = tr.update(0.0, [np.array([0.0, 0, 2]), np.array([0.9, 0, 2])])
+    # greedy nearest-first would give the first person A (0.44 m) and leave the second new;
+    # the optimal assignment keeps both tracks
+    ids = tr.update(0.1, [np.array([0.44, 0, 2]), np.array([-0.5, 0, 2])])
+    assert ids == [b, a]

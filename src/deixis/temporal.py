@@ -213,7 +213,9 @@ class EpisodeTracker:
 
 
 class PersonTracker:
-    """Stable ids for people across frames (greedy nearest neighbour with a gate)."""
+    """Stable ids for people across frames: the optimal one-to-one assignment of this frame's
+    people to the live tracks by 3D distance (``scipy.optimize.linear_sum_assignment``), pairs
+    farther than ``gate_m`` apart left unmatched; a track unseen for ``max_missed`` frames ends."""
 
     def __init__(self, gate_m: float = 0.6, max_missed: int = 15) -> None:
         self.gate_m, self.max_missed = gate_m, max_missed
@@ -222,20 +224,19 @@ class PersonTracker:
 
     def update(self, t: float, positions: list[np.ndarray] | None) -> list[int]:
         """Ids for this frame's people, in the order given (``None``/``[]``: nobody)."""
+        from scipy.optimize import linear_sum_assignment
+
         pos = [np.asarray(p, float) for p in (positions or [])]
         ids: list[int] = [-1] * len(pos)
-        free = set(self._tracks)
-        pairs = sorted(
-            ((float(np.linalg.norm(p - self._tracks[k][0])), i, k) for i, p in enumerate(pos) for k in free),
-            key=lambda x: x[0],
-        )
-        used_i: set[int] = set()
-        for d, i, k in pairs:
-            if d > self.gate_m or i in used_i or k not in free:
-                continue
-            ids[i] = k
-            used_i.add(i)
-            free.discard(k)
+        keys = list(self._tracks)
+        free = set(keys)
+        if pos and keys:
+            cost = np.linalg.norm(np.array(pos)[:, None, :] - np.array([self._tracks[k][0] for k in keys])[None], axis=2)
+            gated = np.where(cost <= self.gate_m, cost, 1e6)  # beyond the gate: never preferred
+            for i, j in zip(*linear_sum_assignment(gated), strict=True):
+                if cost[i, j] <= self.gate_m:
+                    ids[i] = keys[j]
+                    free.discard(keys[j])
         for i, p in enumerate(pos):
             if ids[i] < 0:
                 ids[i] = self._next
