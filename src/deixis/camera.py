@@ -42,7 +42,9 @@ __all__ = [
     "camera_to_dict",
     "check_transform",
     "load_camera",
+    "backproject",
     "pixel_ray_norms",
+    "pixel_rays",
     "points_from_depth",
     "project_points",
     "range_from_z",
@@ -427,9 +429,37 @@ def pixel_ray_norms(intr: Intrinsics, u: np.ndarray | None = None,
     """
     if u is None or v is None:
         v, u = np.mgrid[0 : intr.height, 0 : intr.width]
-    x = (np.asarray(u, np.float64) - intr.cx) / intr.fx
-    y = (np.asarray(v, np.float64) - intr.cy) / intr.fy
-    return np.sqrt(x * x + y * y + 1.0)
+    uu, vv = np.broadcast_arrays(np.asarray(u, np.float64), np.asarray(v, np.float64))
+    rays = pixel_rays(np.stack([uu.ravel(), vv.ravel()], axis=1), intr)
+    return np.linalg.norm(rays, axis=1).reshape(uu.shape)
+
+
+def pixel_rays(uv: np.ndarray, intr: Intrinsics, *, undistort: bool = True) -> np.ndarray:
+    """Viewing rays ``(x', y', 1)`` of pixels, (N, 2) -> (N, 3) (or (2,) -> (3,)).
+
+    The one back-projection of deixis: with lens distortion (and ``undistort``) the pixels are
+    undistorted by OpenCV's model first, so that ``ray * z`` is the camera-frame point at depth z.
+    """
+    q = np.asarray(uv, dtype=np.float64)
+    flat = q.reshape(-1, 2)
+    if intr.distortion and undistort:
+        import cv2
+
+        xy = cv2.undistortPointsIter(
+            flat.reshape(-1, 1, 2), intr.K, np.asarray(intr.distortion), None, None,
+            (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 20, 1e-6),
+        ).reshape(-1, 2)
+    else:
+        xy = np.stack([(flat[:, 0] - intr.cx) / intr.fx, (flat[:, 1] - intr.cy) / intr.fy], axis=1)
+    rays = np.concatenate([xy, np.ones((len(xy), 1))], axis=1)
+    return rays.reshape(3) if q.ndim == 1 else rays
+
+
+def backproject(uv: np.ndarray, z: np.ndarray | float, intr: Intrinsics, *, undistort: bool = True) -> np.ndarray:
+    """Camera-frame points (m) of pixels at z depths: :func:`pixel_rays` times z."""
+    rays = pixel_rays(uv, intr, undistort=undistort)
+    zz = np.asarray(z, dtype=np.float64)
+    return rays * (zz[..., None] if zz.ndim else zz)
 
 
 def z_from_range(depth_range_m: np.ndarray, intr: Intrinsics) -> np.ndarray:
@@ -488,11 +518,10 @@ def points_from_depth(
     d = sub[rows, cols].astype(np.float64)
     u = cols + x0
     v = rows + y0
-    x = (u - intr.cx) / intr.fx
-    y = (v - intr.cy) / intr.fy
-    z = d / np.sqrt(x * x + y * y + 1.0) if encoding == "range" else d
-    points = np.stack([x * z, y * z, z], axis=1)
-    return points, np.stack([u, v], axis=1)
+    uv = np.stack([u, v], axis=1)
+    rays = pixel_rays(uv.astype(np.float64), intr)
+    z = d / np.linalg.norm(rays, axis=1) if encoding == "range" else d
+    return rays * z[:, None], uv
 
 
 def project_points(points_cam: np.ndarray, intr: Intrinsics, *,

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from deixis.camera import Camera, transform_points
+from deixis.camera import Camera, pixel_rays, transform_points
 
 __all__ = ["LIMB_MAX_M", "Skeleton3D", "depth_candidates", "keypoint_depth", "lift_keypoints"]
 
@@ -146,7 +146,7 @@ def lift_keypoints(keypoints_px: Mapping[str, np.ndarray], depth_z: np.ndarray, 
         if not (0 <= round(u) < w and 0 <= round(v) < h):
             missing[name] = "outside the image"
             continue
-        ray = np.array([(u - intr.cx) / intr.fx, (v - intr.cy) / intr.fy, 1.0])
+        ray = pixel_rays(np.array([u, v]), intr)
         link = _CHAIN.get(name) if limbs else None
         parent = cam.get(link[0]) if link is not None else None
         z: float | None

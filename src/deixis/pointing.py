@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from deixis.camera import Intrinsics
+from deixis.camera import Intrinsics, backproject
 from deixis.estimate import HandDirection, estimate_hand_direction
 from deixis.frame import RGBDFrame
 from deixis.perception import Detector, associate, get_gesture_classifier
@@ -69,7 +69,7 @@ def lift_pixel(depth_z: np.ndarray, intr: Intrinsics, uv: np.ndarray, radius: in
     if vals.size == 0:
         return None
     z = float(np.median(vals))
-    return np.array([(u - intr.cx) / intr.fx * z, (v - intr.cy) / intr.fy * z, z])
+    return backproject(np.array([u, v], float), z, intr)
 
 
 def hand_direction(frame: RGBDFrame, hand: HandDetection, person: PersonDetection | None, *,

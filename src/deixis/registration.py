@@ -22,10 +22,9 @@ from __future__ import annotations
 import math
 from functools import lru_cache
 
-import cv2
 import numpy as np
 
-from deixis.camera import DEPTH_ENCODINGS, Intrinsics, check_transform, project_points
+from deixis.camera import DEPTH_ENCODINGS, Intrinsics, check_transform, pixel_rays, project_points
 from deixis.errors import InputError
 
 __all__ = ["register_depth_to_color", "unproject_pixels"]
@@ -42,13 +41,7 @@ def unproject_pixels(u: np.ndarray, v: np.ndarray, intr: Intrinsics) -> np.ndarr
         (N, 2) float64 normalised coordinates (z = 1 plane).
     """
     pix = np.stack([np.asarray(u, np.float64), np.asarray(v, np.float64)], axis=1)
-    if not intr.distortion:
-        return np.stack([(pix[:, 0] - intr.cx) / intr.fx, (pix[:, 1] - intr.cy) / intr.fy], axis=1)
-    und = cv2.undistortPointsIter(
-        pix.reshape(-1, 1, 2), intr.K, np.asarray(intr.distortion), None, None,
-        (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 20, 1e-6),
-    )
-    return und.reshape(-1, 2)
+    return pixel_rays(pix, intr)[:, :2]
 
 
 @lru_cache(maxsize=8)

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from deixis.camera import Camera, transform_points
+from deixis.camera import Camera, backproject, transform_points
 from deixis.errors import InputError
 
 __all__ = ["FittedPlane", "fit_planes", "panel_grid", "scene_dict"]
@@ -75,7 +75,7 @@ def _points(depth_frames: Sequence[np.ndarray], camera: Camera, step: int) -> tu
     ok = np.isfinite(med) & (med > 0)
     intr = camera.intrinsics
     z = med[ok].astype(np.float64)
-    pts = np.stack([(us[ok] - intr.cx) / intr.fx * z, (vs[ok] - intr.cy) / intr.fy * z, z], axis=1)
+    pts = backproject(np.stack([us[ok], vs[ok]], axis=1).astype(np.float64), z, intr)
     grid = np.stack([vs[ok] // step, us[ok] // step], axis=1)
     return transform_points(pts, camera.cam2world), grid, med.shape
 

@@ -28,7 +28,7 @@ from typing import Literal
 import cv2
 import numpy as np
 
-from deixis.camera import DEPTH_ENCODINGS, Intrinsics, pixel_ray_norms
+from deixis.camera import DEPTH_ENCODINGS, Intrinsics, backproject, pixel_ray_norms
 from deixis.errors import InputError
 from deixis.frame import Box, check_box
 
@@ -209,10 +209,8 @@ def segment_box(
     zz = z[rows, cols].astype(np.float64)
     u = cols * stride + x0
     v = rows * stride + y0
-    xs = (u - intr.cx) / intr.fx * zz
-    ys = (v - intr.cy) / intr.fy * zz
     return Segment(
-        points_cam=np.stack([xs, ys, zz], axis=1),
+        points_cam=backproject(np.stack([u, v], axis=1).astype(np.float64), zz, intr),
         pixels_uv=np.stack([u, v], axis=1),
         score=float(scores[best]),
         n_candidates=n_cand,

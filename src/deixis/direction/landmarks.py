@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from deixis.camera import Intrinsics
+from deixis.camera import Intrinsics, backproject
 from deixis.lift import depth_candidates
 
 __all__ = ["FingerRay", "index_finger_ray"]
@@ -46,7 +46,7 @@ class FingerRay:
 
 
 def _back(intr: Intrinsics, uv: np.ndarray, z: float) -> np.ndarray:
-    return np.array([(uv[0] - intr.cx) / intr.fx * z, (uv[1] - intr.cy) / intr.fy * z, z])
+    return backproject(np.asarray(uv, float), z, intr)
 
 
 def index_finger_ray(landmarks_px: np.ndarray | None, landmarks_world: np.ndarray | None,

@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from deixis.camera import Camera
+from deixis.camera import Camera, backproject
 from deixis.errors import InputError
 from deixis.frame import Box
 from deixis.lift import depth_candidates, lift_keypoints
@@ -134,8 +134,8 @@ def _finger_ray(kp: dict[str, tuple[float, float]], wrist: np.ndarray | None, de
     else:
         z0 = z_mcp
     z1 = z0 + float(slope)
-    p0 = np.array([(u0 - intr.cx) / intr.fx * z0, (v0 - intr.cy) / intr.fy * z0, z0])
-    p1 = np.array([(u1 - intr.cx) / intr.fx * z1, (v1 - intr.cy) / intr.fy * z1, z1])
+    p0 = backproject(np.array([u0, v0]), z0, intr)
+    p1 = backproject(np.array([u1, v1]), z1, intr)
     d = p1 - p0
     if float(np.linalg.norm(d)) < 0.01:
         return None

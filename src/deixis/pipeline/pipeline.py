@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from deixis.camera import transform_points
+from deixis.camera import backproject, transform_points
 from deixis.direction.landmarks import index_finger_ray
 from deixis.direction.skeleton import Ray, assemble_rays, hand_ray, joint_sigma_m
 from deixis.errors import DeixisError, InputError
@@ -151,13 +151,13 @@ class Pipeline:
             if uv is not None:
                 z = keypoint_depth(depth_z, float(uv[0]), float(uv[1]))
                 if z is not None:
-                    pts.append([(uv[0] - intr.cx) / intr.fx * z, (uv[1] - intr.cy) / intr.fy * z, z])
+                    pts.append(backproject(np.asarray(uv, float), z, intr))
         if not pts:
             u, v = p.box.center
             z = keypoint_depth(depth_z, u, v, radius=max(int(min(p.box.width, p.box.height) / 6), 2))
             if z is None:
                 return np.full(3, 1e3 + k)  # no depth: a far-away placeholder, its own track
-            pts.append([(u - intr.cx) / intr.fx * z, (v - intr.cy) / intr.fy * z, z])
+            pts.append(backproject(np.array([u, v], float), z, intr))
         return transform_points(np.mean(np.array(pts, float), axis=0), cam.cam2world)
 
     # ----------------------------------------------------------------------------------------
