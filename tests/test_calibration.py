@@ -1,14 +1,9 @@
 import numpy as np
 import pytest
 
-from deixis.calibration import (
-    CalibrationProfile,
-    fit_direction_offset,
-    fit_plane_calibration,
-    load_profiles,
-    save_profiles,
-)
+from deixis.calibration import CalibrationProfile, fit_direction_offset, fit_plane_calibration
 from deixis.errors import InputError
+from deixis.io.profiles import load_profiles, save_profiles
 
 
 def test_per_axis_regression_recovers_a_linear_distortion():

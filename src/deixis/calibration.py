@@ -7,7 +7,8 @@ needs 2 targets) or ``"affine"`` (a full 2D affine map, needs 3). For point targ
 no plane, a *direction offset* calibration stores the mean azimuth / elevation error of the
 rays (world frame) and removes it.
 
-Profiles are saved as JSON keyed by user name (or person id)::
+Profiles are JSON keyed by user name (or person id); :mod:`deixis.io.profiles` reads and
+writes the files::
 
     {"users": {"anna": {"planes": {"ceiling": {"model": "per_axis", "coef": [[a, b], [c, d]]}},
                          "direction_offset": {"azimuth_deg": 1.2, "elevation_deg": -4.0}}}}
@@ -19,16 +20,13 @@ Example:
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from deixis.errors import InputError
-from deixis.io.structured import load_structured
 from deixis.targets import Plane
 
 __all__ = [
@@ -37,8 +35,8 @@ __all__ = [
     "PlaneCalibration",
     "fit_direction_offset",
     "fit_plane_calibration",
-    "load_profiles",
-    "save_profiles",
+    "profiles_from_dict",
+    "profiles_to_dict",
 ]
 
 MODELS = ("per_axis", "affine")
@@ -151,31 +149,31 @@ class CalibrationProfile:
         return out
 
 
-def save_profiles(path: str | Path, profiles: dict[str, CalibrationProfile]) -> Path:
-    p = Path(path)
-    p.write_text(json.dumps({"users": {str(k): v.to_json() for k, v in profiles.items()}}, indent=1))
-    return p
+def profiles_to_dict(profiles: dict[str, CalibrationProfile]) -> dict[str, Any]:
+    """Profiles as the JSON mapping ``{"users": {name: profile}}`` (see the module docstring)."""
+    return {"users": {str(k): v.to_json() for k, v in profiles.items()}}
 
 
-def load_profiles(path: str | Path) -> dict[str, CalibrationProfile]:
-    """Read profiles; errors name the file and the user / plane key."""
-    p = Path(path)
-    data = load_structured(p, "calibration file", fmt="json")
+def profiles_from_dict(data: Any, where: str = "calibration") -> dict[str, CalibrationProfile]:
+    """Profiles from the JSON mapping; errors name ``where`` and the user / plane key."""
     if not isinstance(data, dict) or not isinstance(data.get("users"), dict):
-        raise InputError(f"calibration file {p}: expected {{\"users\": {{name: profile}}}}")
+        raise InputError(f"{where}: expected {{\"users\": {{name: profile}}}}")
     out: dict[str, CalibrationProfile] = {}
     for user, prof in data["users"].items():
-        where = f"calibration file {p} users.{user}"
+        at = f"{where} users.{user}"
         if not isinstance(prof, dict):
-            raise InputError(f"{where}: a profile must be an object")
+            raise InputError(f"{at}: a profile must be an object")
         planes = {}
         for name, c in (prof.get("planes") or {}).items():
             if not isinstance(c, dict) or c.get("model") not in MODELS:
-                raise InputError(f"{where}.planes.{name}: model must be one of {MODELS}")
-            coef = np.asarray(c.get("coef"), dtype=float)
+                raise InputError(f"{at}.planes.{name}: model must be one of {MODELS}")
+            try:
+                coef = np.asarray(c.get("coef"), dtype=float)
+            except (TypeError, ValueError):
+                coef = np.zeros(0)
             want = (2, 2) if c["model"] == "per_axis" else (2, 3)
             if coef.shape != want or not np.all(np.isfinite(coef)):
-                raise InputError(f"{where}.planes.{name}: coef must be finite numbers of shape {want}")
+                raise InputError(f"{at}.planes.{name}: coef must be finite numbers of shape {want}")
             planes[name] = PlaneCalibration(c["model"], coef)
         off = prof.get("direction_offset")
         d = None
@@ -183,6 +181,6 @@ def load_profiles(path: str | Path) -> dict[str, CalibrationProfile]:
             try:
                 d = DirectionOffset(float(off["azimuth_deg"]), float(off["elevation_deg"]))
             except (KeyError, TypeError, ValueError):
-                raise InputError(f"{where}.direction_offset: needs azimuth_deg and elevation_deg numbers") from None
+                raise InputError(f"{at}.direction_offset: needs azimuth_deg and elevation_deg numbers") from None
         out[str(user)] = CalibrationProfile(planes, d)
     return out

@@ -28,7 +28,7 @@ def _build_targets(p: argparse.ArgumentParser) -> None:
 
 
 def _run_targets(args: argparse.Namespace) -> int:
-    from deixis.calibration import load_profiles
+    from deixis.io.profiles import load_profiles
     from deixis.io.skeletons import read_skeleton_jsonl
     from deixis.referencing import reference_episodes
     from deixis.targets import load_scene
@@ -61,7 +61,7 @@ def _build_calibrate(p: argparse.ArgumentParser) -> None:
 
 
 def _run_calibrate(args: argparse.Namespace) -> int:
-    from deixis.calibration import save_profiles
+    from deixis.io.profiles import save_profiles
     from deixis.io.skeletons import read_skeleton_jsonl
     from deixis.referencing import calibrate_from_episodes, reference_episodes
     from deixis.targets import load_scene

@@ -77,7 +77,7 @@ class Pipeline:
             self.scene = load_scene(self.config.scene)
         self.profiles = profiles
         if self.profiles is None and self.config.calibration:
-            from deixis.calibration import load_profiles
+            from deixis.io.profiles import load_profiles
 
             self.profiles = load_profiles(self.config.calibration)
         self.persons = PersonTracker(gate_m=0.8)
