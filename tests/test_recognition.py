@@ -74,3 +74,29 @@ def test_hysteresis_keeps_a_point_through_a_weak_frame():
     assert dec.update(0, "right", f, 0.4).pointing  # 0.53: kept above off
     assert not dec.update(0, "right", f, 0.1).pointing  # 0.32: ends
     assert not dec.update(0, "right", None).pointing
+
+
+def test_arms_spread_to_both_sides_are_not_pointing():
+    dec = ArmDecider()
+    j = _joints((0.75, 0.0, 2.0), (0.47, 0.0, 2.0))
+    j["left_elbow"], j["left_wrist"] = np.array([-0.42, 0.0, 2.0]), np.array([-0.7, 0.0, 2.0])
+    feats = {a: arm_features(j, a, image_down=DOWN) for a in ("left", "right")}
+    left, right = dec.update_person(0, feats, {"left": None, "right": None})
+    assert not left.pointing and not right.pointing and "spread" in right.why
+    # an index finger on one hand keeps that arm
+    left, right = dec.update_person(0, feats, {"left": 0.1, "right": 0.95})
+    assert right.pointing and not left.pointing
+
+
+def test_straight_arm_pointing_down_away_from_the_body_needs_an_index_finger():
+    j = _joints((0.55, 0.45, 2.0), (0.38, 0.23, 2.0))  # down and out to the side
+    j["right_knee"] = np.array([0.15, 0.9, 1.7])
+    f = arm_features(j, "right", image_down=DOWN)
+    assert 25 <= f.lift_deg < 40 and f.body_gap_m > 0.2, (f.lift_deg, f.body_gap_m)
+    assert decide(f, 0.95).pointing
+    assert not decide(f).pointing and not decide(f, 0.3).pointing
+    # the same arm with its hand on the thigh is resting, index finger or not
+    j["right_wrist"] = np.array([0.2, 0.6, 1.85])
+    j["right_elbow"] = np.array([0.3, 0.3, 2.0])
+    f2 = arm_features(j, "right", image_down=DOWN)
+    assert not decide(f2, 0.95).pointing

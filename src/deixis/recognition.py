@@ -60,6 +60,8 @@ class ArmFeatures:
     extension: float  # |shoulder->wrist| / (upper arm + forearm)
     reach_m: float  # |shoulder->wrist|
     forward_m: float  # how far the wrist is in front of the shoulders, toward the camera
+    body_gap_m: float | None = None  # wrist to the nearest of torso and thighs (None: no hips)
+    direction: tuple[float, float, float] = (0.0, 0.0, 0.0)  # unit shoulder->wrist
 
 
 @dataclass(frozen=True)
@@ -73,6 +75,7 @@ class ArmState:
     why: str
     features: ArmFeatures | None = None
     gesture_score: float | None = None
+    posture: str = ""
 
     def to_dict(self) -> dict[str, object]:
         f = self.features
@@ -119,8 +122,31 @@ def arm_features(joints: Mapping[str, np.ndarray], arm: str, *, image_down: np.n
     forward = 0.0
     if toward_camera is not None:
         forward = float(sw @ np.asarray(toward_camera, float))
+    unit = sw / reach if reach > 1e-9 else np.zeros(3)
     return ArmFeatures(_angle(upper, sw), _angle(upper, fore), _angle(sw, down),
-                       reach / length if length > 1e-6 else 0.0, reach, forward)
+                       reach / length if length > 1e-6 else 0.0, reach, forward, _body_gap(joints, w),
+                       (float(unit[0]), float(unit[1]), float(unit[2])))
+
+
+def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    ab = b - a
+    t = float(np.clip((p - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0))
+    return float(np.linalg.norm(p - (a + t * ab)))
+
+
+def _body_gap(joints: Mapping[str, np.ndarray], wrist: np.ndarray) -> float | None:
+    """Distance (m) from the wrist to the torso axis (shoulders' to hips' midpoint) and to each
+    thigh (hip -> knee): a hand resting on the lap or the body is within ~15 cm."""
+    sh = [joints[k] for k in ("left_shoulder", "right_shoulder") if k in joints]
+    hp = [joints[k] for k in ("left_hip", "right_hip") if k in joints]
+    if not sh or not hp:
+        return None
+    gaps = [_segment_distance(wrist, np.mean(sh, axis=0), np.mean(hp, axis=0))]
+    for side in ("left", "right"):
+        hip, knee = joints.get(f"{side}_hip"), joints.get(f"{side}_knee")
+        if hip is not None and knee is not None:
+            gaps.append(_segment_distance(wrist, hip, knee))
+    return min(gaps)
 
 
 def _hand_shift(p: float | None, weight: float) -> float:
@@ -133,7 +159,9 @@ def decide(f: ArmFeatures, gesture_score: float | None = None, *, on: float = 0.
     The arm is in one of four postures, from the evidence in the module docstring:
 
     - **down** (lift under 40 deg, unless the wrist is 30 cm in front of the shoulder and the
-      arm is lifted at least 25 deg): not pointing, whatever the hand (score 0.1);
+      arm is lifted at least 25 deg): not pointing, whatever the hand (score 0.1) -- except a
+      straight arm (extension 0.9) lifted 25 deg or more, with its wrist 20 cm or more from the
+      torso and the thighs, whose hand shows an index finger (p >= 0.7): pointing down (0.7);
     - **extended** (extension at least 0.85) and lifted at least 45 deg or reaching 30 cm toward
       the camera: pointing (0.8); the hand moves the score by at most 0.15, so a closed hand
       still points;
@@ -153,7 +181,11 @@ def decide(f: ArmFeatures, gesture_score: float | None = None, *, on: float = 0.
     if f.reach_m > MAX_REACH_M:
         return ArmState(-1, "", False, 0.0, f"wrist {f.reach_m:.2f} m from its shoulder: out of reach", f, g)
     toward = f.forward_m >= 0.3 and f.lift_deg >= 25.0
-    if f.lift_deg < 40.0 and not toward:
+    down_point = (f.lift_deg >= 25.0 and f.extension >= 0.9 and f.body_gap_m is not None
+                  and f.body_gap_m >= 0.2 and g is not None and g >= 0.7)
+    if f.lift_deg < 40.0 and not toward and down_point:
+        score, posture = 0.7 + _hand_shift(g, 0.15), "straight arm pointing down, away from the body"
+    elif f.lift_deg < 40.0 and not toward:
         score, posture = 0.1, "arm down"
     elif f.extension >= 0.85 and (f.lift_deg >= 45.0 or toward):
         score, posture = 0.8 + _hand_shift(g, 0.15), "extended arm"
@@ -167,7 +199,7 @@ def decide(f: ArmFeatures, gesture_score: float | None = None, *, on: float = 0.
         score, posture = 0.3, "arm not raised enough"
     ok = score >= on
     why = f"{'pointing' if ok else 'not pointing'} ({posture}): {detail}"
-    return ArmState(-1, "", ok, score, why, f, g)
+    return ArmState(-1, "", ok, score, why, f, g, posture)
 
 
 class ArmDecider:
@@ -194,7 +226,27 @@ class ArmDecider:
             self._active[key] = 0
         else:
             self._active.pop(key, None)
-        return ArmState(person, arm, st.pointing, st.score, st.why, features, gesture_score)
+        return ArmState(person, arm, st.pointing, st.score, st.why, features, gesture_score, st.posture)
+
+    def update_person(self, person: int, features: Mapping[str, ArmFeatures | None],
+                      gesture_scores: Mapping[str, float | None]) -> list[ArmState]:
+        """Both arms of one person: :meth:`update` per arm, then arms spread to both sides (a
+        T-pose, a stretch: both extended, lifted 60-120 deg, more than 150 deg apart) are not
+        pointing unless a hand shows an index finger (p >= 0.7), which keeps that arm."""
+        states = {arm: self.update(person, arm, features.get(arm), gesture_scores.get(arm)) for arm in ARMS}
+        left, right = states["left"], states["right"]
+        if left.pointing and right.pointing and left.features is not None and right.features is not None:
+            lf, rf = left.features, right.features
+            apart = _angle(np.array(lf.direction), np.array(rf.direction))
+            if apart > 150.0 and all(60.0 <= f.lift_deg <= 120.0 for f in (lf, rf)):
+                for arm, st in states.items():
+                    if st.gesture_score is None or st.gesture_score < 0.7:
+                        self._active.pop((person, arm), None)
+                        states[arm] = ArmState(person, arm, False, min(st.score, 0.3),
+                                               f"not pointing (arms spread {apart:.0f}° apart, no index finger): "
+                                               + st.why.split(": ", 1)[-1], st.features, st.gesture_score,
+                                               "arms spread")
+        return [states[a] for a in ARMS]
 
     def tick(self) -> None:
         """Age the remembered arms by one frame and forget the ones not seen for long."""

@@ -52,7 +52,7 @@ _IMAGE_DOWN = np.array([0.0, 1.0, 0.0])  # the camera frame's image-down axis (O
 #: the body keypoints the rays and the arm decision use (the rest are not lifted to 3D)
 LIFTED_JOINTS = frozenset(
     {"nose", "left_eye", "right_eye"}
-    | {f"{s}_{j}" for s in ("left", "right") for j in ("shoulder", "elbow", "wrist", "index", "hip")})
+    | {f"{s}_{j}" for s in ("left", "right") for j in ("shoulder", "elbow", "wrist", "index", "hip", "knee")})
 
 
 class Pipeline:
@@ -243,9 +243,9 @@ class Pipeline:
                 j = sk.joints_cam
                 sh = [j[k] for k in ("left_shoulder", "right_shoulder") if k in j]
                 toward = -np.mean(sh, axis=0) / max(float(np.linalg.norm(np.mean(sh, axis=0))), 1e-9) if sh else None
-                for arm in ("left", "right"):
-                    f = arm_features(j, arm, image_down=_IMAGE_DOWN, toward_camera=toward)
-                    arms.append(self.decider.update(pid, arm, f, gesture_by_arm.get((pid, arm))))
+                feats = {arm: arm_features(j, arm, image_down=_IMAGE_DOWN, toward_camera=toward)
+                         for arm in ("left", "right")}
+                arms += self.decider.update_person(pid, feats, {a: gesture_by_arm.get((pid, a)) for a in feats})
             self.decider.tick()
         decided = {(a.person, a.arm) for a in arms if a.features is not None}
         for h, g in zip(det.hands, gestures, strict=True):
