@@ -227,10 +227,6 @@ class Camera:
     def height(self) -> int:
         return self.intrinsics.height
 
-    def with_pose(self, cam2world: np.ndarray) -> Camera:
-        """The same camera placed at another pose."""
-        return replace(self, cam2world=np.asarray(cam2world, dtype=np.float64))
-
 
 # --------------------------------------------------------------------------------------------
 # loading and saving

@@ -113,24 +113,19 @@ def letterbox(rgb: np.ndarray, size: tuple[int, int]) -> tuple[np.ndarray, float
     return out, s, (float(x0), float(y0))
 
 
-def nms(boxes_xyxy: np.ndarray, scores: np.ndarray, iou_threshold: float) -> np.ndarray:
-    """Indices kept by greedy non-maximum suppression, best first."""
-    order = np.argsort(-scores)
-    keep = []
-    b = np.asarray(boxes_xyxy, np.float64)
-    area = np.maximum(b[:, 2] - b[:, 0], 0) * np.maximum(b[:, 3] - b[:, 1], 0)
-    while order.size:
-        i = order[0]
-        keep.append(i)
-        rest = order[1:]
-        xx0 = np.maximum(b[i, 0], b[rest, 0])
-        yy0 = np.maximum(b[i, 1], b[rest, 1])
-        xx1 = np.minimum(b[i, 2], b[rest, 2])
-        yy1 = np.minimum(b[i, 3], b[rest, 3])
-        inter = np.maximum(xx1 - xx0, 0) * np.maximum(yy1 - yy0, 0)
-        iou = inter / np.maximum(area[i] + area[rest] - inter, 1e-12)
-        order = rest[iou <= iou_threshold]
-    return np.asarray(keep, dtype=np.int64)
+def nms(boxes_xyxy: np.ndarray, scores: np.ndarray, iou_threshold: float,
+        class_ids: np.ndarray | None = None) -> np.ndarray:
+    """Indices kept by non-maximum suppression (per class when ``class_ids`` is given), best
+    first: OpenCV's ``cv2.dnn.NMSBoxesBatched``."""
+    b = np.asarray(boxes_xyxy, np.float64).reshape(-1, 4)
+    sc = np.asarray(scores, np.float64).reshape(-1)
+    if b.shape[0] == 0:
+        return np.zeros(0, np.int64)
+    xywh = np.stack([b[:, 0], b[:, 1], np.maximum(b[:, 2] - b[:, 0], 0), np.maximum(b[:, 3] - b[:, 1], 0)], axis=1)
+    cls = np.zeros(len(b), np.int32) if class_ids is None else np.asarray(class_ids, np.int32).reshape(-1)
+    keep = cv2.dnn.NMSBoxesBatched(xywh.tolist(), sc.tolist(), cls.tolist(), -1.0, float(iou_threshold))
+    keep = np.asarray(keep, np.int64).reshape(-1)
+    return keep[np.argsort(-sc[keep], kind="stable")]
 
 
 def decode_yolo(output: np.ndarray, n_classes: int, layout: str = "auto",
