@@ -54,14 +54,14 @@ class PlaneCalibration:
         if self.model == "per_axis":
             return np.stack([self.coef[0, 0] * p[..., 0] + self.coef[0, 1],
                              self.coef[1, 0] * p[..., 1] + self.coef[1, 1]], axis=-1)
-        return p @ self.coef[:, :2].T + self.coef[:, 2]
+        return np.asarray(p @ self.coef[:, :2].T + self.coef[:, 2], dtype=np.float64)
 
     def apply_world(self, hit: np.ndarray, plane: Plane) -> np.ndarray:
         """Correct a world-frame hit point on ``plane``."""
         uv = plane.to_plane_coords(hit)
         c = self.apply(uv)
         u, v = plane.axes
-        return plane.point + c[0] * u + c[1] * v
+        return np.asarray(plane.point + c[0] * u + c[1] * v, dtype=np.float64)
 
     def to_json(self) -> dict[str, Any]:
         return {"model": self.model, "coef": np.round(self.coef, 6).tolist()}

@@ -194,7 +194,8 @@ class RGBDFrame:
 
     @property
     def shape(self) -> tuple[int, int]:
-        return self.depth.shape  # type: ignore[return-value]
+        h, w = self.depth.shape
+        return int(h), int(w)
 
     @cached_property
     def depth_z(self) -> np.ndarray:

@@ -113,7 +113,7 @@ def _on_ray_at(ray: np.ndarray, parent: np.ndarray, length: float) -> float:
     disc = b * b - 4 * a * c
     if disc < 0:
         return max(-b / (2 * a), 0.05)
-    return max((-b - np.sqrt(disc)) / (2 * a), 0.05)
+    return max(float((-b - np.sqrt(disc)) / (2 * a)), 0.05)
 
 
 def lift_keypoints(keypoints_px: Mapping[str, np.ndarray], depth_z: np.ndarray, camera: Camera, *,

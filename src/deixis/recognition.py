@@ -103,7 +103,7 @@ def torso_down(joints: Mapping[str, np.ndarray], image_down: np.ndarray) -> np.n
         v = np.mean(hp, axis=0) - np.mean(sh, axis=0)
         n = float(np.linalg.norm(v))
         if n > 0.15:  # a torso shorter than 15 cm is a bad lift, not a body
-            return v / n
+            return np.asarray(v / n, dtype=np.float64)
     d = np.asarray(image_down, float)
     return d / max(float(np.linalg.norm(d)), 1e-9)
 

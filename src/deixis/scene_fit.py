@@ -93,7 +93,7 @@ def _largest_patch(grid: np.ndarray, inl: np.ndarray, shape: tuple[int, int]) ->
     ids = lab[grid[:, 0], grid[:, 1]]
     sizes = np.bincount(ids[inl], minlength=n)
     sizes[0] = 0
-    return inl & (ids == int(np.argmax(sizes)))
+    return np.asarray(inl & (ids == int(np.argmax(sizes))), dtype=bool)
 
 
 def _ransac(pts: np.ndarray, tol: float, iters: int, rng: np.random.Generator) -> tuple[np.ndarray, float, np.ndarray]:

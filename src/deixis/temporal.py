@@ -87,7 +87,8 @@ class OneEuroFilter:
         dt = t - self._t
         dx = (x - self._x) / dt
         a_d = self._alpha(self.d_cutoff, dt)
-        self._dx = a_d * dx + (1 - a_d) * self._dx
+        prev_dx = self._dx if self._dx is not None else np.zeros_like(x)
+        self._dx = a_d * dx + (1 - a_d) * prev_dx
         cutoff = self.min_cutoff + self.beta * float(np.linalg.norm(self._dx))
         a = self._alpha(cutoff, dt)
         y = a * x + (1 - a) * self._x
@@ -105,7 +106,7 @@ class OneEuroFilter:
             f.update(k / fps, a)
         for k in range(1, 300):
             y = f.update((9 + k) / fps, b)
-            ang = math.degrees(math.acos(max(-1.0, min(1.0, float(y @ a)))))  # type: ignore[operator]
+            ang = math.degrees(math.acos(max(-1.0, min(1.0, float(y @ a)))))
             if ang >= settle * step_deg:
                 return k
         return 300
