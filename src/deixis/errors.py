@@ -11,6 +11,11 @@ Messages name what was expected and what was found, and where (file, line, key) 
 - :class:`SourceError`: a frame source failed to deliver (camera unplugged, unreadable frame).
 - :class:`OutputExistsError` (``FileExistsError``): an output file exists and overwriting was
   not asked for.
+- :class:`OutputWriteError` (``OSError``): an output could not be written (full disk, read-only
+  folder); the message says what was kept and what was lost.
+
+:func:`shown` is the bounded ``repr`` every message uses for a user's value, so a huge value (a
+YAML alias bomb, a 50 MB line) never makes a huge message.
 """
 
 from __future__ import annotations
@@ -21,8 +26,48 @@ __all__ = [
     "InputTypeError",
     "MissingDependencyError",
     "OutputExistsError",
+    "OutputWriteError",
     "SourceError",
+    "shown",
 ]
+
+_SHOWN_LIMIT = 80
+
+
+def shown(value: object, limit: int = _SHOWN_LIMIT, _depth: int = 0) -> str:
+    """``repr(value)`` cut to ``limit`` characters, on one line (for error messages).
+
+    Containers are summarised before ``repr`` runs, so a value with millions of elements costs
+    nothing: ``shown(list(range(10**6)))`` is ``'list of 1000000 items'``.
+    """
+    if isinstance(value, list | tuple | dict | set | frozenset):
+        try:
+            n = len(value)
+        except Exception:  # pragma: no cover - len of a builtin container does not fail
+            n = -1
+        if n > 16 or _depth > 3:
+            return f"{type(value).__name__} of {n} items"
+        parts: list[str] = []
+        budget = limit
+        items = value.items() if isinstance(value, dict) else value
+        for it in items:
+            piece = (f"{shown(it[0], 24, _depth + 1)}: {shown(it[1], 24, _depth + 1)}"
+                     if isinstance(value, dict) else shown(it, 24, _depth + 1))
+            parts.append(piece)
+            budget -= len(piece) + 2
+            if budget < 0:
+                break
+        open_, close = {"list": "[]", "tuple": "()", "dict": "{}"}.get(type(value).__name__, "{}")
+        text = open_ + ", ".join(parts) + close
+    elif isinstance(value, str | bytes) and len(value) > limit * 4:
+        text = repr(value[: limit * 4])
+    else:
+        try:
+            text = repr(value)
+        except Exception:  # a repr that fails must not hide the real error
+            text = f"<{type(value).__name__}>"
+    text = text.replace("\n", "\\n").replace("\r", "\\r")
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 class DeixisError(Exception):
@@ -47,3 +92,7 @@ class SourceError(DeixisError):
 
 class OutputExistsError(DeixisError, FileExistsError):
     """An output path exists and ``overwrite`` was not given."""
+
+
+class OutputWriteError(DeixisError, OSError):
+    """An output could not be written; the run stops and says what was kept and what was lost."""

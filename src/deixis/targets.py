@@ -38,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from deixis.errors import InputError
+from deixis.errors import InputError, shown
 from deixis.io.structured import read_text
 
 __all__ = [
@@ -56,6 +56,7 @@ __all__ = [
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
+    v = v / np.max(np.abs(v))  # scaled first: the norm of (1e308, 0, 0) overflows to inf
     return v / np.linalg.norm(v)
 
 
@@ -118,15 +119,19 @@ class Scene:
 # loading with errors that point at the line
 
 
-def _vec3(value: Any, where: str, what: str) -> np.ndarray:
+def _vec3(value: Any, where: str, what: str, bound_m: float | None = 1e6) -> np.ndarray:
     if not isinstance(value, list | tuple) or len(value) != 3:
-        raise InputError(f"{where}: {what} must be 3 numbers [x, y, z], got {value!r}")
+        raise InputError(f"{where}: {what} must be 3 numbers [x, y, z], got {shown(value)}")
+    if any(isinstance(x, bool) or not isinstance(x, int | float) for x in value):
+        raise InputError(f"{where}: {what} must be 3 numbers [x, y, z], got {shown(value)}")
     try:
         v = np.array([float(x) for x in value])
-    except (TypeError, ValueError):
-        raise InputError(f"{where}: {what} must be 3 numbers [x, y, z], got {value!r}") from None
+    except (TypeError, ValueError, OverflowError):
+        raise InputError(f"{where}: {what} must be 3 finite numbers [x, y, z], got {shown(value)}") from None
     if not np.all(np.isfinite(v)):
-        raise InputError(f"{where}: {what} must be finite, got {value!r}")
+        raise InputError(f"{where}: {what} must be finite, got {shown(value)}")
+    if bound_m is not None and np.any(np.abs(v) > bound_m):
+        raise InputError(f"{where}: {what} must be within +-{bound_m:g} m, got {shown(value)}")
     return v
 
 
@@ -144,6 +149,11 @@ def scene_from_dict(data: Any, source: str = "<scene>", lines: dict[tuple[str, i
     if unknown:
         raise InputError(f"{source}: unknown key(s) {unknown}; expected planes, targets")
     planes: list[Plane] = []
+    plane_names: dict[str, int] = {}
+    target_ids: set[str] = set()
+    for section in ("planes", "targets"):
+        if data.get(section) is not None and not isinstance(data[section], list):
+            raise InputError(f"{source}: {section!r} must be a list, got {type(data[section]).__name__}")
     for i, p in enumerate(data.get("planes") or []):
         w = where("planes", i)
         if not isinstance(p, dict):
@@ -155,12 +165,13 @@ def scene_from_dict(data: Any, source: str = "<scene>", lines: dict[tuple[str, i
             if k not in p:
                 raise InputError(f"{w}: missing key {k!r}")
         if not isinstance(p["name"], str) or not p["name"]:
-            raise InputError(f"{w}: name must be a non-empty string")
-        n = _vec3(p["normal"], w, "normal")
-        if np.linalg.norm(n) < 1e-9:
+            raise InputError(f"{w}: name must be a non-empty string, got {shown(p['name'])}")
+        n = _vec3(p["normal"], w, "normal", bound_m=None)
+        if np.max(np.abs(n)) < 1e-9:
             raise InputError(f"{w}: normal must not be zero")
-        if any(q.name == p["name"] for q in planes):
-            raise InputError(f"{w}: duplicate plane name {p['name']!r}")
+        if p["name"] in plane_names:
+            raise InputError(f"{w}: duplicate plane name {shown(p['name'])}")
+        plane_names[p["name"]] = len(planes)
         planes.append(Plane(p["name"], _vec3(p["point"], w, "point"), _unit(n)))
     targets: list[Target] = []
     for i, t in enumerate(data.get("targets") or []):
@@ -172,16 +183,20 @@ def scene_from_dict(data: Any, source: str = "<scene>", lines: dict[tuple[str, i
             raise InputError(f"{w}: unknown key(s) {extra}; expected id, center, plane, size")
         if "id" not in t or "center" not in t:
             raise InputError(f"{w}: a target needs 'id' and 'center'")
+        if not isinstance(t["id"], str | int) or isinstance(t["id"], bool):
+            raise InputError(f"{w}: id must be a string or a whole number, got {shown(t['id'])}")
         tid = str(t["id"])
-        if any(q.id == tid for q in targets):
-            raise InputError(f"{w}: duplicate target id {tid!r}")
+        if tid in target_ids:
+            raise InputError(f"{w}: duplicate target id {shown(tid)}")
+        target_ids.add(tid)
         c = _vec3(t["center"], w, "center")
         plane = t.get("plane")
         size = None
         if plane is not None:
-            match = [q for q in planes if q.name == plane]
+            match = [planes[plane_names[plane]]] if isinstance(plane, str) and plane in plane_names else []
             if not match:
-                raise InputError(f"{w}: plane {plane!r} is not defined; planes are {[q.name for q in planes]}")
+                raise InputError(f"{w}: plane {shown(plane)} is not defined; planes are "
+                                 f"{shown(list(plane_names))}")
             off = abs(float((c - match[0].point) @ match[0].normal))
             if off > on_plane_tolerance_m:
                 raise InputError(f"{w}: center {c.tolist()} is {off:.3f} m off its plane {plane!r}")
@@ -189,7 +204,7 @@ def scene_from_dict(data: Any, source: str = "<scene>", lines: dict[tuple[str, i
                 s = t["size"]
                 if (not isinstance(s, list | tuple) or len(s) != 2
                         or not all(isinstance(x, int | float) and x > 0 and math.isfinite(x) for x in s)):
-                    raise InputError(f"{w}: size must be [width, height] > 0 in metres, got {s!r}")
+                    raise InputError(f"{w}: size must be [width, height] > 0 in metres, got {shown(s)}")
                 size = (float(s[0]), float(s[1]))
         elif "size" in t:
             raise InputError(f"{w}: a target with a size needs its plane")
@@ -203,14 +218,11 @@ def load_scene(path: str | Path) -> Scene:
     """Load a scene YAML (safe loading); errors name the file and line of the bad entry."""
     import yaml
 
+    from deixis.io.structured import yaml_document
+
     p = Path(path)
     text = read_text(p, "scene file", allow_empty=True)
-    try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        raise InputError(f"scene file {p}{f' line {mark.line + 1}' if mark else ''}: not valid YAML") from None
+    data, node = yaml_document(text, f"scene file {p}")
     lines: dict[tuple[str, int], int] = {}
     if isinstance(node, yaml.MappingNode):
         for key, val in node.value:

@@ -7,6 +7,7 @@ traceback unless ``--debug``).
 from __future__ import annotations
 
 import argparse
+import errno
 import json
 import logging
 import os
@@ -16,9 +17,9 @@ import warnings
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from deixis.errors import DeixisError, InputError
+from deixis.errors import DeixisError, InputError, OutputExistsError
 
-__all__ = ["build_parser", "dumps", "main", "register"]
+__all__ = ["build_parser", "dumps", "finite_json", "main", "one_line", "register"]
 
 log = logging.getLogger("deixis")
 
@@ -44,9 +45,26 @@ def _json_default(o: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
+def finite_json(obj: Any) -> Any:
+    """``obj`` with every NaN or infinite float replaced by None (JSON has no NaN)."""
+    import math
+
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: finite_json(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [finite_json(v) for v in obj]
+    if hasattr(obj, "tolist") and not isinstance(obj, str | bytes):
+        return finite_json(obj.tolist())
+    if hasattr(obj, "item") and not isinstance(obj, str | bytes | int):
+        return finite_json(obj.item())
+    return obj
+
+
 def dumps(obj: Any) -> str:
-    """JSON text of ``obj`` (numpy values converted)."""
-    return json.dumps(obj, default=_json_default)
+    """JSON text of ``obj`` (numpy values converted; NaN and infinity become null)."""
+    return json.dumps(finite_json(obj), default=_json_default, allow_nan=False)
 
 
 # --------------------------------------------------------------------------------------------
@@ -58,34 +76,129 @@ def _load_commands() -> None:
     from deixis.cli import batch, data, demo, estimate, perception, referencing, run  # noqa: F401
 
 
+_GLOBAL_FLAGS = {"--debug": "debug", "-v": "verbose", "--verbose": "verbose", "--version": "version"}
+#: OSError numbers that mean an output could not be written (exit 1, not "bad input")
+_WRITE_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EIO, errno.EFBIG}
+_MESSAGE_LIMIT = 600
+
+
+class _Formatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Shows every option's default; options without help text still show it."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if action.default is None or action.default is argparse.SUPPRESS or action.default is False:
+            return text
+        if "%(default)" in text or "default" in text.lower() or action.option_strings == []:
+            return text
+        return (text + " " if text else "") + "(default: %(default)s)"
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``deixis`` with every registered sub-command."""
     _load_commands()
     parser = argparse.ArgumentParser(
-        prog="deixis",
-        description="Understand human pointing from an RGB-D camera.",
+        prog="deixis", formatter_class=_Formatter,
+        description="Understand human pointing from an RGB-D camera. --debug, -v and --max-pixels may "
+                    "stand anywhere on the line.",
     )
     parser.add_argument("--debug", action="store_true", help="show tracebacks and debug logs")
-    parser.add_argument("-v", "--verbose", action="store_true", help="log progress")
+    parser.add_argument("-v", "--verbose", action="store_true",
+                        help="log progress (and keep MediaPipe's native log lines)")
+    parser.add_argument("--version", action="store_true", help="print the version and exit")
+    parser.add_argument("--max-pixels", type=int, default=None,
+                        help="largest image accepted, in pixels (default 50,000,000; env DEIXIS_MAX_PIXELS)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, (_, build, help_text) in _COMMANDS.items():
-        sp = sub.add_parser(name, help=help_text, description=help_text)
+        sp = sub.add_parser(name, help=help_text, description=help_text, formatter_class=_Formatter)
         build(sp)
     return parser
 
 
+def _split_globals(argv: list[str]) -> tuple[list[str], dict[str, bool]]:
+    """Pull --debug, -v/--verbose and --version out of ``argv`` wherever they stand."""
+    flags = dict.fromkeys(("debug", "verbose", "version"), False)
+    rest: list[str] = []
+    pixels: list[str] = []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a == "--":
+            rest += argv[i:]
+            break
+        if a in _GLOBAL_FLAGS:
+            flags[_GLOBAL_FLAGS[a]] = True
+        elif a == "--max-pixels" and i + 1 < len(argv):
+            pixels, i = ["--max-pixels", argv[i + 1]], i + 1
+        elif a.startswith("--max-pixels="):
+            pixels = [a]
+        else:
+            rest.append(a)
+        i += 1
+    return pixels + rest, flags
+
+
+def one_line(text: str, limit: int = _MESSAGE_LIMIT) -> str:
+    """A message on one line, at most ``limit`` characters (paths with newlines, huge values)."""
+    text = " ".join(str(text).replace("\r", "\n").split("\n")).strip()
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _classify(exc: BaseException) -> tuple[int, str]:
+    """Exit status and message prefix of an exception that reached the command line."""
+    from deixis.errors import OutputWriteError
+
+    name = type(exc).__name__
+    if isinstance(exc, OutputWriteError):
+        return 1, "write failed"
+    if isinstance(exc, OSError) and exc.errno in _WRITE_ERRNOS:
+        return 1, "write failed"
+    if isinstance(exc, InputError | OutputExistsError):
+        return 2, "bad input"
+    if isinstance(exc, RecursionError):
+        return 2, "bad input: nested too deeply"
+    if isinstance(exc, MemoryError):
+        return 2, "bad input: out of memory (input too large?)"
+    if isinstance(exc, OverflowError):
+        return 2, "bad input: a number is too large"
+    if isinstance(exc, UnicodeError):
+        return 2, "bad input: not valid text"
+    if isinstance(exc, ValueError | OSError):
+        return 2, "bad input"
+    if type(exc).__module__.startswith("cv2") or name == "error" and "cv2" in repr(type(exc)):
+        return 2, "bad input: OpenCV could not process it"
+    if isinstance(exc, DeixisError):
+        return 1, "error"
+    return 1, f"internal error ({name})"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit status (0 ok, 1 failure, 2 bad input)."""
+    """Run the command line; returns the exit status (0 ok, 1 failure, 2 bad input, 130 Ctrl-C)."""
+    argv, flags = _split_globals(list(sys.argv[1:] if argv is None else argv))
+    if flags["version"]:
+        from deixis import __version__
+
+        print(f"deixis {__version__}")
+        return 0
+    if not (flags["debug"] or flags["verbose"]):
+        # MediaPipe's C++ core logs through glog/absl to stderr; set before it is imported
+        os.environ.setdefault("GLOG_minloglevel", "2")
+        os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "2")
+        os.environ["DEIXIS_QUIET_NATIVE"] = "1"
+        warnings.filterwarnings("ignore", message=r"SymbolDatabase\.GetPrototype")
+    else:
+        os.environ.pop("DEIXIS_QUIET_NATIVE", None)
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse exits 2 on bad usage, 0 on --help
         return int(exc.code or 0)
-    if not args.debug:
-        # MediaPipe's C++ core logs through glog/absl to stderr; the CLI keeps its output clean
-        os.environ.setdefault("GLOG_minloglevel", "2")
-        os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "2")
-        warnings.filterwarnings("ignore", message=r"SymbolDatabase\.GetPrototype")
+    args.debug, args.verbose = flags["debug"], flags["verbose"]
+    if args.max_pixels is not None:
+        if args.max_pixels < 1:
+            print(f"deixis: bad input: --max-pixels must be >= 1, got {args.max_pixels}", file=sys.stderr)
+            return 2
+        os.environ["DEIXIS_MAX_PIXELS"] = str(args.max_pixels)
     logging.basicConfig(
         level=logging.DEBUG if args.debug else (logging.INFO if args.verbose else logging.WARNING),
         format="%(levelname)s %(name)s: %(message)s",
@@ -96,15 +209,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     run = _COMMANDS[args.command][0]
     try:
         return run(args)
-    except (DeixisError, ValueError, TypeError, OSError) as exc:
-        if args.debug:
-            traceback.print_exc()
-        kind = "bad input" if isinstance(exc, ValueError | TypeError | OSError) else "error"
-        print(f"deixis {args.command}: {kind}: {exc}", file=sys.stderr)
-        return 2 if kind == "bad input" or isinstance(exc, InputError) else 1
     except KeyboardInterrupt:
         print(f"deixis {args.command}: interrupted", file=sys.stderr)
         return 130
+    except SystemExit:
+        raise
+    except BaseException as exc:  # every failure becomes one clean line (traceback with --debug)
+        if args.debug:
+            traceback.print_exc()
+        code, kind = _classify(exc)
+        note = "" if code == 2 or args.debug or kind == "write failed" else " (rerun with --debug for the traceback)"
+        print(one_line(f"deixis {args.command}: {kind}: {exc}{note}"), file=sys.stderr)
+        return code
 
 
 if __name__ == "__main__":  # pragma: no cover

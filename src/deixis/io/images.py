@@ -13,17 +13,33 @@ import cv2
 import numpy as np
 
 from deixis.errors import InputError
+from deixis.io.image_header import check_image_size, max_pixels
 
 __all__ = ["depth_to_metres", "read_color", "read_depth", "write_depth_png"]
 
 
 def _check_file(path: Path, what: str) -> None:
-    if not path.exists():
-        raise InputError(f"{what} {path} does not exist")
     if path.is_dir():
         raise InputError(f"{what} {path} is a directory; expected an image file")
+    if not path.exists():
+        raise InputError(f"{what} {path} does not exist")
+    if not path.is_file():
+        raise InputError(f"{what} {path} is not a regular file")
     if path.stat().st_size == 0:
         raise InputError(f"{what} {path} is empty (0 bytes)")
+    check_image_size(path, what)
+
+
+def _decode(path: Path, what: str) -> np.ndarray | None:
+    """cv2.imdecode of the file, its failures (cv2.error, MemoryError) as InputError."""
+    data = np.fromfile(str(path), dtype=np.uint8)
+    try:
+        return cv2.imdecode(data, cv2.IMREAD_UNCHANGED)
+    except cv2.error as exc:
+        msg = str(exc).strip().splitlines()[-1] if str(exc).strip() else "OpenCV error"
+        raise InputError(f"{what} {path} could not be decoded ({msg[:160]})") from None
+    except MemoryError:
+        raise InputError(f"{what} {path} is too large to decode in memory") from None
 
 
 def read_color(path: str | Path) -> np.ndarray:
@@ -34,8 +50,7 @@ def read_color(path: str | Path) -> np.ndarray:
     """
     p = Path(path)
     _check_file(p, "colour image")
-    data = np.fromfile(str(p), dtype=np.uint8)
-    img = cv2.imdecode(data, cv2.IMREAD_UNCHANGED)
+    img = _decode(p, "colour image")
     if img is None:
         raise InputError(f"colour image {p} could not be decoded (truncated or not an image)")
     if img.dtype == np.uint16:
@@ -80,16 +95,22 @@ def read_depth(path: str | Path, depth_scale: float = 0.001) -> np.ndarray:
     _check_file(p, "depth image")
     if p.suffix.lower() == ".npy":
         try:
-            raw = np.load(p, allow_pickle=False)
-        except ValueError as exc:
+            raw = np.load(p, allow_pickle=False, mmap_mode="r")  # the header only, no pixels yet
+        except (ValueError, OSError) as exc:
             raise InputError(f"depth image {p} is not a plain numpy array ({exc})") from None
         if raw.ndim != 2:
             raise InputError(f"depth image {p} must be (H, W), got shape {raw.shape}")
+        if raw.size > max_pixels():
+            raise InputError(f"depth image {p} has {raw.size:,} pixels, more than the cap of {max_pixels():,}")
+        if not (np.issubdtype(raw.dtype, np.floating) or np.issubdtype(raw.dtype, np.integer)) \
+                or raw.dtype == np.float16:
+            raise InputError(f"depth image {p} has dtype {raw.dtype}; expected float32/float64 metres or "
+                             f"integer raw units")
+        raw = np.asarray(raw)
         if np.issubdtype(raw.dtype, np.floating):
             return depth_to_metres(raw, 1.0)
         return depth_to_metres(raw, depth_scale)
-    data = np.fromfile(str(p), dtype=np.uint8)
-    raw = cv2.imdecode(data, cv2.IMREAD_UNCHANGED)
+    raw = _decode(p, "depth image")
     if raw is None:
         raise InputError(f"depth image {p} could not be decoded (truncated or not an image)")
     if raw.ndim != 2:

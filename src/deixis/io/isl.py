@@ -133,6 +133,30 @@ def _camera_for(folder: Path, camera: Camera | str | Path | None) -> Camera:
     return load_camera(cam_file) if cam_file.is_file() else ISL_CAMERA
 
 
+def _check_meta(meta: dict[str, Any], where: Path, shape: tuple[int, ...]) -> None:
+    """Refuse a meta file whose person box, human centre or time is malformed (at read time, so
+    the sample fails alone instead of the run)."""
+    from deixis.errors import shown
+
+    b = meta.get("person_box")
+    if b is not None:
+        ok = (isinstance(b, list) and len(b) == 4
+              and all(isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in b))
+        if not ok or not (b[2] > b[0] and b[3] > b[1]):
+            raise InputError(f"meta file {where}: person_box must be [x0, y0, x1, y1] with x1 > x0 and "
+                             f"y1 > y0, got {shown(b)}")
+        if b[2] <= 0 or b[3] <= 0 or b[0] >= shape[1] or b[1] >= shape[0]:
+            raise InputError(f"meta file {where}: person_box {shown(b)} is outside the "
+                             f"{shape[1]}x{shape[0]} image")
+    c = meta.get("human_center")
+    if c is not None and not (isinstance(c, list) and len(c) == 3 and all(
+            isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in c)):
+        raise InputError(f"meta file {where}: human_center must be 3 finite numbers, got {shown(c)}")
+    t = meta.get("t", 0.0)
+    if isinstance(t, bool) or not isinstance(t, int | float) or not math.isfinite(t):
+        raise InputError(f"meta file {where}: t must be a finite number of seconds, got {shown(t)}")
+
+
 def list_isl_ids(folder: str | Path) -> list[int]:
     """The sample numbers in ``folder/annot``, sorted.
 
@@ -145,8 +169,17 @@ def list_isl_ids(folder: str | Path) -> list[int]:
     annot = f / "annot"
     if not annot.is_dir():
         raise InputError(f"{f} is not an isl data set: missing the annot/ folder (annot/img{{N}}.txt)")
-    ids = sorted(int(m.group(1)) for p in annot.iterdir() if (m := _ANNOT_RE.match(p.name)))
-    return ids
+    seen: dict[int, str] = {}
+    for p in sorted(annot.iterdir()):
+        m = _ANNOT_RE.match(p.name)
+        if not m:
+            continue
+        n = int(m.group(1))
+        if n in seen:
+            raise InputError(f"{annot}: {seen[n]} and {p.name} are both sample {n}; rename one "
+                             f"(img{{N}} numbers must be unique)")
+        seen[n] = p.name
+    return sorted(seen)
 
 
 def read_isl_sample(folder: str | Path, sample_id: int,
@@ -192,6 +225,7 @@ def read_isl_sample(folder: str | Path, sample_id: int,
         meta = load_structured(meta_file, "meta file", fmt="json")
         if not isinstance(meta, dict):
             raise InputError(f"meta file {meta_file}: expected a JSON object")
+        _check_meta(meta, meta_file, depth.shape)
     frame = RGBDFrame(color, depth, cam, timestamp=float(meta.get("t", 0.0)), frame_id=str(sample_id))
     return IslSample(sample_id, frame, point, direction / norm, box, meta)
 

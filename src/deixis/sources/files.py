@@ -10,7 +10,8 @@
 Frames pair by name (file stem); sorted by name. Timestamps come from ``timestamps.txt``, else
 from a number in the name (``frame_000123_1699999999.123456`` takes the last number with a
 decimal point, else the index at ``fps``). A frame that cannot be read is an error item; the
-run goes on. File names are read inside the folder only.
+run goes on. File names are read inside the folder only: ``camera.json`` and frames that are
+symbolic links leading outside the folder are refused unless ``follow_symlinks=True``.
 
 Example:
     >>> for item in ImageFolderSource("recording/"):  # doctest: +SKIP
@@ -20,14 +21,18 @@ Example:
 from __future__ import annotations
 
 import logging
+import math
 import re
 from collections.abc import Iterator
 from pathlib import Path
 
+import cv2
+
 from deixis.camera import Camera, load_camera
-from deixis.errors import DeixisError, InputError
+from deixis.errors import DeixisError, InputError, shown
 from deixis.frame import RGBDFrame
 from deixis.io.images import read_color, read_depth
+from deixis.io.paths import check_inside
 from deixis.sources.base import FrameSource, SourceItem
 
 __all__ = ["ImageFolderSource", "IslSource"]
@@ -45,10 +50,13 @@ class ImageFolderSource(FrameSource):
     name = "folder"
 
     def __init__(self, folder: str | Path, camera: Camera | str | Path | None = None, fps: float = 30.0,
-                 start: int = 0) -> None:
+                 start: int = 0, follow_symlinks: bool = False) -> None:
         self.folder = Path(folder)
+        if not self.folder.exists():
+            raise InputError(f"image folder {self.folder} does not exist")
         if not self.folder.is_dir():
-            raise InputError(f"image folder {self.folder} does not exist or is not a folder")
+            raise InputError(f"image folder {self.folder} is a file; expected a folder with color/ and depth/")
+        self.follow_symlinks = follow_symlinks
         cdir, ddir = self.folder / "color", self.folder / "depth"
         if not cdir.is_dir() or not ddir.is_dir():
             raise InputError(f"image folder {self.folder}: expected color/ and depth/ sub-folders")
@@ -61,6 +69,7 @@ class ImageFolderSource(FrameSource):
                         if (self.folder / n).is_file()), None)
             if cam is None:
                 raise InputError(f"image folder {self.folder}: no camera.json (or pass camera=...)")
+            check_inside(cam, self.folder, "camera file", follow_symlinks)
             self.camera = load_camera(cam)
         colors = {p.stem: p for p in sorted(cdir.iterdir()) if p.suffix.lower() in _COLOR_EXT}
         depths = {p.stem: p for p in sorted(ddir.iterdir()) if p.suffix.lower() in _DEPTH_EXT}
@@ -85,9 +94,13 @@ class ImageFolderSource(FrameSource):
                     continue
                 parts = line.split()
                 try:
-                    table[parts[0]] = float(parts[1])
+                    value = float(parts[1])
                 except (IndexError, ValueError):
-                    raise InputError(f"{f} line {lineno}: expected '<name> <seconds>', got {line!r}") from None
+                    raise InputError(f"{f} line {lineno}: expected '<name> <seconds>', got {shown(line)}") from None
+                if not math.isfinite(value) or abs(value) > 1e12:
+                    raise InputError(f"{f} line {lineno}: the timestamp must be a finite number of seconds, "
+                                     f"got {shown(parts[1])}")
+                table[parts[0]] = value
             missing = [n for n in self.names if n not in table]
             if missing:
                 raise InputError(f"{f}: no timestamp for {missing[0]} (and {len(missing) - 1} more)")
@@ -110,19 +123,27 @@ class ImageFolderSource(FrameSource):
         for i in range(self.start, len(self.names)):
             name = self.names[i]
             try:
+                check_inside(self.colors[name], self.folder, "colour image", self.follow_symlinks)
+                check_inside(self.depths[name], self.folder, "depth image", self.follow_symlinks)
                 color = read_color(self.colors[name])
                 depth = read_depth(self.depths[name], self.camera.depth_scale)
                 frame = RGBDFrame(color, depth, self.camera, self.timestamps[i], name)
-            except (DeixisError, ValueError, OSError) as exc:
+            except (DeixisError, ValueError, OSError, MemoryError, OverflowError, cv2.error) as exc:
+                # one bad frame (unreadable, a header bomb, a symlink out) is counted and skipped
                 yield SourceItem(i, self.timestamps[i], None, f"{name}: {exc}", meta={"name": name})
                 continue
             yield SourceItem(i, self.timestamps[i], frame, meta={"name": name})
 
 
 class IslSource(FrameSource):
-    """The seed's data-set layout as a sequence (one item per sample, annotated hand boxes)."""
+    """The seed's data-set layout as a sequence (one item per sample, annotated hand boxes).
+
+    Its samples are unrelated stills, not video: ``stills`` is True, and consumers that track
+    over time (episodes) treat each sample on its own.
+    """
 
     name = "isl"
+    stills = True
 
     def __init__(self, folder: str | Path, camera: Camera | str | Path | None = None, fps: float = 30.0,
                  start: int = 0) -> None:
@@ -148,7 +169,7 @@ class IslSource(FrameSource):
             t = k / self.fps
             try:
                 s = read_isl_sample(self.folder, i, self.camera)
-            except (DeixisError, ValueError, OSError) as exc:
+            except (DeixisError, ValueError, OSError, MemoryError, OverflowError, cv2.error) as exc:
                 yield SourceItem(k, t, None, f"sample {i}: {exc}")
                 continue
             frame = RGBDFrame(s.frame.color, s.frame.depth, s.frame.camera, t, str(i))

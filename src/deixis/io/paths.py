@@ -1,0 +1,64 @@
+"""Path rules shared by every command: an output never is, contains or lies inside an input, and
+files reached through symbolic links that leave their folder are refused unless asked for.
+
+Example:
+    >>> check_outputs_apart({"--out": "a/b.jsonl"}, {"--keypoints": "a/k.jsonl"})  # no error
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+from deixis.errors import InputError
+
+__all__ = ["check_outputs_apart", "check_inside"]
+
+PathLike = str | Path | None
+
+
+def _resolved(p: str | Path) -> Path:
+    return Path(p).expanduser().resolve(strict=False)
+
+
+def check_outputs_apart(outputs: Mapping[str, PathLike], inputs: Mapping[str, PathLike]) -> None:
+    """Refuse an output path that is, contains or lies inside an input path (or another output).
+
+    Args:
+        outputs: option name -> output path (None entries are ignored).
+        inputs: option name -> input path (None entries and non-paths such as ``synth`` ignored).
+
+    Raises:
+        InputError: naming both options and paths; nothing has been touched yet.
+    """
+    ins = {k: _resolved(v) for k, v in inputs.items() if v is not None and Path(v).exists()}
+    outs = {k: _resolved(v) for k, v in outputs.items() if v is not None}
+    for ok, op in outs.items():
+        for ik, ip in ins.items():
+            if op == ip:
+                raise InputError(f"{ok} {outputs[ok]} is the input {ik} {inputs[ik]}; refusing to write over an input")
+            if op in ip.parents:
+                raise InputError(f"{ok} {outputs[ok]} contains the input {ik} {inputs[ik]}; "
+                                 f"refusing to write there (it could delete the input)")
+            if ip in op.parents and ip.is_dir():
+                raise InputError(f"{ok} {outputs[ok]} lies inside the input {ik} {inputs[ik]}; "
+                                 f"write outputs outside the recording")
+    names = list(outs)
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            if outs[a] == outs[b]:
+                raise InputError(f"{a} and {b} are the same path {outputs[a]}")
+
+
+def check_inside(path: Path, folder: Path, what: str, follow_symlinks: bool = False) -> None:
+    """Refuse ``path`` if it is a symbolic link that leads outside ``folder`` (or anywhere, when
+    it is dangling), unless ``follow_symlinks``."""
+    if follow_symlinks or not path.is_symlink():
+        return
+    target = path.resolve(strict=False)
+    root = folder.resolve(strict=False)
+    if not target.exists():
+        raise InputError(f"{what} {path} is a broken symbolic link")
+    if root != target and root not in target.parents:
+        raise InputError(f"{what} {path} is a symbolic link to {target}, outside {folder}; "
+                         f"pass --follow-symlinks to read it")
