@@ -14,7 +14,7 @@ def test_run_synth_writes_events_and_overlays(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "50 frames" in out and "episode 0" in out
     lines = [json.loads(x) for x in ev.read_text().splitlines()]
-    assert lines[0]["event"] == "heartbeat" and any(x["event"] == "episode_ended" for x in lines)
+    assert lines[0]["event"] == "log_started" and lines[1]["event"] == "heartbeat" and any(x["event"] == "episode_ended" for x in lines)
     assert len(list((tmp_path / "ov").glob("frame_*.png"))) == 50
     # outputs are never overwritten without --overwrite
     assert main(["run", "synth", "--frames", "5", "--events", str(ev), "--quiet"]) == 2

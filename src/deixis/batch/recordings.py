@@ -25,9 +25,12 @@ log = logging.getLogger(__name__)
 
 
 def open_source(spec: str, camera: str | Path | None = None, *, start: int = 0, frames: int | None = None,
-                scene: Any = None, topics: dict[str, str | None] | None = None) -> Any:
+                scene: Any = None, topics: dict[str, str | None] | None = None,
+                follow_symlinks: bool = False) -> Any:
     """The source a path or name stands for: ``synth``, ``realsense[:REC.bag]``, an image folder
-    (``color/``, ``depth/``), a data set in the seed's layout (``annot/``) or a ROS bag."""
+    (``color/``, ``depth/``), a data set in the seed's layout (``annot/``) or a ROS bag (a file, a
+    rosbag2 folder, or a folder of ``.mcap`` / ``.db3`` files whose ``metadata.yaml`` is missing
+    after a crash: its first file is read; ``ros2 bag reindex`` rebuilds the metadata)."""
     if spec == "synth":
         from deixis.sources.synthetic import SyntheticSequenceSource
 
@@ -47,7 +50,13 @@ def open_source(spec: str, camera: str | Path | None = None, *, start: int = 0, 
     if path.is_dir() and (path / "color").is_dir():
         from deixis.sources.files import ImageFolderSource
 
-        return ImageFolderSource(path, camera, start=start)
+        return ImageFolderSource(path, camera, start=start, follow_symlinks=follow_symlinks)
+    if path.is_dir() and not (path / "metadata.yaml").is_file():
+        files = sorted(p for p in path.iterdir() if p.suffix.lower() in (".mcap", ".db3") and p.is_file())
+        if files:
+            log.warning("bag folder %s has no metadata.yaml (a crashed recording?); reading %s "
+                        "(ros2 bag reindex %s rebuilds the metadata)", path, files[0].name, path)
+            path = files[0]
     if path.suffix.lower() in (".bag", ".db3", ".mcap") or (path.is_dir() and (path / "metadata.yaml").is_file()):
         from deixis.sources.rosbag import RosbagSource
 

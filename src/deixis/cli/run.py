@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from deixis.cli import register
+from deixis.cli import one_line, register
 from deixis.errors import InputError
 
 
@@ -31,12 +31,14 @@ def _build(p: argparse.ArgumentParser) -> None:
     p.add_argument("--ros-out", type=Path, default=None, help="ROS 2 bag of results")
     p.add_argument("--foxglove", action="store_true", help="serve live visualisation (Foxglove WebSocket)")
     p.add_argument("--host", default="127.0.0.1", help="interface of the Foxglove server (default loopback)")
-    p.add_argument("--port", type=int, default=8765)
+    p.add_argument("--port", type=int, default=8765, help="port of the Foxglove server")
     p.add_argument("--overlay", type=Path, default=None, help="folder for annotated frames")
     p.add_argument("--frames", type=int, default=None, help="synth: number of frames (default 120); others: at most N")
-    p.add_argument("--color-topic", default=None)
-    p.add_argument("--depth-topic", default=None)
-    p.add_argument("--info-topic", default=None)
+    p.add_argument("--color-topic", default=None, help="bags: colour image topic (default: found by type)")
+    p.add_argument("--depth-topic", default=None, help="bags: depth image topic (default: found by type)")
+    p.add_argument("--info-topic", default=None, help="bags: CameraInfo topic (default: found by type)")
+    p.add_argument("--follow-symlinks", action="store_true",
+                   help="image folders: read frames and camera.json that are symbolic links out of the folder")
     p.add_argument("--overwrite", action="store_true", help="replace existing output files")
     p.add_argument("--fsync-interval", type=float, default=1.0,
                    help="seconds between fsyncs of the event log (0: after every event)")
@@ -55,43 +57,38 @@ def open_source(spec: str, args: argparse.Namespace) -> Any:
 
         scene = load_scene(args.scene)
     return _open(spec, args.camera, start=getattr(args, "start", 0), frames=args.frames, scene=scene,
-                 topics={"color": args.color_topic, "depth": args.depth_topic, "info": args.info_topic})
+                 topics={"color": args.color_topic, "depth": args.depth_topic, "info": args.info_topic},
+                 follow_symlinks=getattr(args, "follow_symlinks", False))
 
 
-def _resume_point(args: argparse.Namespace) -> int:
-    """The first frame not yet processed: one after the last heartbeat in the events file.
+def check_run_args(args: argparse.Namespace) -> None:
+    """Ranges of the numeric options, and no output that is, holds or lies inside an input."""
+    import math
 
-    A heartbeat is written after a frame's other events, so every frame up to it is complete;
-    a torn last line (the process was killed while writing it) is cut off first.
-    """
-    import json
+    from deixis.io.paths import check_outputs_apart
 
+    if args.frames is not None and args.frames < 1:
+        raise InputError(f"--frames must be >= 1, got {args.frames}")
+    if not (math.isfinite(args.fsync_interval) and args.fsync_interval >= 0):
+        raise InputError(f"--fsync-interval must be a finite number of seconds >= 0, got {args.fsync_interval}")
+    if not 0 < args.port < 65536:
+        raise InputError(f"--port must be in 1..65535, got {args.port}")
+    src = None if args.source in ("synth", "realsense") else args.source.removeprefix("realsense:")
+    check_outputs_apart({"--events": args.events, "--record": args.record, "--ros-out": args.ros_out,
+                         "--overlay": args.overlay},
+                        {"SOURCE": src, "--config": args.config, "--scene": args.scene,
+                         "--calibration": args.calibration, "--camera": args.camera})
+
+
+def _check_resumable(args: argparse.Namespace) -> None:
     if args.events is None or not args.events.is_file():
         raise InputError("--resume needs the --events file of the interrupted run")
     if args.source in ("realsense",) or args.source.startswith("realsense:"):
         raise InputError("--resume works with finite sources (folders, data sets, bags, synth)")
-    raw = args.events.read_bytes()
-    keep = raw[: raw.rfind(b"\n") + 1] if not raw.endswith(b"\n") else raw
-    if len(keep) != len(raw):
-        args.events.write_bytes(keep)  # drop the torn line
-    last = -1
-    for line in keep.decode("utf-8").splitlines():
-        try:
-            e = json.loads(line)
-        except json.JSONDecodeError:
-            continue
-        if e.get("event") == "heartbeat" and isinstance(e.get("frame"), int):
-            last = max(last, e["frame"])
-    return last + 1
 
 
 def _sinks(args: argparse.Namespace, scene: Any) -> list[Any]:
     sinks: list[Any] = []
-    if args.events is not None:
-        from deixis.outputs.jsonl import JsonlEventSink
-
-        sinks.append(JsonlEventSink(args.events, overwrite=args.overwrite, append=args.resume,
-                                    fsync_interval_s=args.fsync_interval))
     if args.overlay is not None:
         from deixis.outputs.overlay import OverlaySink
 
@@ -121,13 +118,45 @@ def _run(args: argparse.Namespace) -> int:
         over["detector"] = over["detector"] or "truth"
         over["gesture"] = over["gesture"] or "truth"
     cfg = cfg.override(**over)
+    check_run_args(args)
     args.start = 0
+    events, state = None, None
+    from deixis.outputs import resume as rs
+    from deixis.outputs.jsonl import JsonlEventSink
+
     if args.resume:
-        args.start = _resume_point(args)
-        print(f"resuming after frame {args.start - 1}", file=sys.stderr)
-    source = open_source(args.source, args)
-    pipe = Pipeline(cfg)
-    sinks = _sinks(args, pipe.scene)
+        _check_resumable(args)
+        # the lock first, so no other run changes the log while it is read and repaired
+        events = JsonlEventSink(args.events, append=True, fsync_interval_s=args.fsync_interval)
+        try:
+            state = rs.read_log(args.events)
+            args.start = state.start
+            source = open_source(args.source, args)
+            rs.check_header(state, args.source, source, cfg, args.events)
+        except BaseException:
+            events.close()
+            raise
+        rs.apply_resume(events, state)
+        print(f"resuming after frame {args.start - 1}"
+              + (f"; {len(state.open_episodes)} open episode(s) ended as interrupted" if state.open_episodes else ""),
+              file=sys.stderr)
+    else:
+        source = open_source(args.source, args)
+    sinks: list[Any] = []
+    try:
+        pipe = Pipeline(cfg)
+        sinks = _sinks(args, pipe.scene)
+        if events is None and args.events is not None:  # last: a refused output leaves no new log
+            events = JsonlEventSink(args.events, overwrite=args.overwrite, fsync_interval_s=args.fsync_interval,
+                                    header=rs.log_header(args.source, source, cfg))
+        if events is not None:
+            sinks.insert(0, events)
+    except BaseException:
+        for s in [events, *sinks]:
+            if s is not None:
+                s.close()
+        source.close()
+        raise
     stop = {"flag": False}
 
     def on_signal(signum: int, _frame: Any) -> None:
@@ -136,6 +165,7 @@ def _run(args: argparse.Namespace) -> int:
     old = signal.signal(signal.SIGTERM, on_signal)
     n, pointing_frames, t0, last = 0, 0, time.perf_counter(), 0.0
     episodes = []
+    failed = None
     try:
         total = source.length
         if args.frames is not None and args.source != "synth" and total is not None:
@@ -143,9 +173,16 @@ def _run(args: argparse.Namespace) -> int:
         from deixis.sources.base import prefetch
 
         feed = source if source.live else prefetch(iter(source))  # files: decode ahead in a thread
-        it = pipe.run(feed, sinks, stop=lambda: stop["flag"] or (args.frames is not None and n >= args.frames))
+        if args.start and not hasattr(source, "start"):  # sources without a start index: skip ahead
+            feed = (item for item in feed if item.index >= args.start)
+        it = pipe.run(feed, sinks, stop=lambda: stop["flag"] or failed is not None
+                      or (args.frames is not None and n >= args.frames))
         bar = progress(it, total=total, desc="run", enabled=not args.quiet and not source.live)
         for res in bar:
+            failed = failed or next((s.failed for s in sinks if getattr(s, "failed", None) is not None), None)
+            if res.meta.get("final"):  # the closing result of a finite source is not a frame
+                episodes += [e for e in res.events if e.kind == "episode_ended"]
+                continue
             n += 1
             pointing_frames += bool(res.rays)
             episodes += [e for e in res.events if e.kind == "episode_ended"]
@@ -162,16 +199,24 @@ def _run(args: argparse.Namespace) -> int:
             try:
                 s.close()
             except Exception as exc:  # closing one output must not keep the others open
-                print(f"could not close {getattr(s, 'name', s)}: {exc}", file=sys.stderr)
+                print(f"could not close {getattr(s, 'name', s)}: {one_line(str(exc))}", file=sys.stderr)
+                failed = failed or exc
+        failed = failed or next((s.failed for s in sinks if getattr(s, "failed", None) is not None), None)
         source.close()
         pipe.close()
     dt = time.perf_counter() - t0
     print(f"{n} frames in {dt:.1f} s ({n / max(dt, 1e-9):.1f} fps), {pipe.frames_dropped} dropped, "
           f"{pointing_frames} with pointing, {len(episodes)} episode(s)")
+    offset = events.episode_offset if events is not None else 0
     for e in episodes:
         d = e.data
-        print(f"  episode {d['episode']}: person {d['person']} {d['arm']} {d['t_start']:.2f}-{d.get('t_end', 0):.2f} s "
-              f"-> {d['target']} ({d['plane']})")
+        aim = f"-> {d['target']} ({d['plane']})" if d.get("target") else (
+            f"-> the {d['plane']}" if d.get("plane") else "-> nothing (no scene)" if pipe.scene is None else "-> nothing")
+        print(f"  episode {d['episode'] + offset}: person {d['person']} {d['arm']} "
+              f"{d['t_start']:.2f}-{d.get('t_end', 0):.2f} s {aim}")
+    if failed is not None:
+        print(one_line(f"deixis run: write failed, run stopped after frame {n - 1}: {failed}"), file=sys.stderr)
+        return 1
     return 0
 
 

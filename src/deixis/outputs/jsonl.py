@@ -1,10 +1,21 @@
 """Events as JSON Lines: one object per event, appended and flushed as it happens.
 
-The file is only ever appended to; every line is written whole and flushed at once, and
-``os.fsync`` runs every ``fsync_interval_s`` seconds (and at close), so a process killed
+The file is only ever appended to; a frame's events are written in one piece and flushed at once,
+and ``os.fsync`` runs every ``fsync_interval_s`` seconds (and at close), so a process killed
 mid-run loses at most the events of the last interval and the file stays valid JSON Lines up to
 its last complete line. Existing files are not overwritten unless asked (``append=True``
 continues one, as ``deixis run --resume`` does).
+
+Safety rules:
+
+- The file is locked (``fcntl.flock``, exclusive) while the sink is open: a second run on the
+  same file is refused at once instead of interleaving or zeroing its lines.
+- A write that fails (full disk, I/O error) cuts the file back to the end of the last complete
+  frame, closes it and sets :attr:`JsonlEventSink.failed` (an :class:`OutputWriteError` that says
+  what was kept and what was lost); the run stops on it.
+- No line holds NaN or Infinity (they are written as ``null``).
+- The first line can carry a header (``{"event": "log_started", ...}``: the source's identity and
+  the configuration) that ``--resume`` checks, see :mod:`deixis.outputs.resume`.
 
 Example:
     >>> sink = JsonlEventSink("events.jsonl")  # doctest: +SKIP
@@ -12,6 +23,7 @@ Example:
 
 from __future__ import annotations
 
+import fcntl
 import json
 import logging
 import os
@@ -19,20 +31,31 @@ import time
 from pathlib import Path
 from typing import Any
 
-from deixis.errors import OutputExistsError
+from deixis.errors import InputError, OutputExistsError, OutputWriteError
 from deixis.outputs.base import Sink
 
-__all__ = ["JsonlEventSink"]
+__all__ = ["JsonlEventSink", "event_line"]
 
 log = logging.getLogger(__name__)
 
 
-def _default(o: Any) -> Any:
-    if hasattr(o, "tolist"):
-        return o.tolist()
-    if hasattr(o, "item"):
-        return o.item()
-    return str(o)
+def _finite(o: Any) -> Any:
+    if isinstance(o, float):
+        return o if o == o and o not in (float("inf"), float("-inf")) else None
+    if isinstance(o, dict):
+        return {k: _finite(v) for k, v in o.items()}
+    if isinstance(o, list | tuple):
+        return [_finite(v) for v in o]
+    if hasattr(o, "tolist") and not isinstance(o, str | bytes):
+        return _finite(o.tolist())
+    if hasattr(o, "item") and not isinstance(o, str | bytes | int):
+        return _finite(o.item())
+    return o
+
+
+def event_line(obj: dict[str, Any]) -> bytes:
+    """One JSON Lines record (NaN and infinity as null)."""
+    return (json.dumps(_finite(obj), allow_nan=False, default=str) + "\n").encode("utf-8")
 
 
 class JsonlEventSink(Sink):
@@ -44,39 +67,120 @@ class JsonlEventSink(Sink):
         append: continue an existing file (resume).
         heartbeats: also write heartbeat events.
         fsync_interval_s: seconds between fsyncs (0: after every event).
+        header: a first line for a new file (source identity, configuration).
+        episode_offset: added to every episode id (a resumed run continues the numbering).
+
+    Raises:
+        OutputExistsError: the file exists and neither ``overwrite`` nor ``append``.
+        InputError: another process holds the file's lock; a bad ``fsync_interval_s``.
     """
 
     name = "events"
 
     def __init__(self, path: str | Path, *, overwrite: bool = False, append: bool = False,
-                 heartbeats: bool = True, fsync_interval_s: float = 1.0) -> None:
+                 heartbeats: bool = True, fsync_interval_s: float = 1.0, header: dict[str, Any] | None = None,
+                 episode_offset: int = 0) -> None:
+        if not (isinstance(fsync_interval_s, int | float) and fsync_interval_s == fsync_interval_s
+                and 0 <= fsync_interval_s < float("inf")):
+            raise InputError(f"fsync interval must be a finite number of seconds >= 0, got {fsync_interval_s!r}")
         self.path = Path(path)
+        if self.path.is_dir():
+            raise InputError(f"events file {self.path} is a directory; expected a file")
         if self.path.exists() and not (overwrite or append):
             raise OutputExistsError(f"{self.path} exists; pass --overwrite to replace it (or --resume)")
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._fh = self.path.open("a" if append else "w", encoding="utf-8")
+        fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)  # never truncates before the lock
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            raise InputError(f"events file {self.path} is in use by another deixis run (locked); "
+                             f"wait for it or choose another file") from None
+        self._fd: int | None = fd
+        if not append:
+            os.ftruncate(fd, 0)
+        self._good = os.fstat(fd).st_size  # end of the last complete frame
         self.heartbeats = heartbeats
-        self.fsync_interval_s = fsync_interval_s
+        self.fsync_interval_s = float(fsync_interval_s)
+        self.episode_offset = int(episode_offset)
         self._last_sync = time.monotonic()
         self.count = 0
+        self.last_frame: int | None = None
+        self.failed: OutputWriteError | None = None
+        if header is not None and not append:
+            self._write_bytes(event_line(header), None)
+
+    def _write_bytes(self, blob: bytes, frame: int | None) -> None:
+        fd = self._fd
+        assert fd is not None
+        try:
+            view = memoryview(blob)
+            while view:
+                n = os.write(fd, view)
+                view = view[n:]
+            now = time.monotonic()
+            if now - self._last_sync >= self.fsync_interval_s:
+                os.fsync(fd)
+                self._last_sync = now
+        except OSError as exc:
+            self._fail(exc, frame)
+            return
+        self._good += len(blob)
+
+    def _fail(self, exc: OSError, frame: int | None) -> None:
+        fd, self._fd = self._fd, None
+        kept = "none"
+        if fd is not None:
+            try:
+                os.ftruncate(fd, self._good)  # no torn line: back to the last complete frame
+                kept = f"{self._good} bytes"
+            except OSError:
+                kept = "up to the torn line"
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+        at = f"frame {frame}" if frame is not None else "the header"
+        last = f"frames up to {self.last_frame}" if self.last_frame is not None else "no frames"
+        self.failed = OutputWriteError(
+            f"events file {self.path}: writing {at} failed ({exc.strerror or exc}); the file keeps {kept} "
+            f"({self.count} events, {last}); events from {at} on are lost")
+        log.error("%s", self.failed)
 
     def write(self, result: Any) -> None:
-        if self._fh is None:
+        if self._fd is None:
             return
+        lines = []
         for ev in result.events:
             if ev.kind == "heartbeat" and not self.heartbeats:
                 continue
-            self._fh.write(json.dumps(ev.to_dict(), default=_default) + "\n")
-            self._fh.flush()
-            self.count += 1
-        now = time.monotonic()
-        if now - self._last_sync >= self.fsync_interval_s:
-            os.fsync(self._fh.fileno())
-            self._last_sync = now
+            d = ev.to_dict()
+            if self.episode_offset and ev.kind.startswith("episode_") and isinstance(d.get("episode"), int) \
+                    and d["episode"] >= 0:
+                d["episode"] += self.episode_offset
+            lines.append(event_line(d))
+        if lines:
+            self._write_bytes(b"".join(lines), result.index)
+            if self._fd is None:
+                return
+            self.count += len(lines)
+        self.last_frame = result.index
+
+    def write_record(self, obj: dict[str, Any]) -> None:
+        """Append one raw record (e.g. an episode ended by ``--resume``)."""
+        if self._fd is not None:
+            self._write_bytes(event_line(obj), None)
+            if self._fd is not None:
+                self.count += 1
 
     def close(self) -> None:
-        if self._fh is not None:
-            self._fh.flush()
-            os.fsync(self._fh.fileno())
-            self._fh.close()
-            self._fh = None
+        fd, self._fd = self._fd, None
+        if fd is None:
+            return
+        try:
+            os.fsync(fd)
+        except OSError as exc:
+            self._fd = fd
+            self._fail(exc, self.last_frame)
+            return
+        os.close(fd)  # closing releases the lock

@@ -53,6 +53,7 @@ class PipelineConfig:
     max_episode_frames: int = 900
 
     def __post_init__(self) -> None:
+        _check_types(self)
         bad = sorted(set(self.ray_models) - set(RAY_MODEL_NAMES))
         if bad or not self.ray_models:
             raise InputError(f"pipeline config: ray_models must be a non-empty list of {list(RAY_MODEL_NAMES)}, "
@@ -80,6 +81,37 @@ class PipelineConfig:
         """A copy with the given (non-None) keys replaced."""
         kw = {k: (tuple(v) if k == "ray_models" and v is not None else v) for k, v in kw.items() if v is not None}
         return replace(self, **kw)
+
+
+def _check_types(cfg: PipelineConfig) -> None:
+    """Types and ranges of the keys that are used mid-run, checked at load (one line per key)."""
+    import math
+
+    from deixis.errors import shown
+
+    def bad(key: str, expected: str) -> InputError:
+        return InputError(f"pipeline config: {key} must be {expected}, got {shown(getattr(cfg, key))}")
+
+    if not isinstance(cfg.ray_models, tuple | list) or not all(isinstance(m, str) for m in cfg.ray_models):
+        raise bad("ray_models", f"a list of names from {list(RAY_MODEL_NAMES)}")
+    for key in ("detector", "gesture"):
+        if not isinstance(getattr(cfg, key), str):
+            raise bad(key, "a name")
+    for key in ("gesture_model", "method", "primary_ray", "scene", "calibration"):
+        if getattr(cfg, key) is not None and not isinstance(getattr(cfg, key), str):
+            raise bad(key, "a string or null")
+    if not isinstance(cfg.detector_options, dict):
+        raise bad("detector_options", "a mapping")
+    a = cfg.max_elbow_angle_deg
+    if isinstance(a, bool) or not isinstance(a, int | float) or not math.isfinite(a) or not 0 < a <= 180:
+        raise bad("max_elbow_angle_deg", "a number of degrees in (0, 180]")
+    sm = cfg.smoothing
+    if sm is not None:
+        if not isinstance(sm, dict) or sorted(set(sm) - {"min_cutoff_hz", "beta", "d_cutoff_hz"}):
+            raise bad("smoothing", "null or a mapping {min_cutoff_hz, beta}")
+        for k, v in sm.items():
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v < 0:
+                raise InputError(f"pipeline config: smoothing.{k} must be a finite number >= 0, got {shown(v)}")
 
 
 def load_config(path: str | Path | None) -> PipelineConfig:
