@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from deixis.errors import InputError, InputTypeError
+from deixis.errors import InputError, InputTypeError, shown
 from deixis.io.structured import load_structured
 
 __all__ = [
@@ -55,32 +55,48 @@ __all__ = [
 DEPTH_ENCODINGS = ("z", "range")
 
 
-def _finite_positive(name: str, value: Any, where: str) -> float:
+#: focal lengths and principal points outside these pixel ranges are refused (a focal length of
+#: 1e-200 px would pass "> 0" and turn every back-projection into inf/NaN)
+FOCAL_RANGE_PX = (1.0, 1e6)
+CENTER_LIMIT_PX = 1e6
+
+
+def _float(name: str, value: Any, where: str) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
-        raise InputError(f"{where}: {name} must be a number, got {type(value).__name__} {value!r}")
-    v = float(value)
+        raise InputError(f"{where}: {name} must be a number, got {type(value).__name__} {shown(value)}")
+    try:
+        return float(value)
+    except OverflowError:
+        raise InputError(f"{where}: {name} must be a finite number, got a {len(str(value))}-digit integer") from None
+
+
+def _finite_positive(name: str, value: Any, where: str) -> float:
+    v = _float(name, value, where)
     if not math.isfinite(v) or v <= 0:
-        raise InputError(f"{where}: {name} must be a finite number > 0, got {value!r}")
+        raise InputError(f"{where}: {name} must be a finite number > 0, got {shown(value)}")
+    if name in ("fx", "fy") and not FOCAL_RANGE_PX[0] <= v <= FOCAL_RANGE_PX[1]:
+        raise InputError(f"{where}: {name} must be a focal length in {FOCAL_RANGE_PX[0]:g}..{FOCAL_RANGE_PX[1]:g} "
+                         f"pixels, got {shown(value)}")
     return v
 
 
 def _finite(name: str, value: Any, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
-        raise InputError(f"{where}: {name} must be a number, got {type(value).__name__} {value!r}")
-    v = float(value)
+    v = _float(name, value, where)
     if not math.isfinite(v):
-        raise InputError(f"{where}: {name} must be finite, got {value!r}")
+        raise InputError(f"{where}: {name} must be finite, got {shown(value)}")
+    if name in ("cx", "cy") and abs(v) > CENTER_LIMIT_PX:
+        raise InputError(f"{where}: {name} must be within +-{CENTER_LIMIT_PX:g} pixels, got {shown(value)}")
     return v
 
 
 def _positive_int(name: str, value: Any, where: str) -> int:
     if isinstance(value, bool) or not isinstance(value, int | np.integer | float):
-        raise InputError(f"{where}: {name} must be a whole number, got {type(value).__name__} {value!r}")
+        raise InputError(f"{where}: {name} must be a whole number, got {type(value).__name__} {shown(value)}")
     if isinstance(value, float) and not value.is_integer():
-        raise InputError(f"{where}: {name} must be a whole number, got {value!r}")
+        raise InputError(f"{where}: {name} must be a whole number, got {shown(value)}")
     v = int(value)
     if v <= 0 or v > 100_000:
-        raise InputError(f"{where}: {name} must be a whole number in 1..100000, got {value!r}")
+        raise InputError(f"{where}: {name} must be a whole number in 1..100000, got {shown(value)}")
     return v
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import time
 from pathlib import Path
 from typing import Any
@@ -67,7 +68,12 @@ def open_source(spec: str, camera: str | Path | None = None, *, start: int = 0, 
 
 
 def process_recording(task: tuple[str, dict[str, Any]]) -> dict[str, Any]:
-    """Run the pipeline on one recording (a picklable top-level function for the engines)."""
+    """Run the pipeline on one recording (a picklable top-level function for the engines).
+
+    A data set of stills (``source.stills``, the seed's layout) runs sample by sample, so no
+    episode links two unrelated samples. A recording whose every frame failed raises
+    :class:`InputError` with the first frame's reason (it is failed, not "ok").
+    """
     from deixis.pipeline import Pipeline, PipelineConfig
 
     spec, cfg_dict = task
@@ -76,45 +82,101 @@ def process_recording(task: tuple[str, dict[str, Any]]) -> dict[str, Any]:
     rows: list[dict[str, Any]] = []
     episodes: list[dict[str, Any]] = []
     src = open_source(spec)
-    n = 0
-    with Pipeline(cfg) as pipe:
-        for res in pipe.run(src):
-            if res.frame is not None:
-                n += 1
-            for r in res.rays:
-                d = r.to_dict()
-                rows.append({"recording": spec, "frame": res.index, "t": round(res.timestamp, 6),
-                             "person": d["person"], "arm": d["arm"], "ray_model": d["ray_model"],
-                             "origin": d["origin"], "direction": d["direction"], "sigma_deg": d["sigma_deg"],
-                             "hit": d["hit"], "plane": d["plane"], "target": d["target"]})
-            episodes += [{"recording": spec, **e.to_dict()} for e in res.events if e.kind == "episode_ended"]
-        dropped = pipe.frames_dropped
-    src.close()
+    n, first_error = 0, None
+    try:
+        with Pipeline(cfg) as pipe:
+            runs = ([item] for item in src) if getattr(src, "stills", False) else [src]
+            for feed in runs:
+                for res in pipe.run(feed):
+                    if res.frame is not None and not res.error:
+                        n += 1
+                    elif res.error and first_error is None:
+                        first_error = f"frame {res.index}: {res.error}"
+                    for r in res.rays:
+                        d = r.to_dict()
+                        rows.append({"recording": spec, "frame": res.index, "t": round(res.timestamp, 6),
+                                     "person": d["person"], "arm": d["arm"], "ray_model": d["ray_model"],
+                                     "origin": d["origin"], "direction": d["direction"],
+                                     "sigma_deg": d["sigma_deg"], "hit": d["hit"], "plane": d["plane"],
+                                     "target": d["target"]})
+                    episodes += [{"recording": spec, **e.to_dict()} for e in res.events if e.kind == "episode_ended"]
+            dropped = pipe.frames_dropped
+    finally:
+        src.close()
+    if n == 0 and first_error is not None:
+        raise InputError(f"every frame failed ({dropped} dropped); the first: {first_error}")
     return {"recording": spec, "frames": n, "dropped": dropped, "rows": rows, "episodes": episodes,
             "seconds": round(time.perf_counter() - t0, 3)}
+
+
+OUTPUTS = ("results.parquet", "results.jsonl", "episodes.jsonl", "summary.json")
+
+
+def _check_previous(folder: Path, overwrite: bool) -> str | None:
+    """Refuse to replace a finished batch's outputs without ``overwrite``; the leftovers of a run
+    that did not finish (no summary, or one with failures) are replaced, and a note says so."""
+    present = [n for n in OUTPUTS if (folder / n).exists()]
+    if not present or overwrite:
+        return None
+    summary = folder / "summary.json"
+    try:
+        prev = json.loads(summary.read_text(encoding="utf-8")) if summary.is_file() else None
+    except (OSError, ValueError):
+        prev = None
+    if isinstance(prev, dict) and prev.get("complete") is True and not prev.get("failed"):
+        raise OutputExistsError(f"{folder / present[0]} exists (a finished batch); pass --overwrite to replace it")
+    return f"replacing the outputs of an unfinished or failed batch in {folder} ({', '.join(present)})"
+
+
+def _write_atomic(path: Path, write: Any) -> None:
+    """Write through a temporary file renamed into place: a failed write leaves no half file."""
+    from deixis.errors import OutputWriteError
+
+    tmp = path.with_name(f".{path.name}.tmp")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise OutputWriteError(f"could not write {path}: {exc.strerror or exc}") from None
+
+
+def _jsonl(items: list[dict[str, Any]]) -> Any:
+    def write(p: Path) -> None:
+        with p.open("w", encoding="utf-8") as fh:
+            for r in items:
+                fh.write(json.dumps(r, default=str) + "\n")
+    return write
 
 
 def run_batch(inputs: list[str], out: str | Path, *, config: dict[str, Any] | None = None, engine: str = "local",
               workers: int | None = None, retries: int = 1, address: str | None = None, overwrite: bool = False,
               progress: Any = None) -> dict[str, Any]:
     """Process recordings on an engine and write ``results.parquet``, ``results.jsonl``,
-    ``episodes.jsonl`` and ``summary.json`` to ``out``."""
-    from deixis.batch.engine import map_tasks
+    ``episodes.jsonl`` and ``summary.json`` to ``out`` (the summary last; ``complete`` is False
+    when SIGTERM stopped the batch, and every output then holds the recordings that finished)."""
+    from deixis.batch.engine import BatchTerminated, map_tasks
 
     if not inputs:
         raise InputError("batch needs at least one input recording")
     folder = Path(out)
-    for name in ("results.parquet", "results.jsonl", "summary.json"):
-        if (folder / name).exists() and not overwrite:
-            raise OutputExistsError(f"{folder / name} exists; pass --overwrite to replace it")
     for spec in inputs:
         if not Path(spec).exists():
             raise InputError(f"batch input {spec!r} does not exist")
+    if folder.exists() and not folder.is_dir():
+        raise InputError(f"--out {folder} is a file; expected a folder")
+    note = _check_previous(folder, overwrite)
+    if note:
+        log.warning("%s", note)
     folder.mkdir(parents=True, exist_ok=True)
     cfg = dict(config or {})
     t0 = time.perf_counter()
-    results = map_tasks(process_recording, [(s, cfg) for s in inputs], engine=engine, workers=workers,
-                        retries=retries, address=address, progress=progress)
+    complete = True
+    try:
+        results = map_tasks(process_recording, [(s, cfg) for s in inputs], engine=engine, workers=workers,
+                            retries=retries, address=address, progress=progress)
+    except BatchTerminated as stop:
+        results, complete = stop.results, False
     rows: list[dict[str, Any]] = []
     eps: list[dict[str, Any]] = []
     per: list[dict[str, Any]] = []
@@ -129,16 +191,13 @@ def run_batch(inputs: list[str], out: str | Path, *, config: dict[str, Any] | No
         per.append({"recording": spec, "status": "ok", "frames": res["frames"], "dropped": res["dropped"],
                     "rays": len(res["rows"]), "episodes": len(res["episodes"]), "seconds": res["seconds"]})
     rows.sort(key=lambda r: (r["recording"], r["frame"], r["person"], r["arm"], r["ray_model"]))
-    with (folder / "results.jsonl").open("w", encoding="utf-8") as fh:
-        for r in rows:
-            fh.write(json.dumps(r) + "\n")
-    with (folder / "episodes.jsonl").open("w", encoding="utf-8") as fh:
-        for e in eps:
-            fh.write(json.dumps(e, default=str) + "\n")
-    _write_parquet(rows, folder / "results.parquet")
-    summary = {"engine": engine, "inputs": len(inputs), "failed": len(failures), "failures": failures,
-               "recordings": per, "rows": len(rows), "seconds": round(time.perf_counter() - t0, 3)}
-    (folder / "summary.json").write_text(json.dumps(summary, indent=1))
+    _write_atomic(folder / "results.jsonl", _jsonl(rows))
+    _write_atomic(folder / "episodes.jsonl", _jsonl(eps))
+    _write_atomic(folder / "results.parquet", lambda p: _write_parquet(rows, p))
+    summary = {"engine": engine, "complete": complete, "inputs": len(inputs), "failed": len(failures),
+               "failures": failures, "recordings": per, "rows": len(rows),
+               "seconds": round(time.perf_counter() - t0, 3)}
+    _write_atomic(folder / "summary.json", lambda p: p.write_text(json.dumps(summary, indent=1)))
     return summary
 
 

@@ -10,6 +10,22 @@ from deixis.cli import dumps, register
 from deixis.errors import InputError, OutputExistsError
 
 
+#: the largest data set ``deixis synth`` writes in one go (about 600 KB and 0.3 s a sample)
+MAX_SYNTH_COUNT = 100_000
+
+
+def _write_camera(out: Path, overwrite: bool) -> Path | None:
+    """``camera.json`` of a synthetic set: the camera its depth was written with (range encoding)."""
+    from deixis.camera import save_camera
+    from deixis.io.isl import ISL_CAMERA
+
+    p = out / "camera.json"
+    if p.exists():  # written by the sample writer for a camera other than the seed's
+        return p if p.is_file() else None
+    save_camera(ISL_CAMERA, p)
+    return p
+
+
 def _build_synth(p: argparse.ArgumentParser) -> None:
     p.add_argument("out", type=Path, help="output folder")
     p.add_argument("--count", type=int, default=None,
@@ -25,6 +41,10 @@ def _run_synth(args: argparse.Namespace) -> int:
 
     if args.count is not None and args.count < 1:
         raise InputError(f"--count must be >= 1, got {args.count}")
+    if args.count is not None and args.count > MAX_SYNTH_COUNT:
+        raise InputError(f"--count {args.count} is more than {MAX_SYNTH_COUNT:,} samples (about "
+                         f"{args.count * 0.6 / 1e6:,.0f} GB and {args.count / 3 / 3600:,.0f} h); write it in parts "
+                         f"with different --seed values")
     if args.out.exists() and not args.out.is_dir():
         raise InputError(f"{args.out} exists and is not a folder")
     if (args.out / "annot").exists() and any((args.out / "annot").iterdir()) and not args.overwrite:
@@ -36,10 +56,13 @@ def _run_synth(args: argparse.Namespace) -> int:
     def tick(done: int, total: int) -> None:
         next(it, None)
 
+    print(f"writing {len(plan)} samples to {args.out} (about {len(plan) * 0.6:.0f} MB)", flush=True)
     write_synth_dataset(args.out, args.count, args.seed, fmt=args.fmt, overwrite=args.overwrite,
                         progress=tick)
+    cam = _write_camera(args.out, args.overwrite)
     counts = {b: plan.count(b) for b in dict.fromkeys(plan)}
-    print(f"wrote {len(plan)} samples to {args.out} ({', '.join(f'{n} {b}' for b, n in counts.items())})")
+    print(f"wrote {len(plan)} samples to {args.out} ({', '.join(f'{n} {b}' for b, n in counts.items())})"
+          + (f"; camera {cam} (depth_encoding: range, as the seed layout stores it)" if cam else ""))
     return 0
 
 
@@ -86,11 +109,25 @@ def _run_eval(args: argparse.Namespace) -> int:
     from deixis.evaluation.runner import evaluate_isl
     from deixis.evaluation.sweep import sweep_plane_params
 
+    from deixis.cli.methods import check_method
+    from deixis.cli.referencing import _check_writable
+    from deixis.io.paths import check_outputs_apart
+
     if args.json is not None and args.json.exists() and not args.overwrite:
         raise OutputExistsError(f"{args.json} exists; pass --overwrite to replace it")
+    if args.json is not None:
+        if args.json.is_dir():
+            raise InputError(f"--json {args.json} is a directory; expected a file")
+        _check_writable(args.json)  # now, not after the whole evaluation
+    if args.limit is not None and args.limit < 1:
+        raise InputError(f"--limit must be >= 1, got {args.limit}")
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers must be >= 1, got {args.workers}")
+    check_outputs_apart({"--json": args.json, "--plots": args.plots}, {"DIR": args.dir, "--camera": args.camera})
     params = _parse_params(args.param)
     if args.score:
         params["score"] = args.score
+    check_method(args.method, params)
     detector = None
     if args.boxes == "detector":
         from deixis.cli.perception import make_detector

@@ -6,12 +6,24 @@ import argparse
 from pathlib import Path
 
 from deixis.cli import dumps, register
+from deixis.errors import InputError
+
+
+#: what ``run_demo`` writes into ``--out``
+DEMO_FILES = ("events.jsonl", "scene.yaml", "demo.mcap", "overlay.png", "ray_errors.png")
+
+
+def _only_demo(out: Path) -> bool:
+    """True when ``out`` holds a previous demo's outputs and nothing else."""
+    names = {p.name for p in out.iterdir()}
+    return names <= set(DEMO_FILES) and {"events.jsonl", "scene.yaml"} <= names
 
 
 def _build(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, default=Path("deixis-demo"), help="output folder")
     p.add_argument("--frames", type=int, default=170, help="synthetic frames to render")
-    p.add_argument("--seed", type=int, default=2024)
+    p.add_argument("--seed", type=int, default=2024, help="seed of the synthetic scene and its noise")
+    p.add_argument("--overwrite", action="store_true", help="write into a --out folder that already holds files")
     p.add_argument("--no-mcap", action="store_true", help="skip the MCAP recording")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
 
@@ -21,6 +33,15 @@ def _run(args: argparse.Namespace) -> int:
 
     if args.frames < 1:
         raise ValueError(f"--frames must be >= 1, got {args.frames}")
+    if args.out.exists() and not args.out.is_dir():
+        raise InputError(f"--out {args.out} is a file; expected a folder")
+    # a previous demo's own files are replaced; anything else of the user's in the folder is not
+    clash = sorted(p.name for p in args.out.iterdir() if p.name in DEMO_FILES) if args.out.is_dir() else []
+    if clash and not args.overwrite and not _only_demo(args.out):
+        from deixis.errors import OutputExistsError
+
+        raise OutputExistsError(f"--out {args.out} already holds {', '.join(clash)} (not from a demo run); "
+                                f"pass --overwrite to replace them, or choose another folder")
     rep = run_demo(args.out, frames=args.frames, seed=args.seed, mcap=not args.no_mcap)
     if args.json:
         print(dumps({"photos": rep.photos, "events": rep.events, "summary": rep.summary,

@@ -20,7 +20,7 @@ def _build_estimate(p: argparse.ArgumentParser) -> None:
                    "classify their gesture and estimate every pointing hand)")
     p.add_argument("--human-box", help="x0,y0,x1,y1 of the person (the sign reference)")
     p.add_argument("--method", default=None,
-                   help="direction method: plane_sweep (default), plane_sweep_ref, pca, distal_line")
+                   help="direction method: distal_line (default), plane_sweep, plane_sweep_ref, pca")
     p.add_argument("--noise", default="kinect", help="noise model for the bound: kinect, realsense_d4xx, constant")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--overlay", type=Path, default=None,
@@ -46,17 +46,28 @@ def _run_estimate(args: argparse.Namespace) -> int:
             f"{color.shape[1]}x{color.shape[0]}; expected registered images of the same size"
         )
     frame = RGBDFrame(color, depth, camera)
-    if args.overlay is not None and args.overlay.exists() and not args.overwrite:
+    if args.overlay is not None:
         from deixis.errors import OutputExistsError
+        from deixis.io.images import IMAGE_SUFFIXES
+        from deixis.io.paths import check_outputs_apart
 
-        raise OutputExistsError(f"{args.overlay} exists; pass --overwrite to replace it")
+        check_outputs_apart({"--overlay": args.overlay}, {"--color": args.color, "--depth": args.depth,
+                                                          "--camera": args.camera})
+        if args.overlay.is_dir() or args.overlay.suffix.lower() not in IMAGE_SUFFIXES:
+            raise InputError(f"--overlay {args.overlay} must be an image file name ({', '.join(IMAGE_SUFFIXES)})")
+        if args.overlay.exists() and not args.overwrite:
+            raise OutputExistsError(f"{args.overlay} exists; pass --overwrite to replace it")
+    if args.method is not None:
+        from deixis.cli.methods import check_method
+
+        check_method(args.method, {})
     if args.hand_box is None:
         return _run_detected(args, frame)
     hand_box = Box.parse(args.hand_box)
     human_box = Box.parse(args.human_box) if args.human_box else None
     res = estimate_hand_direction(frame, hand_box, human_box=human_box, method=args.method,
                                   noise=args.noise)
-    out = res.to_dict()
+    out = _finite_result(res.to_dict())
     if args.overlay is not None:
         _write_overlay(args.overlay, frame, [(hand_box, res, "hand")])
     if args.json:
@@ -66,19 +77,38 @@ def _run_estimate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _write_overlay(path: Path, frame: Any, items: list[tuple[Any, Any, str]], draw: Any = None) -> None:
-    import cv2
+def _finite_result(out: dict[str, Any]) -> dict[str, Any]:
+    """A result whose direction or origin is not finite is a failure with a reason, never NaN."""
+    import math
 
+    if out.get("status") == "ok":
+        bad = [k for k in ("direction", "origin") if out.get(k) is None
+               or not all(isinstance(x, int | float) and math.isfinite(x) for x in out[k])]
+        if bad:
+            out = {**out, "status": "failed", "direction": None, "origin": None,
+                   "reason": f"the estimate's {' and '.join(bad)} is not finite (check the camera's focal length "
+                             f"and the depth units)"}
+    return out
+
+
+def _write_overlay(path: Path, frame: Any, items: list[tuple[Any, Any, str]], draw: Any = None) -> None:
     from deixis.viz.overlay import draw_box, draw_direction
 
     img = frame.color.copy() if draw is None else draw
     for box, res, label in items:
         draw_box(img, box, (0, 255, 0), label)
-        if res is not None and res.estimate.ok:
+        if res is not None and res.estimate.ok and _finite_result(res.to_dict())["status"] == "ok":
             draw_direction(img, frame.camera.intrinsics, res.estimate.origin, res.estimate.direction,
                            0.3, (255, 40, 40), 3)
+    from deixis.io.images import write_color
+
+    if not items:
+        from deixis.viz.overlay import put_label
+
+        put_label(img, "nothing found", (10, 22), (255, 255, 255))
     path.parent.mkdir(parents=True, exist_ok=True)
-    cv2.imwrite(str(path), cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
+    write_color(path, img)
+    print(f"wrote {path}")
 
 
 def _run_detected(args: argparse.Namespace, frame: Any) -> int:
@@ -91,7 +121,8 @@ def _run_detected(args: argparse.Namespace, frame: Any) -> int:
                                   noise=args.noise)
     finally:
         detector.close()
-    out = {"hands": [h.to_dict() for h in rep.hands],
+    out = {"hands": [{**h.to_dict(), **({"direction": _finite_result(h.direction.to_dict())}
+                                        if h.direction is not None else {})} for h in rep.hands],
            "people": [p.to_dict() for p in rep.detections.people],
            "timing_ms": {k: round(v, 3) for k, v in rep.timing_ms.items()}}
     if args.overlay is not None:
@@ -106,7 +137,7 @@ def _run_detected(args: argparse.Namespace, frame: Any) -> int:
         d = h.detection
         print(f"hand {i}: box {list(d.box.xyxy)} {d.handedness} {h.gesture.label} ({h.gesture.score:.2f})")
         if h.direction is not None:
-            _print_estimate(h.direction.to_dict(), indent="  ")
+            _print_estimate(_finite_result(h.direction.to_dict()), indent="  ")
     t = rep.timing_ms
     print(f"time: {t['total']:.1f} ms (detect {t['detect']:.1f}, classify {t['classify']:.1f}, "
           f"direction {t['direction']:.1f})")

@@ -80,13 +80,10 @@ def _draw(img: Any, det: Any, gestures: list[Any]) -> Any:
 
 
 def _run_detect(args: argparse.Namespace) -> int:
-    import cv2
-
     from deixis.io.images import read_color
     from deixis.perception import associate
 
-    if args.overlay is not None and len(args.images) > 1:
-        args.overlay.mkdir(parents=True, exist_ok=True)
+    targets = _overlay_targets(args)
     detector = make_detector(args, static=True)
     clf = make_classifier(args)
     try:
@@ -112,17 +109,51 @@ def _run_detect(args: argparse.Namespace) -> int:
                           f"({h['gesture_score']:.2f}) score {h['score']:.2f}")
                 for i, p in enumerate(out["people"]):
                     print(f"  person {i}: box {p['box']} {len(p['keypoints_px'])} keypoints")
-            if args.overlay is not None:
-                target = args.overlay / f"{path.stem}_overlay.png" if len(args.images) > 1 else args.overlay
-                if target.exists() and not args.overwrite:
-                    from deixis.errors import OutputExistsError
+            if targets:
+                from deixis.io.images import write_color
 
-                    raise OutputExistsError(f"{target} exists; pass --overwrite to replace it")
-                target.parent.mkdir(parents=True, exist_ok=True)
-                cv2.imwrite(str(target), cv2.cvtColor(_draw(img, det, gestures), cv2.COLOR_RGB2BGR))
+                drawn = _draw(img, det, gestures)
+                if not det.hands and not det.people:
+                    from deixis.viz.overlay import put_label
+
+                    put_label(drawn, "nothing found", (10, 22), (255, 255, 255))
+                targets[path].parent.mkdir(parents=True, exist_ok=True)
+                write_color(targets[path], drawn)
+                print(f"wrote {targets[path]}")
     finally:
         detector.close()
     return 0
+
+
+def _overlay_targets(args: argparse.Namespace) -> dict[Path, Path]:
+    """Where each image's overlay goes, checked before any image is processed: no two images
+    with one name, nothing replaced without --overwrite, no overlay over an input."""
+    from deixis.errors import OutputExistsError
+    from deixis.io.images import IMAGE_SUFFIXES
+    from deixis.io.paths import check_outputs_apart
+
+    if args.overlay is None:
+        return {}
+    o = args.overlay
+    many = len(args.images) > 1 or o.is_dir() or o.suffix == ""
+    if many and o.exists() and not o.is_dir():
+        raise InputError(f"--overlay {o} is a file; with several images it must be a folder")
+    if not many and o.suffix.lower() not in IMAGE_SUFFIXES:
+        raise InputError(f"--overlay {o} must be an image file ({', '.join(IMAGE_SUFFIXES)}) or a folder")
+    targets: dict[Path, Path] = {}
+    seen: dict[Path, Path] = {}
+    for path in args.images:
+        t = o / f"{path.stem}_overlay.png" if many else o
+        if t in seen:
+            raise InputError(f"--overlay: {seen[t]} and {path} would both write {t} (same file name); "
+                             f"run them separately")
+        seen[t] = path
+        if t.exists() and not args.overwrite:
+            raise OutputExistsError(f"{t} exists; pass --overwrite to replace it")
+        targets[path] = t
+    check_outputs_apart({f"--overlay ({t.name})": t for t in targets.values()},
+                        {f"image {p}": p for p in args.images})
+    return targets
 
 
 def _build_train(p: argparse.ArgumentParser) -> None:
@@ -131,10 +162,30 @@ def _build_train(p: argparse.ArgumentParser) -> None:
     p.add_argument("--model", dest="kind", default="cnn", choices=["cnn", "landmarks"],
                    help="what to train (default: the seed's CNN)")
     p.add_argument("--out", type=Path, default=None, help="output (default gesture.onnx / gesture_landmarks.json)")
-    p.add_argument("--epochs", type=int, default=20)
+    p.add_argument("--epochs", type=int, default=20, help="training epochs at most")
     p.add_argument("--patience", type=int, default=5, help="early stopping patience (epochs)")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--overwrite", action="store_true")
+    p.add_argument("--seed", type=int, default=0, help="seed of the split and the initial weights")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
+
+
+def _check_two_classes(csv_path: Path) -> None:
+    """A landmark CSV must hold both classes, else "100%" accuracy means nothing."""
+    import csv
+
+    from deixis.io.structured import read_text
+
+    text = read_text(csv_path, "landmark CSV")
+    labels: dict[str, int] = {}
+    for row in csv.reader(text.splitlines()):
+        if row and row[0].strip() and row[0].strip().lower() != "label":
+            labels[row[0].strip()] = labels.get(row[0].strip(), 0) + 1
+    from deixis.perception.train_landmarks import POINTING_LABELS
+
+    pointing = {str(x) for x in POINTING_LABELS}
+    if len(labels) < 2 or not (set(labels) & pointing) or not (set(labels) - pointing):
+        found = ", ".join(f"{k} ({v} rows)" for k, v in labels.items()) or "none"
+        raise InputError(f"landmark CSV {csv_path}: training needs two classes (pointing and non-pointing); "
+                         f"found {found}")
 
 
 def _table(table: dict[str, Any]) -> str:
@@ -157,7 +208,13 @@ def _run_train(args: argparse.Namespace) -> int:
         raise OutputExistsError(f"{out} exists; pass --overwrite to replace it")
     if args.epochs < 1:
         raise InputError(f"--epochs must be >= 1, got {args.epochs}")
+    if args.patience < 1:
+        raise InputError(f"--patience must be >= 1, got {args.patience}")
+    from deixis.io.paths import check_outputs_apart
+
+    check_outputs_apart({"--out": out}, {"DATA": args.data})
     if args.kind == "landmarks":
+        _check_two_classes(args.data)
         from deixis.perception.train_landmarks import train_landmark_classifier
 
         model, report = train_landmark_classifier(args.data, seed=args.seed)

@@ -12,9 +12,26 @@ from deixis.errors import InputError, OutputExistsError
 RAY_CHOICES = ["shoulder_wrist", "elbow_wrist", "head_wrist", "eye_fingertip", "wrist_fingertip"]
 
 
-def _check_out(path: Path, overwrite: bool) -> None:
+def _check_out(path: Path, overwrite: bool, inputs: dict[str, Path | None] | None = None) -> None:
+    from deixis.io.paths import check_outputs_apart
+
+    check_outputs_apart({"--out": path}, inputs or {})
+    if path.is_dir():
+        raise InputError(f"--out {path} is a directory; expected a file")
     if path.exists() and not overwrite:
         raise OutputExistsError(f"{path} exists; pass --overwrite to replace it")
+
+
+def _check_writable(path: Path) -> None:
+    """Fail now, not after a long run, when ``path``'s folder cannot be written."""
+    import os
+
+    folder = path.parent if str(path.parent) else Path(".")
+    probe = folder
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
+        raise InputError(f"{path}: the folder {probe} cannot be written")
 
 
 def _build_targets(p: argparse.ArgumentParser) -> None:
@@ -33,7 +50,10 @@ def _run_targets(args: argparse.Namespace) -> int:
     from deixis.referencing import reference_episodes
     from deixis.targets import load_scene
 
-    _check_out(args.out, args.overwrite)
+    _check_out(args.out, args.overwrite, {"--keypoints": args.keypoints, "--scene": args.scene,
+                                          "--calibration": args.calibration})
+    if not (0 < args.max_elbow_angle <= 180):
+        raise InputError(f"--max-elbow-angle must be in (0, 180] degrees, got {args.max_elbow_angle}")
     scene = load_scene(args.scene)
     profiles = load_profiles(args.calibration) if args.calibration else None
     eps = reference_episodes(read_skeleton_jsonl(args.keypoints), scene, ray_model=args.ray_model,
@@ -66,7 +86,7 @@ def _run_calibrate(args: argparse.Namespace) -> int:
     from deixis.referencing import calibrate_from_episodes, reference_episodes
     from deixis.targets import load_scene
 
-    _check_out(args.out, args.overwrite)
+    _check_out(args.out, args.overwrite, {"--keypoints": args.keypoints, "--scene": args.scene})
     scene = load_scene(args.scene)
     eps = reference_episodes(read_skeleton_jsonl(args.keypoints), scene, ray_model=args.ray_model)
     profiles = calibrate_from_episodes(eps, scene, args.model)
@@ -81,10 +101,10 @@ def _build_experiment(p: argparse.ArgumentParser) -> None:
     p.add_argument("--models", default=None, help="comma-separated ray models (default: all)")
     p.add_argument("--no-hand-geometry", action="store_true",
                    help="skip the rendered hand-geometry and fused rays (faster)")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--json", type=Path, default=None)
-    p.add_argument("--plots", type=Path, default=None)
-    p.add_argument("--overwrite", action="store_true")
+    p.add_argument("--seed", type=int, default=0, help="random seed of the simulated noise")
+    p.add_argument("--json", type=Path, default=None, help="write the results (per ray model) as JSON")
+    p.add_argument("--plots", type=Path, default=None, help="write PNG plots to this folder")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --json file")
 
 
 def _run_experiment(args: argparse.Namespace) -> int:
@@ -93,6 +113,7 @@ def _run_experiment(args: argparse.Namespace) -> int:
 
     if args.json is not None:
         _check_out(args.json, args.overwrite)
+        _check_writable(args.json)
     if args.iterations is not None and args.iterations < 1:
         raise InputError(f"--iterations must be >= 1, got {args.iterations}")
     models = [m.strip() for m in args.models.split(",")] if args.models else None

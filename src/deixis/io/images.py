@@ -15,7 +15,10 @@ import numpy as np
 from deixis.errors import InputError
 from deixis.io.image_header import check_image_size, max_pixels
 
-__all__ = ["depth_to_metres", "read_color", "read_depth", "write_depth_png"]
+__all__ = ["IMAGE_SUFFIXES", "depth_to_metres", "read_color", "read_depth", "write_color", "write_depth_png"]
+
+#: file endings the image writers accept
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
 
 
 def _check_file(path: Path, what: str) -> None:
@@ -134,4 +137,26 @@ def write_depth_png(path: str | Path, depth_m: np.ndarray, depth_scale: float = 
     raw = np.clip(np.round(np.asarray(depth_m, np.float64) / depth_scale), 0, 65535).astype(np.uint16)
     if not cv2.imwrite(str(p), raw):
         raise InputError(f"could not write depth image {p}")
+    return p
+
+
+def write_color(path: str | Path, rgb: np.ndarray) -> Path:
+    """Write an (H, W, 3) uint8 RGB image; raises OutputWriteError when nothing could be written
+    (read-only folder, full disk) and InputError for a file ending that is not an image format."""
+    from deixis.errors import OutputWriteError
+
+    p = Path(path)
+    if p.suffix.lower() not in IMAGE_SUFFIXES:
+        raise InputError(f"image output {p} must end in one of {', '.join(IMAGE_SUFFIXES)}")
+    if p.is_dir():
+        raise InputError(f"image output {p} is a directory; expected a file name")
+    try:
+        ok = cv2.imwrite(str(p), cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2BGR))
+    except cv2.error as exc:
+        raise OutputWriteError(f"could not write image {p}: {str(exc).strip().splitlines()[-1][:160]}") from None
+    if not ok:
+        import os
+
+        why = "the folder is not writable" if not os.access(p.parent, os.W_OK) else "disk full or I/O error"
+        raise OutputWriteError(f"could not write image {p} ({why})")
     return p
