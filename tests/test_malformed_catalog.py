@@ -1,19 +1,29 @@
 """The malformed-input catalog: every public entry point fed bad files and values.
 
 Each case writes its bad input into a fresh folder, runs the command line, and checks that the
-exit status is 2 (bad input), that the message names what was expected or where (file, line or
-key), and that no traceback is printed.
+exit status is 2 (bad input; 1 for a failed write), that the message names what was expected or
+where (file, line or key) on one line, that no traceback is printed, and that every file that
+existed before the command is unchanged (hashed before and after). The second catalog (issue 13)
+is in ``catalog_hardening.py``; a sample of the cases also runs through the installed console
+script in a subprocess.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
 
 from deixis.cli import main
+
+from .catalog_hardening import CASES, SUBPROCESS_SAMPLE, release_locks
 
 CAM = {"fx": 525.0, "fy": 525.0, "cx": 319.5, "cy": 239.5, "width": 64, "height": 48}
 
@@ -232,15 +242,61 @@ CATALOG = [
 ]
 
 
-@pytest.mark.parametrize(("name", "make", "expect"), CATALOG, ids=[c[0] for c in CATALOG])
-def test_malformed_input_gets_a_clean_error(tmp_path, capsys, name, make, expect):
-    args = make(tmp_path)
-    rc = main(args)
+CATALOG = [(*c, 2) for c in CATALOG] + CASES
+
+
+def _hashes(root: Path) -> dict[str, str]:
+    out = {}
+    for dirpath, _, files in os.walk(root):
+        for f in files:
+            p = Path(dirpath) / f
+            if p.is_file() and not p.is_symlink():
+                out[str(p)] = hashlib.sha256(p.read_bytes()).hexdigest()
+    return out
+
+
+def _check(name: str, rc: int, code: int, err: str, expect: str, before: dict[str, str], root: Path) -> None:
+    lines = [ln for ln in err.splitlines() if ln.strip() and not ln.startswith(("W0000", "I0000", "WARNING: All log"))]
+    assert rc == code, f"{name}: exit {rc}, stderr: {err[-2000:]}"
+    assert expect in err, f"{name}: {err[-2000:]}"
+    assert "Traceback" not in err, f"{name}: {err[-2000:]}"
+    msg = [ln for ln in lines if ln.startswith("deixis")]
+    assert msg and len(msg[-1]) <= 700, f"{name}: the message is missing or longer than 700 characters: {err[-800:]}"
+    after = _hashes(root)
+    changed = [p for p, h in before.items() if after.get(p) != h]
+    assert not changed, f"{name}: input files changed or removed: {changed}"
+
+
+@pytest.mark.parametrize(("name", "make", "expect", "code"), CATALOG, ids=[c[0] for c in CATALOG])
+def test_malformed_input_gets_a_clean_error(tmp_path, capsys, name, make, expect, code):
+    try:
+        args = make(tmp_path)
+        before = _hashes(tmp_path)
+        rc = main(args)
+    finally:
+        release_locks()
     err = capsys.readouterr().err
-    assert rc == 2, f"{name}: exit {rc}, stderr: {err}"
-    assert expect in err, f"{name}: {err}"
-    assert "Traceback" not in err
+    _check(name, rc, code, err, expect, before, tmp_path)
+
+
+SAMPLE = [c for c in CATALOG if c[0] in SUBPROCESS_SAMPLE]
+
+
+@pytest.mark.parametrize(("name", "make", "expect", "code"), SAMPLE, ids=[c[0] for c in SAMPLE])
+def test_through_the_console_script(tmp_path, name, make, expect, code):
+    script = Path(sys.executable).with_name("deixis")
+    if not script.is_file():
+        pytest.skip(f"the deixis console script is not installed beside {sys.executable}")
+    try:
+        args = make(tmp_path)
+        before = _hashes(tmp_path)
+        src = str(Path(__file__).resolve().parents[1] / "src")
+        env = {**os.environ, "PYTHONPATH": src + os.pathsep + os.environ.get("PYTHONPATH", "")}
+        proc = subprocess.run([str(script), *args], capture_output=True, text=True, timeout=120, env=env)
+    finally:
+        release_locks()
+    _check(name, proc.returncode, code, proc.stderr, expect, before, tmp_path)
 
 
 def test_the_catalog_is_large_enough():
-    assert len(CATALOG) >= 50
+    assert len(CATALOG) >= 150 and len(SAMPLE) == len(SUBPROCESS_SAMPLE)

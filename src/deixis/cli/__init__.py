@@ -198,7 +198,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.max_pixels < 1:
             print(f"deixis: bad input: --max-pixels must be >= 1, got {args.max_pixels}", file=sys.stderr)
             return 2
-        os.environ["DEIXIS_MAX_PIXELS"] = str(args.max_pixels)
     logging.basicConfig(
         level=logging.DEBUG if args.debug else (logging.INFO if args.verbose else logging.WARNING),
         format="%(levelname)s %(name)s: %(message)s",
@@ -207,6 +206,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 2
     run = _COMMANDS[args.command][0]
+    old_pixels = os.environ.get("DEIXIS_MAX_PIXELS")
+    if args.max_pixels is not None:
+        os.environ["DEIXIS_MAX_PIXELS"] = str(args.max_pixels)
     try:
         return run(args)
     except KeyboardInterrupt:
@@ -221,6 +223,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         note = "" if code == 2 or args.debug or kind == "write failed" else " (rerun with --debug for the traceback)"
         print(one_line(f"deixis {args.command}: {kind}: {exc}{note}"), file=sys.stderr)
         return code
+    finally:
+        if args.max_pixels is not None:  # main() may run many times in one process (tests, notebooks)
+            if old_pixels is None:
+                os.environ.pop("DEIXIS_MAX_PIXELS", None)
+            else:
+                os.environ["DEIXIS_MAX_PIXELS"] = old_pixels
 
 
 if __name__ == "__main__":  # pragma: no cover

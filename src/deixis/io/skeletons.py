@@ -26,7 +26,8 @@ from typing import Any
 
 import numpy as np
 
-from deixis.errors import InputError
+from deixis.errors import InputError, shown
+from deixis.io.structured import json_loads
 
 __all__ = ["SKELETON_JOINTS", "SkeletonFrame", "SkeletonPerson", "read_skeleton_jsonl", "write_skeleton_jsonl"]
 
@@ -58,8 +59,10 @@ def read_skeleton_jsonl(path: str | Path, *, strict_joints: bool = True) -> Iter
         strict_joints: unknown joint names are errors (False: they are ignored).
     """
     p = Path(path)
+    if p.is_dir():
+        raise InputError(f"skeleton file {p} is a directory; expected a JSON Lines file")
     if not p.is_file():
-        raise InputError(f"skeleton file {p} does not exist or is not a file")
+        raise InputError(f"skeleton file {p} does not exist")
     last_t = -math.inf
     with p.open("rb") as fh:
         for lineno, raw in enumerate(fh, start=1):
@@ -70,15 +73,12 @@ def read_skeleton_jsonl(path: str | Path, *, strict_joints: bool = True) -> Iter
             if not line:
                 continue
             where = f"{p} line {lineno}"
-            try:
-                obj = json.loads(line)
-            except json.JSONDecodeError as exc:
-                raise InputError(f"{where}: not valid JSON ({exc.msg})") from None
+            obj = json_loads(line, where)
             if not isinstance(obj, dict) or "t" not in obj or "people" not in obj:
                 raise InputError(f"{where}: expected an object with 't' (seconds) and 'people'")
             t = obj["t"]
-            if isinstance(t, bool) or not isinstance(t, int | float) or not math.isfinite(t):
-                raise InputError(f"{where}: 't' must be a finite number of seconds, got {t!r}")
+            if isinstance(t, bool) or not isinstance(t, int | float) or not _finite(t) or abs(t) > 1e12:
+                raise InputError(f"{where}: 't' must be a finite number of seconds, got {shown(t)}")
             if t < last_t:
                 raise InputError(f"{where}: timestamps out of order ({t} after {last_t})")
             last_t = float(t)
@@ -96,21 +96,31 @@ def read_skeleton_jsonl(path: str | Path, *, strict_joints: bool = True) -> Iter
                 for name, xyz in joints.items():
                     if name not in SKELETON_JOINTS:
                         if strict_joints:
-                            raise InputError(f"{pw}: unknown joint {name!r}; known joints: {list(SKELETON_JOINTS)}")
+                            raise InputError(f"{pw}: unknown joint {shown(name)}; known joints: {list(SKELETON_JOINTS)}")
                         continue
                     if xyz is None:
                         continue
                     if (not isinstance(xyz, list) or len(xyz) != 3
                             or not all(isinstance(c, int | float) and not isinstance(c, bool) for c in xyz)):
-                        raise InputError(f"{pw}: joint {name!r} must be [x, y, z] numbers, got {xyz!r}")
+                        raise InputError(f"{pw}: joint {shown(name)} must be [x, y, z] numbers, got {shown(xyz)}")
+                    if not all(_finite(c) for c in xyz):
+                        raise InputError(f"{pw}: joint {shown(name)} must be finite metres, got {shown(xyz)}")
                     v = np.array(xyz, dtype=np.float64)
                     if not np.all(np.isfinite(v)) or np.any(np.abs(v) > 1e4):
-                        raise InputError(f"{pw}: joint {name!r} must be finite metres, got {xyz!r}")
+                        raise InputError(f"{pw}: joint {shown(name)} must be finite metres, got {shown(xyz)}")
                     out[name] = v
                 target = person.get("target")
                 people.append(SkeletonPerson(person.get("id", k), out,
                                              None if target is None else str(target), person.get("user")))
             yield SkeletonFrame(float(t), tuple(people))
+
+
+def _finite(x: Any) -> bool:
+    """Finite as a float (a 400-digit integer is not: it overflows)."""
+    try:
+        return math.isfinite(float(x))
+    except OverflowError:
+        return False
 
 
 def write_skeleton_jsonl(path: str | Path, frames: list[SkeletonFrame]) -> Path:

@@ -277,6 +277,7 @@ class FoxgloveSink(Sink):
         self._server: Any = None
         self._writer: Any = None
         self._last_flush = time.monotonic()
+        self.failed: Any = None
         self._failures = 0
         # a context of its own: two sinks (or a test and a sink) never share channels
         self._ctx = fg.Context()
@@ -495,8 +496,8 @@ class FoxgloveSink(Sink):
             self._last_flush = now
             try:
                 self._writer.flush()
-            except OSError:
-                log.warning("FoxgloveSink: could not flush %s", self.mcap_path, exc_info=True)
+            except Exception as exc:  # full disk, I/O error: the run stops on `failed`
+                self._write_failed("flush", exc)
 
     # ---------------------------------------------------------------------------------------
 
@@ -506,8 +507,17 @@ class FoxgloveSink(Sink):
             try:
                 writer.close()
                 log.info("closed Foxglove MCAP %s", self.mcap_path)
-            except OSError:
-                log.warning("FoxgloveSink: could not finish %s", self.mcap_path, exc_info=True)
+            except Exception as exc:
+                self._write_failed("finish", exc)
+
+    def _write_failed(self, what: str, exc: BaseException) -> None:
+        from deixis.errors import OutputWriteError
+
+        if getattr(self, "failed", None) is None:
+            self.failed = OutputWriteError(
+                f"MCAP recording {self.mcap_path}: could not {what} it ({exc}); the chunks flushed before "
+                f"are kept (readable after a crash), the results after them are lost")
+            log.debug("%s", self.failed)
 
     def close(self) -> None:
         """Stop the server and finish the MCAP file (summary and footer); idempotent."""

@@ -97,9 +97,9 @@ class JsonlEventSink(Sink):
             raise InputError(f"events file {self.path} is in use by another deixis run (locked); "
                              f"wait for it or choose another file") from None
         self._fd: int | None = fd
-        if not append:
+        if not append and os.path.isfile(self.path):
             os.ftruncate(fd, 0)
-        self._good = os.fstat(fd).st_size  # end of the last complete frame
+        self._good = os.fstat(fd).st_size if os.path.isfile(self.path) else 0  # end of the last complete frame
         self.heartbeats = heartbeats
         self.fsync_interval_s = float(fsync_interval_s)
         self.episode_offset = int(episode_offset)
@@ -132,8 +132,9 @@ class JsonlEventSink(Sink):
         kept = "none"
         if fd is not None:
             try:
-                os.ftruncate(fd, self._good)  # no torn line: back to the last complete frame
-                kept = f"{self._good} bytes"
+                if os.path.isfile(self.path):
+                    os.ftruncate(fd, self._good)  # no torn line: back to the last complete frame
+                    kept = f"{self._good} bytes"
             except OSError:
                 kept = "up to the torn line"
             try:
@@ -145,7 +146,7 @@ class JsonlEventSink(Sink):
         self.failed = OutputWriteError(
             f"events file {self.path}: writing {at} failed ({exc.strerror or exc}); the file keeps {kept} "
             f"({self.count} events, {last}); events from {at} on are lost")
-        log.error("%s", self.failed)
+        log.debug("%s", self.failed)
 
     def write(self, result: Any) -> None:
         if self._fd is None:

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any
 
 import cv2
 
-from deixis.errors import OutputExistsError
+from deixis.errors import InputError, OutputExistsError, OutputWriteError
 from deixis.outputs.base import Sink
 from deixis.viz.overlay import draw_box, draw_direction, put_label
 
@@ -43,13 +44,29 @@ class OverlaySink(Sink):
         self.folder = Path(folder)
         if self.folder.exists() and any(self.folder.glob("frame_*.png")) and not overwrite:
             raise OutputExistsError(f"{self.folder} already holds overlay frames; pass --overwrite")
+        if self.folder.exists() and not self.folder.is_dir():
+            raise InputError(f"--overlay {self.folder} is a file; expected a folder for the frames")
         self.folder.mkdir(parents=True, exist_ok=True)
+        if not os.access(self.folder, os.W_OK | os.X_OK):
+            raise OutputWriteError(f"overlay folder {self.folder} is not writable")
         self.every = max(int(every), 1)
         self.count = 0
 
+        self.failed: OutputWriteError | None = None
+
     def write(self, result: Any) -> None:
-        if result.frame is None or result.index % self.every:
+        if self.failed is not None or result.frame is None or result.index % self.every:
             return
-        cv2.imwrite(str(self.folder / f"frame_{result.index:06d}.png"),
-                    cv2.cvtColor(draw_result(result), cv2.COLOR_RGB2BGR))
+        path = self.folder / f"frame_{result.index:06d}.png"
+        try:
+            ok = cv2.imwrite(str(path), cv2.cvtColor(draw_result(result), cv2.COLOR_RGB2BGR))
+        except cv2.error:
+            ok = False
+        if not ok:
+            if path.is_file() and path.stat().st_size == 0:
+                path.unlink()  # no empty file left behind
+            self.failed = OutputWriteError(
+                f"overlay {path} could not be written (read-only folder or disk full); {self.count} overlay "
+                f"frame(s) before it are kept, frames from {result.index} on are lost")
+            return
         self.count += 1
