@@ -37,3 +37,28 @@ def test_folder_and_non_utf8(tmp_path):
 def test_unknown_format():
     with pytest.raises(InputError, match="format must be one of"):
         parse_structured("{}", "x", "toml")
+
+
+def test_alias_bombs_and_deep_nesting_are_refused_quickly():
+    from deixis.io.structured import MAX_DEPTH, json_loads, yaml_document
+
+    bomb = "a: &a [x, x, x, x, x, x, x, x, x]\n" + "".join(
+        f"{c}: &{c} [*{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}]\n"
+        for p, c in zip("abcdefgh", "bcdefghi", strict=True))
+    with pytest.raises(InputError, match=r"f\.yaml line \d+: YAML aliases expand"):
+        yaml_document(bomb, "f.yaml")
+    assert yaml_document("a: &a [1, 2]\nb: *a\n", "ok")[0] == {"a": [1, 2], "b": [1, 2]}  # plain aliases are fine
+    nested = "[" * MAX_DEPTH + "]" * MAX_DEPTH
+    assert json_loads(nested, "j") is not None and yaml_document(nested, "y")[0] is not None
+    for deep in ("[" * (MAX_DEPTH + 1) + "]" * (MAX_DEPTH + 1), "[" * 100_000 + "]" * 100_000):
+        with pytest.raises(InputError, match="nested deeper than"):
+            json_loads(deep, "j")
+        with pytest.raises(InputError, match="nested deeper than"):
+            yaml_document(deep, "y")
+
+
+def test_shown_bounds_what_messages_print():
+    from deixis.errors import shown
+
+    assert shown(list(range(10**6))) == "list of 1000000 items"
+    assert len(shown("x" * 10**6)) <= 80 and "\n" not in shown("a\nb")
