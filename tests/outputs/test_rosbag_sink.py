@@ -157,3 +157,33 @@ def test_bad_arguments(tmp_path, kwargs, match):
     with pytest.raises(InputError, match=match):
         Ros2BagSink(tmp_path / "x", **kwargs)
     assert not (tmp_path / "x").exists()
+
+
+@pytest.mark.slow
+def test_a_sigkilled_results_bag_keeps_its_flushed_chunks(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    from deixis.sources.mcap_recover import recovered_copy
+
+    bag = tmp_path / "bag"
+    proc = subprocess.Popen([sys.executable, "-m", "deixis", "run", "synth", "--frames", "2000", "--ros-out",
+                             str(bag), "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.time() + 120
+    mcap = bag / "bag.mcap"
+    while time.time() < deadline and (not mcap.exists() or mcap.stat().st_size < 20_000):
+        time.sleep(0.1)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.communicate(timeout=30)
+    assert not (bag / "metadata.yaml").exists()  # written at close only
+    copy, _ = recovered_copy(mcap, tmp_path)
+    with AnyReader([copy], default_typestore=get_typestore(Stores.ROS2_HUMBLE)) as r:
+        topics = {c.topic for c in r.connections}
+        n = sum(1 for _ in r.messages())
+    assert "/deixis/markers" in topics and n > 10

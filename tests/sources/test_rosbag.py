@@ -390,3 +390,22 @@ def test_helpers():
     raw1 = ts1.serialize_ros1(image(ts1, T0, np.zeros((1, 1), np.uint16), "16UC1"), IMAGE)
     assert _header_stamp_ns(raw1, ros2=False) == T0
     assert _header_stamp_ns(b"\x00\x01", ros2=True) is None
+
+
+def test_a_crashed_mcap_bag_without_metadata_is_read_from_its_complete_records(scene, tmp_path):
+    """A writer killed before close leaves no metadata.yaml and no MCAP footer; deixis reads every
+    complete record of a copy (the input is not modified) and drops the torn tail."""
+    from deixis.batch.recordings import open_source
+
+    bag = write_bag(tmp_path / "bag", rgbd_messages(scene, n=3), storage="mcap")
+    (bag / "metadata.yaml").unlink()
+    mcap = next(bag.glob("*.mcap"))
+    data = mcap.read_bytes()
+    cut = data[: data.rindex(b"\x0f")]  # no DataEnd, footer or summary: as after a SIGKILL
+    mcap.write_bytes(cut[: len(cut) - 5])  # and a torn last record
+    before = mcap.read_bytes()
+    src = open_source(str(bag))
+    got = [item for item in src if item.frame is not None]
+    src.close()
+    assert len(got) >= 1 and got[0].frame.shape == scene.depth.shape
+    assert mcap.read_bytes() == before

@@ -20,7 +20,9 @@ from __future__ import annotations
 import json
 import logging
 import math
+import os
 import shutil
+import time
 from pathlib import Path
 from typing import Any
 
@@ -108,7 +110,7 @@ class Ros2BagSink(Sink):
     name = "rosbag"
 
     def __init__(self, path: str | Path, *, storage: str = "mcap", overwrite: bool = False,
-                 frame_id: str = "world", arrow_length_m: float = 2.0) -> None:
+                 frame_id: str = "world", arrow_length_m: float = 2.0, flush_interval_s: float | None = 1.0) -> None:
         rosbag2 = require("rosbags.rosbag2", "ros")
         typesys = require("rosbags.typesys", "ros")
         if storage not in STORAGES:
@@ -136,6 +138,9 @@ class Ros2BagSink(Sink):
                        for topic, msgtype in _TOPICS.items()}
         self._counts = dict.fromkeys(_TOPICS, 0)
         self.skipped = 0
+        self.flush_interval_s = flush_interval_s
+        self._last_flush = time.monotonic()
+        self.failed: Any = None
 
     @property
     def counts(self) -> dict[str, int]:
@@ -188,6 +193,12 @@ class Ros2BagSink(Sink):
             if not (math.isfinite(ts) and ts >= 0):
                 raise ValueError(f"timestamp must be finite and >= 0 seconds for a bag, got {ts!r}")
             self._write(result, round(ts * 1e9))
+        except OSError as exc:
+            from deixis.errors import OutputWriteError
+
+            self.failed = OutputWriteError(f"ROS 2 bag {self.path}: could not write result {result.index} "
+                                           f"({exc.strerror or exc}); later results are lost")
+            self._writer = None
         except self._errors as exc:
             self.skipped += 1
             log.warning("Ros2BagSink %s: result %s not written: %s", self.path,
@@ -230,6 +241,32 @@ class Ros2BagSink(Sink):
         for topic, raw in raws:  # serialised first, so a bad result writes nothing
             self._writer.write(self._conns[topic], stamp_ns, raw)
             self._counts[topic] += 1
+        self._maybe_flush()
+
+    def _maybe_flush(self) -> None:
+        """Finish the open MCAP chunk and flush it to disk every ``flush_interval_s`` seconds, so a
+        SIGKILL keeps every complete chunk (``metadata.yaml`` is only written at close; deixis reads
+        the bag without it, and ``ros2 bag reindex BAG`` rebuilds it for ROS tools)."""
+        if self.flush_interval_s is None or self.storage != "mcap":
+            return
+        now = time.monotonic()
+        if now - self._last_flush < self.flush_interval_s:
+            return
+        self._last_flush = now
+        st = getattr(self._writer, "storage", None)
+        chunk = getattr(st, "chunk", None)
+        if st is None or chunk is None or not hasattr(st, "close_chunk"):
+            return  # another rosbags layout: only the 1 MB chunks are written as they fill
+        try:
+            if chunk.msgs:
+                st.close_chunk()
+            st.bio.flush()
+            os.fsync(st.bio.fileno())
+        except OSError as exc:
+            from deixis.errors import OutputWriteError
+
+            self.failed = OutputWriteError(f"ROS 2 bag {self.path}: could not write ({exc.strerror or exc}); "
+                                           f"the chunks written before are kept, later results are lost")
 
     def close(self) -> None:
         """Finish the bag (writes ``metadata.yaml``); idempotent."""

@@ -221,6 +221,18 @@ class RosbagSource(FrameSource):
         self.depth_scale = float(depth_scale)
         self.max_skew_s = float(max_skew_s)
         self._bag = self._resolve(self.path)
+        self._tmp: str | None = None
+        from deixis.sources.mcap_recover import needs_recovery, recovered_copy
+
+        if needs_recovery(self._bag):  # a writer killed before its footer: read a repaired copy
+            import tempfile
+
+            self._tmp = tempfile.mkdtemp(prefix="deixis-mcap-")
+            crashed = self._bag
+            self._bag, dropped = recovered_copy(crashed, self._tmp)
+            log.warning("rosbag %s was not closed (a crash?); reading its %d complete bytes, dropping a torn "
+                        "tail of %d bytes (ros2 bag reindex rebuilds metadata.yaml for ROS tools)",
+                        crashed, self._bag.stat().st_size, dropped)
         self._closed = False
         self._readers: list[AnyReader] = []
         self._read_errors = (self._highlevel.AnyReaderError, OSError,
@@ -491,6 +503,11 @@ class RosbagSource(FrameSource):
     def close(self) -> None:
         """Close the bag (idempotent); a running iteration ends."""
         self._closed = True
+        if getattr(self, "_tmp", None):
+            import shutil
+
+            shutil.rmtree(self._tmp, ignore_errors=True)
+            self._tmp = None
         readers, self._readers = self._readers, []
         for reader in readers:
             reader.close()
