@@ -125,3 +125,21 @@ def test_estimate_overlay_prints_a_wrote_line(tmp_path, capsys):
     assert main(["estimate", "--color", str(tmp_path / "c.png"), "--depth", str(tmp_path / "d.png"), "--camera",
                  str(tmp_path / "cam.json"), "--hand-box", "10,10,30,30", "--overlay", str(tmp_path / "o.png")]) == 0
     assert f"wrote {tmp_path / 'o.png'}" in capsys.readouterr().out and (tmp_path / "o.png").stat().st_size > 0
+
+
+@pytest.mark.slow
+def test_mediapipe_native_log_lines_are_silenced_unless_verbose(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(sys.executable).with_name("deixis")
+    if not script.is_file():
+        pytest.skip("the deixis console script is not installed")
+    img = tmp_path / "blank.png"
+    cv2.imwrite(str(img), np.zeros((120, 160, 3), np.uint8))
+    quiet = subprocess.run([str(script), "detect", str(img)], capture_output=True, text=True, timeout=120)
+    assert quiet.returncode == 0 and "0 hand(s)" in quiet.stdout
+    assert "W0000" not in quiet.stderr and "XNNPACK" not in quiet.stderr and "absl" not in quiet.stderr
+    loud = subprocess.run([str(script), "detect", str(img), "-v"], capture_output=True, text=True, timeout=120)
+    assert loud.returncode == 0 and ("XNNPACK" in loud.stderr or "W0000" in loud.stderr)

@@ -174,6 +174,7 @@ def _classify(exc: BaseException) -> tuple[int, str]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status (0 ok, 1 failure, 2 bad input, 130 Ctrl-C)."""
+    console = argv is None
     argv, flags = _split_globals(list(sys.argv[1:] if argv is None else argv))
     if flags["version"]:
         from deixis import __version__
@@ -184,10 +185,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         # MediaPipe's C++ core logs through glog/absl to stderr; set before it is imported
         os.environ.setdefault("GLOG_minloglevel", "2")
         os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "2")
-        os.environ["DEIXIS_QUIET_NATIVE"] = "1"
         warnings.filterwarnings("ignore", message=r"SymbolDatabase\.GetPrototype")
-    else:
-        os.environ.pop("DEIXIS_QUIET_NATIVE", None)
+        if console:
+            from deixis.cli.native_log import filter_native_stderr
+
+            filter_native_stderr()
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

@@ -42,6 +42,10 @@ def _run(args: argparse.Namespace) -> int:
 
         raise OutputExistsError(f"--out {args.out} already holds {', '.join(clash)} (not from a demo run); "
                                 f"pass --overwrite to replace them, or choose another folder")
+    import sys
+
+    print(f"deixis demo: MediaPipe on the sample photos, then {args.frames} synthetic frames through the "
+          f"pipeline (about 20 s) ...", file=sys.stderr, flush=True)
     rep = run_demo(args.out, frames=args.frames, seed=args.seed, mcap=not args.no_mcap)
     if args.json:
         print(dumps({"photos": rep.photos, "events": rep.events, "summary": rep.summary,

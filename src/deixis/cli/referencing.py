@@ -117,8 +117,13 @@ def _run_experiment(args: argparse.Namespace) -> int:
     if args.iterations is not None and args.iterations < 1:
         raise InputError(f"--iterations must be >= 1, got {args.iterations}")
     models = [m.strip() for m in args.models.split(",")] if args.models else None
+    import sys
+
+    print(f"simulating {args.name.upper()}" + ("" if args.no_hand_geometry else
+          " with rendered hand geometry (a minute or two; --no-hand-geometry is faster)") + " ...",
+          file=sys.stderr, flush=True)
     res = run_experiment(args.name, models=models, n_iterations=args.iterations, seed=args.seed,
-                         hand_geometry=not args.no_hand_geometry)
+                         hand_geometry=not args.no_hand_geometry, show_progress=True)
     print(format_experiment(res))
     if args.plots is not None:
         for name, path in plot_experiment(res, args.plots).items():

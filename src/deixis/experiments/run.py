@@ -97,9 +97,12 @@ def _hand_geometry_ray(trial: Trial, seed: int) -> tuple[Ray | None, str]:
                     e.bound_deg), ""
 
 
-def _rays_for(trials: list[Trial], models: list[str], hand_geometry: bool, seed: int) -> dict[str, list[tuple[Ray | None, str]]]:
+def _rays_for(trials: list[Trial], models: list[str], hand_geometry: bool, seed: int,
+              show_progress: bool = False) -> dict[str, list[tuple[Ray | None, str]]]:
+    from deixis._progress import progress
+
     out: dict[str, list[tuple[Ray | None, str]]] = {m: [] for m in models}
-    for k, tr in enumerate(trials):
+    for k, tr in enumerate(progress(trials, total=len(trials), desc="trials", enabled=show_progress)):
         sk = {m: episode_ray(tr, m) for m in SKELETON_MODELS if m in models or m == "shoulder_wrist"}
         hg: tuple[Ray | None, str] = (None, "hand geometry not run")
         if hand_geometry and ("hand_geometry" in models or "fused" in models):
@@ -232,8 +235,9 @@ def _per_target_dev(rows: list[dict[str, Any]], scene: Any) -> dict[str, dict[st
 
 def run_experiment(name: str, *, models: list[str] | None = None, n_iterations: int | None = None,
                    seed: int = 0, hand_geometry: bool = True, conditions: list[str] | None = None,
-                   noise_scale: float = 1.0) -> dict[str, Any]:
-    """Simulate and evaluate ``e1`` or ``e2``; returns the result (``ray_models`` keyed by model)."""
+                   noise_scale: float = 1.0, show_progress: bool = False) -> dict[str, Any]:
+    """Simulate and evaluate ``e1`` or ``e2``; returns the result (``ray_models`` keyed by model).
+    ``show_progress``: a progress bar over the trials on stderr (a terminal)."""
     from deixis.errors import InputError
 
     layouts = {"e1": e1_layout, "e2": e2_layout}
@@ -248,7 +252,7 @@ def run_experiment(name: str, *, models: list[str] | None = None, n_iterations: 
         models = [m for m in models if m not in ("hand_geometry", "fused")]
     n_it = n_iterations if n_iterations is not None else (15 if name == "e1" else 5)
     trials = simulate_trials(layout, n_iterations=n_it, seed=seed, conditions=conditions, noise_scale=noise_scale)
-    rays = _rays_for(trials, models, hand_geometry, seed)
+    rays = _rays_for(trials, models, hand_geometry, seed, show_progress)
     result: dict[str, Any] = {"experiment": name, "iterations": n_it, "seed": seed,
                               "conditions": {c: layout.conditions[c] for c in (conditions or layout.cameras)},
                               "targets": list(layout.targets), "ray_models": {}}

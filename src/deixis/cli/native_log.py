@@ -1,0 +1,55 @@
+"""Keeping MediaPipe's native (C++) log lines off the terminal.
+
+MediaPipe's graphs log through absl/glog from their own threads straight to file descriptor 2
+("INFO: Created TensorFlow Lite XNNPACK delegate", "W0000 ... inference_feedback_manager"), which
+environment variables set before import do not all silence. The console script therefore points
+fd 2 at a pipe whose reader thread forwards every line except those, while Python's own
+``sys.stderr`` (messages, progress bars, logging) writes to the real terminal directly. ``-v`` or
+``--debug`` keeps the native lines. Only the console script does this (``main()`` called with
+``argv=None``): a program that calls ``deixis.cli.main([...])`` keeps its file descriptors.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import re
+import sys
+import threading
+
+__all__ = ["NATIVE_LINE", "filter_native_stderr"]
+
+#: lines of absl/glog/TFLite: "W0000 00:00:...", "I1215 ...", "INFO: Created TensorFlow Lite ..."
+NATIVE_LINE = re.compile(
+    rb"^(?:[IWE]\d{4} \d\d:\d\d:[\d.]+ +\d+ [\w.]+:\d+\]|INFO: Created TensorFlow Lite|"
+    rb"WARNING: All log messages before absl::InitializeLog)")
+_started = False
+
+
+def filter_native_stderr() -> None:
+    """Filter native log lines out of fd 2 for the rest of the process (idempotent)."""
+    global _started
+    if _started or sys.stderr is None:
+        return
+    try:
+        sys.stderr.flush()
+        real = os.dup(2)
+        r, w = os.pipe()
+        os.dup2(w, 2)
+        os.close(w)
+    except OSError:
+        return
+    _started = True
+    sys.stderr = io.TextIOWrapper(io.FileIO(real, "w", closefd=False), line_buffering=True,
+                                  write_through=True, errors="backslashreplace")
+
+    def pump() -> None:
+        with io.FileIO(r, "r") as fh:
+            for line in io.BufferedReader(fh):
+                if not NATIVE_LINE.match(line):
+                    try:
+                        os.write(real, line)
+                    except OSError:
+                        return
+
+    threading.Thread(target=pump, name="deixis-native-log", daemon=True).start()
