@@ -21,7 +21,7 @@ def _build(p: argparse.ArgumentParser) -> None:
     p.add_argument("--retries", type=int, default=1,
                    help="extra attempts for a recording that failed or whose worker died (bad input is not retried)")
     p.add_argument("--config", type=Path, default=None, help="pipeline YAML (see the README, 'Pipeline configuration')")
-    p.add_argument("--scene", type=Path, default=None, help="scene YAML (planes and targets) for every recording")
+    p.add_argument("--scene", type=Path, default=None, help="scene YAML (planes and targets) for every recording; 'example': the shipped one")
     p.add_argument("--detector", default=None, choices=["mediapipe", "onnx", "darknet", "truth"],
                    help="hand/person detector (default: the config's, mediapipe); truth: the data set's boxes")
     p.add_argument("--overwrite", action="store_true", help="replace the outputs of a finished batch")
@@ -34,6 +34,9 @@ def _run(args: argparse.Namespace) -> int:
     from deixis.batch import run_batch
     from deixis.pipeline import load_config
 
+    from deixis.io.paths import scene_argument
+
+    args.scene = scene_argument(args.scene)
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers must be >= 1, got {args.workers}")
     if args.retries < 0:

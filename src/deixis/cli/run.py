@@ -19,7 +19,8 @@ def _build(p: argparse.ArgumentParser) -> None:
                    "a ROS bag (.bag, .db3, .mcap or a rosbag2 folder), 'realsense' (a live camera), "
                    "'realsense:REC.bag' (a RealSense recording) or 'synth' (synthetic people pointing)")
     p.add_argument("--config", type=Path, default=None, help="pipeline YAML")
-    p.add_argument("--scene", type=Path, default=None, help="scene YAML (planes and targets)")
+    p.add_argument("--scene", type=Path, default=None,
+                   help="scene YAML (planes and targets, see the README); 'example': the shipped example scene")
     p.add_argument("--calibration", type=Path, default=None, help="calibration profiles (JSON)")
     p.add_argument("--camera", type=Path, default=None, help="camera file (image folders, seed data sets)")
     p.add_argument("--ray-models", default=None, help="comma-separated ray models (e.g. fused,hand_geometry)")
@@ -109,6 +110,9 @@ def _run(args: argparse.Namespace) -> int:
     from deixis._progress import progress
     from deixis.pipeline import Pipeline, load_config
 
+    from deixis.io.paths import scene_argument
+
+    args.scene = scene_argument(args.scene)
     cfg = load_config(args.config)
     over: dict[str, Any] = {"scene": str(args.scene) if args.scene else None,
                             "calibration": str(args.calibration) if args.calibration else None,

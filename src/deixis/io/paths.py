@@ -12,7 +12,18 @@ from pathlib import Path
 
 from deixis.errors import InputError
 
-__all__ = ["check_outputs_apart", "check_inside"]
+__all__ = ["EXAMPLE_SCENE", "check_inside", "check_outputs_apart", "scene_argument"]
+
+#: the example scene shipped with deixis (``--scene example``): a wall, a ceiling, five panels and a cup
+EXAMPLE_SCENE = Path(__file__).resolve().parents[1] / "data" / "scenes" / "room.yaml"
+
+
+def scene_argument(path: str | Path | None) -> Path | None:
+    """``--scene``: a file, or ``example`` for :data:`EXAMPLE_SCENE` (when no such file exists)."""
+    if path is None:
+        return None
+    p = Path(path)
+    return EXAMPLE_SCENE if str(path) == "example" and not p.exists() else p
 
 PathLike = str | Path | None
 

@@ -1,0 +1,31 @@
+"""README tables come from the benchmark scripts: the E1 table is recomputed and compared."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _bench():
+    spec = importlib.util.spec_from_file_location("bench_experiments", ROOT / "benchmarks" / "bench_experiments.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_the_e1_table_is_a_marked_block():
+    bench = _bench()
+    block = bench.readme_block((ROOT / "README.md").read_text())
+    assert block.startswith("| E1 (600 trials) |") and "`fused`" in block
+
+
+@pytest.mark.slow
+def test_the_e1_table_is_not_stale():
+    """Fails when the code changed the figures and the README was not regenerated with
+    ``python benchmarks/bench_experiments.py --write-readme``."""
+    bench = _bench()
+    assert bench.readme_block((ROOT / "README.md").read_text()) == bench.compute()
