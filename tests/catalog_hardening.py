@@ -384,3 +384,10 @@ SUBPROCESS_SAMPLE = ["overlap: --ros-out is the input bag", "bomb: scene aliases
 def release_locks() -> None:
     while _HELD:
         os.close(_HELD.pop())
+
+CASES += [
+    ("skeletons: person id a list", targets(keypoints='{"t": 0, "people": [{"joints": {"nose": [0, 0, 1]}, "id": [1]}]}\n'),
+     "id must be a string or a whole number", 2),
+    ("skeletons: target a mapping", targets(keypoints='{"t": 0, "people": [{"joints": {}, "target": {"a": 1}}]}\n'),
+     "target must be a string", 2),
+]

@@ -39,6 +39,14 @@ def test_internal_errors_exit_1_with_a_debug_note(monkeypatch, capsys):
     assert main(["synth", "x"]) == 1
     err = capsys.readouterr().err
     assert "internal error (AttributeError)" in err and "rerun with --debug" in err and "Traceback" not in err
+    for exc, code in ((RecursionError("deep"), 2), (MemoryError(), 2), (OverflowError("big"), 2),
+                      (cv2.error("bad"), 2), (KeyError("k"), 1), (OSError(28, "No space left on device"), 1)):
+        def raise_it(args, exc=exc):
+            raise exc
+        monkeypatch.setitem(cli._COMMANDS, "synth", (raise_it, build, text))
+        assert main(["synth", "x"]) == code, exc
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "Traceback" not in err
 
 
 def test_one_header_bomb_frame_is_skipped_and_the_run_goes_on(tmp_path, capsys):

@@ -17,7 +17,7 @@ import warnings
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from deixis.errors import DeixisError, InputError, OutputExistsError
+from deixis.errors import DeixisError, InputError, InputTypeError, OutputExistsError
 
 __all__ = ["build_parser", "dumps", "finite_json", "main", "one_line", "register"]
 
@@ -153,7 +153,7 @@ def _classify(exc: BaseException) -> tuple[int, str]:
         return 1, "write failed"
     if isinstance(exc, OSError) and exc.errno in _WRITE_ERRNOS:
         return 1, "write failed"
-    if isinstance(exc, InputError | OutputExistsError):
+    if isinstance(exc, InputError | InputTypeError | OutputExistsError):
         return 2, "bad input"
     if isinstance(exc, RecursionError):
         return 2, "bad input: nested too deeply"
@@ -163,7 +163,7 @@ def _classify(exc: BaseException) -> tuple[int, str]:
         return 2, "bad input: a number is too large"
     if isinstance(exc, UnicodeError):
         return 2, "bad input: not valid text"
-    if isinstance(exc, ValueError | OSError):
+    if isinstance(exc, ValueError | OSError | TypeError):
         return 2, "bad input"
     if type(exc).__module__.startswith("cv2") or name == "error" and "cv2" in repr(type(exc)):
         return 2, "bad input: OpenCV could not process it"

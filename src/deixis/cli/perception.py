@@ -73,7 +73,8 @@ def _draw(img: Any, det: Any, gestures: list[Any]) -> Any:
             draw_landmarks(out, pts, (0, 200, 255), edges)
     for h, g in zip(det.hands, gestures, strict=True):
         color = (255, 40, 40) if g.label == "pointing" else (0, 255, 0)
-        draw_box(out, h.box, color, f"{h.handedness} {g.label} {g.score:.2f}")
+        # the score is the probability of pointing: "not_pointing 0.00" read as 0% confidence
+        draw_box(out, h.box, color, f"{h.handedness} {g.label.replace('_', ' ')}, P(pointing) {g.score:.2f}")
         if h.landmarks_px is not None:
             draw_landmarks(out, h.landmarks_px, color, HAND_EDGES)
     return out

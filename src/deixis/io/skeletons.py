@@ -110,6 +110,10 @@ def read_skeleton_jsonl(path: str | Path, *, strict_joints: bool = True) -> Iter
                         raise InputError(f"{pw}: joint {shown(name)} must be finite metres, got {shown(xyz)}")
                     out[name] = v
                 target = person.get("target")
+                for key in ("id", "target", "user"):
+                    v = person.get(key)
+                    if v is not None and (isinstance(v, bool) or not isinstance(v, str | int)):
+                        raise InputError(f"{pw}: {key} must be a string or a whole number, got {shown(v)}")
                 people.append(SkeletonPerson(person.get("id", k), out,
                                              None if target is None else str(target), person.get("user")))
             yield SkeletonFrame(float(t), tuple(people))
