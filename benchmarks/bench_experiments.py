@@ -27,8 +27,7 @@ def e1_table(res: dict[str, Any]) -> str:
     for m, r in res["ray_models"].items():
         raw, cal = r["deviation_m"]["raw"]["mean"], r["deviation_m"]["calibrated"]["mean"]
         red = 100 * (1 - cal / raw) if raw else float("nan")
-        name = f"`{m}`" + (f" ({r['failed']} of {r['n_trials']} failed)" if r.get("failed") and "n_trials" in r
-                           else f" ({r['failed']} failed)" if r.get("failed") else "")
+        name = f"`{m}`" + (f" ({r['failed']} of {r['trials']} failed)" if r.get("failed") else "")
         cells = [f"{r['f1_mean']:.3f}", f"{r['calibrated']['f1_mean']:.3f}", f"{raw:.3f}", f"{cal:.3f}"]
         if m == best:
             cells = [f"**{c}**" for c in cells]
@@ -52,11 +51,18 @@ def readme_block(text: str) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--write-readme", action="store_true", help="replace the E1 table in README.md")
+    ap.add_argument("--from-json", type=Path, default=None,
+                    help="the table of a saved run (deixis experiment e1 --json FILE) instead of a new run")
     args = ap.parse_args()
     from _common import machine
 
     t0 = time.perf_counter()
-    table = compute()
+    if args.from_json is not None:
+        import json
+
+        table = e1_table(json.loads(args.from_json.read_text()))
+    else:
+        table = compute()
     print(f"machine: {machine()}; {time.perf_counter() - t0:.0f} s")
     print(table)
     if args.write_readme:
