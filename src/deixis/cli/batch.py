@@ -32,9 +32,8 @@ def _run(args: argparse.Namespace) -> int:
 
     from deixis._progress import progress
     from deixis.batch import run_batch
-    from deixis.pipeline import load_config
-
     from deixis.io.paths import scene_argument
+    from deixis.pipeline import load_config
 
     args.scene = scene_argument(args.scene)
     if args.workers is not None and args.workers < 1:

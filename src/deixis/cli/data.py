@@ -9,7 +9,6 @@ from pathlib import Path
 from deixis.cli import dumps, register
 from deixis.errors import InputError, OutputExistsError
 
-
 #: the largest data set ``deixis synth`` writes in one go (about 600 KB and 0.3 s a sample)
 MAX_SYNTH_COUNT = 100_000
 
@@ -105,12 +104,11 @@ def _parse_params(items: list[str]) -> dict[str, object]:
 
 
 def _run_eval(args: argparse.Namespace) -> int:
+    from deixis.cli.methods import check_method
+    from deixis.cli.referencing import _check_writable
     from deixis.evaluation.report import format_direction_report, format_sweep
     from deixis.evaluation.runner import evaluate_isl
     from deixis.evaluation.sweep import sweep_plane_params
-
-    from deixis.cli.methods import check_method
-    from deixis.cli.referencing import _check_writable
     from deixis.io.paths import check_outputs_apart
 
     if args.json is not None and args.json.exists() and not args.overwrite:

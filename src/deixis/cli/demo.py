@@ -8,7 +8,6 @@ from pathlib import Path
 from deixis.cli import dumps, register
 from deixis.errors import InputError
 
-
 #: what ``run_demo`` writes into ``--out``
 DEMO_FILES = ("events.jsonl", "scene.yaml", "demo.mcap", "overlay.png", "ray_errors.png")
 

@@ -108,9 +108,8 @@ def _sinks(args: argparse.Namespace, scene: Any) -> list[Any]:
 
 def _run(args: argparse.Namespace) -> int:
     from deixis._progress import progress
-    from deixis.pipeline import Pipeline, load_config
-
     from deixis.io.paths import scene_argument
+    from deixis.pipeline import Pipeline, load_config
 
     args.scene = scene_argument(args.scene)
     cfg = load_config(args.config)

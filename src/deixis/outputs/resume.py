@@ -140,7 +140,7 @@ def apply_resume(sink: Any, state: ResumeState) -> None:
     if state.cut < state.size:
         os.truncate(sink.path, state.cut)
         sink._good = state.cut
-    for ep, e in sorted(state.open_episodes.items()):
+    for _ep, e in sorted(state.open_episodes.items()):
         rec = {**e, "event": "episode_ended", "t": round(state.last_t, 6), "frame": state.start - 1,
                "t_end": round(state.last_t, 6), "interrupted": True}
         sink.write_record(rec)
