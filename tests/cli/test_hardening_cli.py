@@ -72,7 +72,7 @@ def test_symlinked_frames_are_dropped_unless_followed(tmp_path, capsys):
 def test_a_bad_person_box_fails_one_sample_not_the_run(tmp_path, capsys):
     from deixis.synth.dataset import write_synth_dataset
 
-    write_synth_dataset(tmp_path / "ds", count=2, seed=5)
+    write_synth_dataset(tmp_path / "ds", count=5, seed=5)
     meta = sorted((tmp_path / "ds" / "meta").glob("*.json"))[0]
     m = json.loads(meta.read_text())
     m["person_box"] = [10, 10, "wide", 5]
@@ -83,7 +83,9 @@ def test_a_bad_person_box_fails_one_sample_not_the_run(tmp_path, capsys):
     assert len(bad) == 1 and "person_box must be" in bad[0]["reason"]
     capsys.readouterr()
     assert main(["run", str(tmp_path / "ds"), "--quiet", "--detector", "truth", "--gesture", "truth"]) == 0
-    assert "1 dropped" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert out.startswith("5 frames") and "1 dropped" in out
+    assert "0 episode(s)" in out  # stills: no episode joins unrelated samples
 
 
 def test_synth_writes_its_camera_with_the_range_encoding(tmp_path, capsys):

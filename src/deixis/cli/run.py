@@ -178,8 +178,16 @@ def _run(args: argparse.Namespace) -> int:
         feed = source if source.live else prefetch(iter(source))  # files: decode ahead in a thread
         if args.start and not hasattr(source, "start"):  # sources without a start index: skip ahead
             feed = (item for item in feed if item.index >= args.start)
-        it = pipe.run(feed, sinks, stop=lambda: stop["flag"] or failed is not None
-                      or (args.frames is not None and n >= args.frames))
+        def halt() -> bool:
+            return stop["flag"] or failed is not None or (args.frames is not None and n >= args.frames)
+
+        if getattr(source, "stills", False):  # unrelated samples: no episode may join two of them
+            import itertools
+
+            it = itertools.chain.from_iterable(
+                pipe.run([item], sinks, stop=halt) for item in itertools.takewhile(lambda _: not halt(), feed))
+        else:
+            it = pipe.run(feed, sinks, stop=halt)
         bar = progress(it, total=total, desc="run", enabled=not args.quiet and not source.live)
         for res in bar:
             failed = failed or next((s.failed for s in sinks if getattr(s, "failed", None) is not None), None)
