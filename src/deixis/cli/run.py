@@ -28,6 +28,8 @@ def _build(p: argparse.ArgumentParser) -> None:
     p.add_argument("--gesture", default=None, choices=["landmarks", "cnn", "truth"])
     p.add_argument("--method", default=None, help="hand direction method")
     p.add_argument("--events", type=Path, default=None, help="events, JSON Lines (flushed per event)")
+    p.add_argument("--frames-out", type=Path, default=None,
+                   help="per-frame results, JSON Lines: people, hands, arm decisions with reasons, rays")
     p.add_argument("--record", type=Path, default=None, help="MCAP recording for Foxglove")
     p.add_argument("--ros-out", type=Path, default=None, help="ROS 2 bag of results")
     p.add_argument("--foxglove", action="store_true", help="serve live visualisation (Foxglove WebSocket)")
@@ -76,7 +78,7 @@ def check_run_args(args: argparse.Namespace) -> None:
         raise InputError(f"--port must be in 1..65535, got {args.port}")
     src = None if args.source in ("synth", "realsense") else args.source.removeprefix("realsense:")
     check_outputs_apart({"--events": args.events, "--record": args.record, "--ros-out": args.ros_out,
-                         "--overlay": args.overlay},
+                         "--overlay": args.overlay, "--frames-out": getattr(args, "frames_out", None)},
                         {"SOURCE": src, "--config": args.config, "--scene": args.scene,
                          "--calibration": args.calibration, "--camera": args.camera})
 
@@ -90,6 +92,10 @@ def _check_resumable(args: argparse.Namespace) -> None:
 
 def _sinks(args: argparse.Namespace, scene: Any) -> list[Any]:
     sinks: list[Any] = []
+    if args.frames_out is not None:
+        from deixis.outputs.frames import FramesJsonlSink
+
+        sinks.append(FramesJsonlSink(args.frames_out, overwrite=args.overwrite))
     if args.overlay is not None:
         from deixis.outputs.overlay import OverlaySink
 

@@ -50,6 +50,7 @@ __all__ = [
     "SKELETON_MODELS",
     "Ray",
     "arm_is_pointing",
+    "assemble_rays",
     "elbow_angle_deg",
     "fuse_rays",
     "hand_ray",
@@ -128,8 +129,10 @@ _PAIRS: dict[str, PairFn] = {
 
 #: The joint-pair ray models (3D skeletons alone suffice for these).
 SKELETON_MODELS: tuple[str, ...] = tuple(_PAIRS)
-#: Ray models by name (``hand_geometry`` and ``fused`` need the hand estimate too).
-RAY_MODELS = (*SKELETON_MODELS, "hand_geometry", "fused")
+#: Ray models by name: the skeleton's, ``hand_geometry`` (the first system's depth direction),
+#: ``index_finger`` (the detector's 2D index line lifted with depth,
+#: :mod:`deixis.direction.landmarks`) and ``fused`` (hand geometry with shoulder->wrist).
+RAY_MODELS = (*SKELETON_MODELS, "hand_geometry", "index_finger", "fused")
 
 #: Each joint-pair model's own angular error (deg) when the person aligns eye, fingertip and
 #: target: the line it draws is not the one aimed along. Measured as the raw error of each
@@ -167,13 +170,15 @@ def skeleton_ray(joints: Mapping[str, np.ndarray], model: str, arm: str, *,
 
 
 def hand_ray(direction_cam: np.ndarray, origin_cam: np.ndarray, cam2world: np.ndarray, arm: str,
-             bound_deg: float | None, floor_deg: float = 6.0) -> Ray:
+             bound_deg: float | None, floor_deg: float = 6.0, end_on_deg: float = 25.0) -> Ray:
     """The hand-geometry direction lifted to the world frame, as a :class:`Ray`.
 
     ``sigma`` combines the noise part, a third of the Davis-Kahan bound (the bound sits at
     about three standard deviations; an uninformative bound counts as 30 deg), with
     ``floor_deg`` for the method's own error (the measured mean error of ``distal_line`` is
-    about 7 deg).
+    about 7 deg). A direction within ``end_on_deg`` of the line of sight gets at least 30 deg:
+    on real D435 frames of hands 2.2 m away the segment's axis lines up with the line of sight
+    (depth noise and mixed edge pixels), whatever the finger does.
     """
     r, t = cam2world[:3, :3], cam2world[:3, 3]
     d = r @ np.asarray(direction_cam, float)
@@ -181,6 +186,13 @@ def hand_ray(direction_cam: np.ndarray, origin_cam: np.ndarray, cam2world: np.nd
     b = min(bound_deg if bound_deg is not None else 90.0, 90.0)
     noise = math.radians(b / 3.0) if b < 90.0 else math.radians(30.0)
     sigma = math.hypot(noise, math.radians(floor_deg))
+    dc = np.asarray(direction_cam, float)
+    oc = np.asarray(origin_cam, float)
+    sight = abs(float(dc @ oc)) / max(float(np.linalg.norm(dc) * np.linalg.norm(oc)), 1e-12)
+    if math.degrees(math.acos(min(sight, 1.0))) < end_on_deg:
+        # an axis along the line of sight is what depth noise and mixed edge pixels give a
+        # small or distant hand: not evidence of where it points
+        sigma = max(sigma, math.radians(30.0))
     return Ray(o, d / np.linalg.norm(d), "hand_geometry", arm, sigma)
 
 
@@ -236,3 +248,30 @@ def arm_is_pointing(joints: Mapping[str, np.ndarray], arm: str, *, max_elbow_ang
     v = w - s  # type: ignore[operator]
     elev = math.degrees(math.acos(max(-1.0, min(1.0, float(v @ down) / max(float(np.linalg.norm(v)), 1e-9)))))
     return (theta <= max_elbow_angle_deg and elev >= min_elevation_deg), theta
+
+
+def assemble_rays(skeleton: object | None, arm: str, hand: Ray | None, models: tuple[str, ...] | list[str],
+                  joint_sigma: float | Callable[[np.ndarray], float] = 0.03, finger: Ray | None = None) -> dict[str, Ray]:
+    """Every ray model asked for, for one pointing arm: the skeleton models from the 3D joints
+    (``skeleton.joints_world``), the hand-geometry ray (oriented like the shoulder->wrist ray,
+    which tells its sign), and ``fused`` (hand geometry with shoulder->wrist, inverse variance).
+    ``finger`` is the ``index_finger`` ray when the hand's landmarks gave one. Models that
+    cannot be built (missing joints, no hand) are left out."""
+    out: dict[str, Ray] = {}
+    joints = getattr(skeleton, "joints_world", None)
+    need = set(models) | ({"shoulder_wrist", "hand_geometry"} if "fused" in models else set())
+    if joints is not None and arm in ARMS:
+        for m in SKELETON_MODELS:
+            if m in need:
+                r = skeleton_ray(joints, m, arm, joint_sigma=joint_sigma)
+                if r is not None:
+                    out[m] = r
+    if hand is not None and "hand_geometry" in need:
+        out["hand_geometry"] = orient_like(hand, out.get("shoulder_wrist"))
+    if finger is not None and "index_finger" in need:
+        out["index_finger"] = finger
+    if "fused" in models:
+        parts = [out[m] for m in ("hand_geometry", "shoulder_wrist") if m in out]
+        if parts:
+            out["fused"] = fuse_rays(parts, origin=parts[0].origin)
+    return out
