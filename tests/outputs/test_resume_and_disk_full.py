@@ -114,3 +114,11 @@ def test_dev_full_and_a_read_only_overlay_folder_exit_1(tmp_path):
         assert r.returncode in (1, 2) and "Traceback" not in r.stderr, r.stderr
         assert "read-only" in r.stderr.lower() or "not writable" in r.stderr, r.stderr
         assert not os.listdir(ro)
+
+
+def test_a_full_disk_under_the_mcap_recording_stops_the_run(tmp_path):
+    with _tmpfs(tmp_path / "small", "64k") as small:
+        r = subprocess.run([*DEIXIS, "run", "synth", "--frames", "300", "--record", str(small / "r.mcap"), "--quiet"],
+                           capture_output=True, text=True, timeout=300)
+        assert r.returncode == 1 and "MCAP recording" in r.stderr and "are lost" in r.stderr, r.stderr
+        assert "Traceback" not in r.stderr
