@@ -99,7 +99,7 @@ def _sinks(args: argparse.Namespace, scene: Any) -> list[Any]:
     if args.overlay is not None:
         from deixis.outputs.overlay import OverlaySink
 
-        sinks.append(OverlaySink(args.overlay, overwrite=args.overwrite))
+        sinks.append(OverlaySink(args.overlay, overwrite=args.overwrite, scene=scene))
     if args.ros_out is not None:
         from deixis.outputs.rosbag import Ros2BagSink
 
