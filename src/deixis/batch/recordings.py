@@ -123,7 +123,8 @@ def _check_previous(folder: Path, overwrite: bool) -> str | None:
         prev = json.loads(summary.read_text(encoding="utf-8")) if summary.is_file() else None
     except (OSError, ValueError):
         prev = None
-    if isinstance(prev, dict) and prev.get("complete") is True and not prev.get("failed"):
+    # summaries of older versions have no "complete": they were written only by finished runs
+    if isinstance(prev, dict) and prev.get("complete", True) is True and not prev.get("failed"):
         raise OutputExistsError(f"{folder / present[0]} exists (a finished batch); pass --overwrite to replace it")
     return f"replacing the outputs of an unfinished or failed batch in {folder} ({', '.join(present)})"
 
