@@ -73,8 +73,7 @@ def _draw(img: Any, det: Any, gestures: list[Any]) -> Any:
             draw_landmarks(out, pts, (0, 200, 255), edges)
     for h, g in zip(det.hands, gestures, strict=True):
         color = (255, 40, 40) if g.label == "pointing" else (0, 255, 0)
-        # the score is the probability of pointing: "not_pointing 0.00" read as 0% confidence
-        draw_box(out, h.box, color, f"{h.handedness} {g.label.replace('_', ' ')}, P(pointing) {g.score:.2f}")
+        draw_box(out, h.box, color, f"{h.handedness} {g.display}")
         if h.landmarks_px is not None:
             draw_landmarks(out, h.landmarks_px, color, HAND_EDGES)
     return out
@@ -106,8 +105,8 @@ def _run_detect(args: argparse.Namespace) -> int:
                 print(f"{path}: {len(hands)} hand(s), {len(out['people'])} person(s) "
                       f"in {det.timing_ms.get('total', 0):.1f} ms")
                 for i, h in enumerate(hands):
-                    print(f"  hand {i}: box {h['box']} {h['handedness']} {h['gesture']} "
-                          f"({h['gesture_score']:.2f}) score {h['score']:.2f}")
+                    print(f"  hand {i}: box {h['box']} {h['handedness']} {gestures[i].display} "
+                          f"(probability of pointing), detection score {h['score']:.2f}")
                 for i, p in enumerate(out["people"]):
                     print(f"  person {i}: box {p['box']} {len(p['keypoints_px'])} keypoints")
             if targets:
@@ -163,8 +162,8 @@ def _build_train(p: argparse.ArgumentParser) -> None:
     p.add_argument("--model", dest="kind", default="cnn", choices=["cnn", "landmarks"],
                    help="what to train (default: the seed's CNN)")
     p.add_argument("--out", type=Path, default=None, help="output (default gesture.onnx / gesture_landmarks.json)")
-    p.add_argument("--epochs", type=int, default=20, help="training epochs at most")
-    p.add_argument("--patience", type=int, default=5, help="early stopping patience (epochs)")
+    p.add_argument("--epochs", type=int, default=20, help="cnn: training epochs (landmarks: the shipped recipe's)")
+    p.add_argument("--patience", type=int, default=5, help="cnn: early stopping patience (epochs)")
     p.add_argument("--seed", type=int, default=0, help="seed of the split and the initial weights")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
 
@@ -189,15 +188,25 @@ def _check_two_classes(csv_path: Path) -> None:
                          f"found {found}")
 
 
+def _pct(x: float | None) -> str:
+    return "-" if x is None else f"{100 * x:.1f}%"
+
+
 def _table(table: dict[str, Any]) -> str:
-    lines = [f"{'split':<11}{'pointing':>9}{'acc':>8}{'non-pointing':>14}{'acc':>8}{'total':>7}{'acc':>8}"]
+    lines = [f"{'split':<11}{'pointing':>9}{'acc':>8}{'non-pointing':>14}{'acc':>8}{'total':>7}{'acc':>8}"
+             f"{'unclear':>9}"]
     for name, r in table.items():
-        def pct(x: float | None) -> str:
-            return "-" if x is None else f"{100 * x:.1f}%"
-        lines.append(f"{name:<11}{r['pointing']:>9}{pct(r.get('pointing_accuracy')):>8}"
-                     f"{r['non_pointing']:>14}{pct(r.get('non_pointing_accuracy')):>8}"
-                     f"{r.get('total', 0):>7}{pct(r.get('accuracy')):>8}"
-                     + (f"   flat hands {r['flat_hands']}: {pct(r['flat_hand_accuracy'])}" if "flat_hands" in r else ""))
+        lines.append(f"{name:<11}{r['pointing']:>9}{_pct(r.get('pointing_accuracy')):>8}"
+                     f"{r['non_pointing']:>14}{_pct(r.get('non_pointing_accuracy')):>8}"
+                     f"{r.get('total', 0):>7}{_pct(r.get('accuracy')):>8}{_pct(r.get('abstained')):>9}")
+    return "\n".join(lines)
+
+
+def _shapes(shapes: dict[str, Any]) -> str:
+    lines = [f"{'edited shape (test block)':<28}{'should be':>14}{'accuracy':>10}{'unclear':>9}"]
+    for name, r in shapes.items():
+        lines.append(f"{name:<28}{r['target'].replace('_', ' '):>14}{_pct(r.get('accuracy')):>10}"
+                     f"{_pct(r['abstained']):>9}")
     return "\n".join(lines)
 
 
@@ -220,8 +229,10 @@ def _run_train(args: argparse.Namespace) -> int:
 
         model, report = train_landmark_classifier(args.data, seed=args.seed)
         out.write_text(json.dumps(model, separators=(",", ":")))
-        print(f"trained on {args.data} ({report['epochs']} epochs)")
+        print(f"trained on {args.data} ({len(report['epochs'])} MLPs, {report['epochs']} epochs; contiguous blocks per class: "
+              f"{report['counts']})")
         print(_table(report["table"]))
+        print(_shapes(report["shapes"]))
         print(f"wrote {out}")
         return 0
     from deixis._progress import progress

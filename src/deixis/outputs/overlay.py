@@ -61,8 +61,9 @@ def draw_result(result: Any, scene: Any = None) -> Any:
         draw_box(img, p.box, (255, 255, 0))
     for h in result.hands:
         color = (255, 40, 40) if h.gesture.label == "pointing" else (0, 220, 0)
-        label = h.gesture.label.replace("_", " ")
-        draw_box(img, h.detection.box, color, f"{h.detection.handedness} {label}, P(pointing) {h.gesture.score:.2f}")
+        g = h.gesture
+        label = g.display if hasattr(g, "display") else f"{g.label.replace('_', ' ')}, P(pointing) {g.score:.2f}"
+        draw_box(img, h.detection.box, color, f"{h.detection.handedness} {label}")
     if scene is not None:
         _draw_targets(img, f, scene, {r.target for r in result.rays if r.target})
     for r in result.rays:

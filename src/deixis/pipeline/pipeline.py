@@ -20,7 +20,7 @@ import logging
 import math
 import time
 from collections.abc import Callable, Iterable, Iterator
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -30,10 +30,19 @@ from deixis.direction.skeleton import Ray, assemble_rays, hand_ray, joint_sigma_
 from deixis.errors import DeixisError, InputError
 from deixis.frame import RGBDFrame
 from deixis.pipeline.config import PipelineConfig
+from deixis.pipeline.episodes import EpisodeStage
 from deixis.pipeline.types import Event, FrameResult, PointingRay
 from deixis.recognition import ArmDecider, ArmState, arm_features
+from deixis.referencing.core import Resolved, resolve
 from deixis.sources.base import SourceItem
-from deixis.temporal import EpisodeTracker, OneEuroFilter, PersonTracker
+from deixis.temporal import PersonTracker
+
+if TYPE_CHECKING:
+    from deixis.estimate import HandDirection
+    from deixis.lift import Skeleton3D
+    from deixis.perception.gesture import GestureResult
+    from deixis.perception.types import Detections
+    from deixis.pointing import HandReport
 
 __all__ = ["Pipeline"]
 
@@ -74,9 +83,7 @@ class Pipeline:
         self.persons = PersonTracker(gate_m=0.8)
         self.decider = ArmDecider()
         self._finger_rays: dict[tuple[int, str], Ray] = {}
-        self.episodes: dict[tuple[int, str], EpisodeTracker] = {}
-        self._episode_ids: dict[tuple[int, str], int] = {}
-        self._next_episode = 0
+        self.episode_stage = EpisodeStage(self.config, self._resolve)
         self.frames_seen = 0
         self.frames_dropped = 0
         self._last_t = 0.0
@@ -120,49 +127,16 @@ class Pipeline:
         self.close()
 
     # ----------------------------------------------------------------------------------------
-    def _tracker(self, key: tuple[int, str]) -> EpisodeTracker:
-        tr = self.episodes.get(key)
-        if tr is None:
-            sm = OneEuroFilter(**self.config.smoothing) if self.config.smoothing else None
-            tr = EpisodeTracker(key[0], key[1], max_gap=self.config.max_gap, min_frames=self.config.min_frames,
-                                smoother=sm)
-            self.episodes[key] = tr
-        return tr
+    @property
+    def episodes(self) -> dict[tuple[int, str], Any]:
+        """The live episode trackers, per (person, arm)."""
+        return self.episode_stage.trackers
 
-    def _resolve(self, ray: Ray, person: int) -> tuple[np.ndarray | None, str | None, str | None, dict[str, float]]:
+    def _resolve(self, ray: Ray, person: int) -> Resolved | None:
         if self.scene is None:
-            return None, None, None, {}
-        from deixis.targets import resolve_ray
-
-        d = ray.direction
+            return None
         prof = self.profiles.get(str(person)) if self.profiles else None
-        if prof is not None and prof.direction_offset is not None and not prof.planes:
-            d = prof.direction_offset.apply(d)
-        res = resolve_ray(self.scene, ray.origin, d, ray.sigma_rad)
-        hit, target = res.hit, res.target
-        if prof is not None and hit is not None and res.plane in prof.planes:
-            hit = prof.planes[res.plane].apply_world(hit, self.scene.plane(res.plane))
-            cands = [t for t in self.scene.targets if t.plane == res.plane]
-            if cands:
-                target = min(cands, key=lambda t: float(np.linalg.norm(hit - t.center))).id
-        return hit, res.plane, target, res.probabilities
-
-    def _episode_event(self, kind: str, key: tuple[int, str], ep: Any, t: float, index: int,
-                       direction: np.ndarray, origin: np.ndarray, sigma: float) -> Event:
-        if kind == "episode_started":
-            self._episode_ids[key] = self._next_episode
-            self._next_episode += 1
-        ray = Ray(origin, direction, self.config.primary, key[1], sigma)
-        hit, plane, target, probs = self._resolve(ray, key[0])
-        data = {"episode": self._episode_ids.get(key, -1), "person": key[0], "arm": key[1],
-                "ray_model": self.config.primary, "t_start": round(ep.t_start, 6),
-                "origin": [round(float(x), 5) for x in origin], "direction": [round(float(x), 6) for x in direction],
-                "hit": None if hit is None else [round(float(x), 5) for x in hit], "plane": plane, "target": target,
-                "probabilities": {k: round(v, 5) for k, v in probs.items()}, "frames": len(ep.t)}
-        if kind == "episode_ended":
-            data["t_end"] = round(ep.t_end, 6)
-            self._episode_ids.pop(key, None)
-        return Event(kind, t, index, data)
+        return resolve(self.scene, ray, prof)
 
     @staticmethod
     def _person_position(p: Any, depth_z: np.ndarray, cam: Any, k: int) -> np.ndarray:
@@ -208,11 +182,11 @@ class Pipeline:
         rays, primary = self._rays(frame, skeletons, arms, hand_rays)
         t5 = time.perf_counter()
         timing["resolve"] = (t5 - t4) * 1e3
-        events = self._update_episodes(t, idx, primary)
+        events = self.episode_stage.update(t, idx, primary)
         if self.config.heartbeat_every and idx % self.config.heartbeat_every == 0:
             events.append(Event("heartbeat", t, idx, {
                 "people": len(det.people), "hands": len(det.hands), "pointing": len(primary),
-                "episodes_open": sum(1 for tr in self.episodes.values() if tr.active is not None),
+                "episodes_open": self.episode_stage.open_count,
                 "frames_seen": self.frames_seen, "frames_dropped": self.frames_dropped}))
         timing["episodes"] = (time.perf_counter() - t5) * 1e3
         timing["total"] = (time.perf_counter() - t0) * 1e3
@@ -221,7 +195,7 @@ class Pipeline:
 
     # stages ----------------------------------------------------------------------------------
     def _detect(self, frame: RGBDFrame, detections: Any, gestures: Any,
-                timing: dict[str, float]) -> tuple[Any, list[Any]]:
+                timing: dict[str, float]) -> tuple[Detections, list[GestureResult]]:
         """detect -> associate hands with people -> classify every hand's gesture."""
         from deixis.perception import associate
 
@@ -240,14 +214,14 @@ class Pipeline:
         timing["classify"] = (time.perf_counter() - t1) * 1e3
         return det, list(gestures)
 
-    def _lift(self, frame: RGBDFrame, det: Any) -> tuple[list[int], dict[int, Any]]:
+    def _lift(self, frame: RGBDFrame, det: Detections) -> tuple[list[int], dict[int, Skeleton3D]]:
         """Track ids for people and their 3D skeletons (when pose is used)."""
         from deixis.lift import lift_keypoints
 
         cam, depth_z = frame.camera, frame.depth_z
         centres = [self._person_position(p, depth_z, cam, k) for k, p in enumerate(det.people)]
         ids = self.persons.update(frame.timestamp, centres)
-        skeletons: dict[int, Any] = {}
+        skeletons: dict[int, Skeleton3D] = {}
         if self.config.needs_pose:
             for pid, p in zip(ids, det.people, strict=True):
                 if p.keypoints_px:
@@ -255,8 +229,8 @@ class Pipeline:
                     skeletons[pid] = lift_keypoints(kp, depth_z, cam, visibility=p.visibility or None, mask=p.mask)
         return ids, skeletons
 
-    def _arms(self, frame: RGBDFrame, det: Any, gestures: list[Any], ids: list[int],
-              skeletons: dict[int, Any]) -> list[ArmState]:
+    def _arms(self, frame: RGBDFrame, det: Detections, gestures: list[GestureResult], ids: list[int],
+              skeletons: dict[int, Skeleton3D]) -> list[ArmState]:
         """Is each arm pointing? 3D kinematics with the hand's gesture as evidence; for a hand
         with no pose (or ``arm_decision: gesture``), its gesture alone."""
         gesture_by_arm: dict[tuple[int, str], float] = {}
@@ -284,19 +258,18 @@ class Pipeline:
                                  f"hand gesture only (no arm pose): {g.label} {g.score:.2f}", None, float(g.score)))
         return arms
 
-    def _hand_directions(self, frame: RGBDFrame, det: Any, gestures: list[Any], ids: list[int],
-                         arms: list[ArmState]) -> tuple[dict[tuple[int, str], tuple[Ray, Any]], list[Any]]:
+    def _hand_directions(self, frame: RGBDFrame, det: Detections, gestures: list[GestureResult], ids: list[int],
+                         arms: list[ArmState]) -> tuple[dict[tuple[int, str], tuple[Ray, HandDirection]], list[HandReport]]:
         """The first system's 3D hand direction for the hand of every pointing arm."""
-        from deixis.estimate import estimate_hand_direction
-        from deixis.pointing import HandReport, lift_pixel
+        from deixis.pointing import HandReport, hand_direction
 
         cfg = self.config
         want = "hand_geometry" in cfg.ray_models or "fused" in cfg.ray_models
         want_finger = "index_finger" in cfg.ray_models
         pointing = {(a.person, a.arm) for a in arms if a.pointing}
         cam = frame.camera
-        hand_rays: dict[tuple[int, str], tuple[Ray, Any]] = {}
-        self._finger_rays: dict[tuple[int, str], Ray] = {}
+        hand_rays: dict[tuple[int, str], tuple[Ray, HandDirection]] = {}
+        self._finger_rays = {}
         reports = []
         for h, g in zip(det.hands, gestures, strict=True):
             pid = ids[h.person] if h.person is not None else -1
@@ -311,24 +284,20 @@ class Pipeline:
                                                         math.radians(fr.sigma_deg))
             if want and (pid, arm) in pointing:
                 person = det.people[h.person] if h.person is not None else None
-                arm_pt = (lift_pixel(frame.depth_z, cam.intrinsics, h.landmarks_px[0])
-                          if h.landmarks_px is not None else None)
                 try:
-                    hd = estimate_hand_direction(frame, h.box, human_box=person.box if person else None,
-                                                 human_mask=person.mask if person else None,
-                                                 method=cfg.method, arm_point=arm_pt)
+                    hd = hand_direction(frame, h, person, method=cfg.method)
                 except (DeixisError, ValueError) as exc:
                     log.debug("hand estimate failed: %s", exc)
-                if hd is not None and hd.estimate.ok:
-                    e = hd.estimate
+                e = hd.estimate if hd is not None else None
+                if hd is not None and e is not None and e.ok and e.direction is not None and e.origin is not None:
                     r = hand_ray(e.direction, e.tip if e.tip is not None else e.origin, cam.cam2world, arm,
                                  e.bound_deg)
                     hand_rays[(pid, arm)] = (r, hd)
             reports.append(HandReport(h, g, hd))
         return hand_rays, reports
 
-    def _rays(self, frame: RGBDFrame, skeletons: dict[int, Any], arms: list[ArmState],
-              hand_rays: dict[tuple[int, str], tuple[Ray, Any]]) -> tuple[list[PointingRay], dict[tuple[int, str], Ray]]:
+    def _rays(self, frame: RGBDFrame, skeletons: dict[int, Skeleton3D], arms: list[ArmState],
+              hand_rays: dict[tuple[int, str], tuple[Ray, HandDirection]]) -> tuple[list[PointingRay], dict[tuple[int, str], Ray]]:
         """Every requested ray model for every pointing arm, resolved against the scene."""
         cfg = self.config
         cam = frame.camera
@@ -348,45 +317,19 @@ class Pipeline:
             for m, r in per_model.items():
                 if m not in cfg.ray_models:
                     continue
-                hit, plane, target, probs = self._resolve(r, pid)
-                rays.append(PointingRay(pid, arm, m, r.origin, r.direction, r.sigma_rad, hit, plane, target, probs,
+                res = self._resolve(r, pid)
+                rays.append(PointingRay(pid, arm, m, r.origin, r.direction, r.sigma_rad,
+                                        res.hit if res else None, res.plane if res else None,
+                                        res.target if res else None, res.probabilities if res else {},
                                         hbox, transform_points(r.origin, w2c), w2c[:3, :3] @ r.direction))
-            r = per_model.get(cfg.primary) or next((per_model[m] for m in cfg.ray_models if m in per_model), None)
-            if r is not None:
-                primary[key] = r
+            best = per_model.get(cfg.primary) or next((per_model[m] for m in cfg.ray_models if m in per_model), None)
+            if best is not None:
+                primary[key] = best
         return rays, primary
-
-    def _update_episodes(self, t: float, idx: int, primary: dict[tuple[int, str], Ray]) -> list[Event]:
-        events: list[Event] = []
-        for key in set(primary) | set(self.episodes):
-            r = primary.get(key)
-            tr = self._tracker(key)
-            if r is not None and tr.active is not None and len(tr.active.t) >= self.config.max_episode_frames:
-                r = None  # cap: an endless "episode" is closed and a new one starts
-            for ev in tr.update(t, None if r is None else r.direction, None if r is None else r.origin):
-                ep = ev.episode
-                if ev.kind == "ended":
-                    o, d = ep.stabilised()
-                    events.append(self._episode_event("episode_ended", key, ep, t, idx, d, o, 0.05))
-                else:
-                    d = ev.smoothed if ev.smoothed is not None else ep.directions[-1]
-                    events.append(self._episode_event(f"episode_{ev.kind}", key, ep, t, idx, d, ep.origins[-1],
-                                                      r.sigma_rad if r is not None else 0.1))
-        # forget idle trackers (flat memory over long runs)
-        for key in [k for k, tr in self.episodes.items() if tr.active is None and k not in primary and tr._ep is None]:
-            del self.episodes[key]
-        return events
 
     def finish(self) -> list[Event]:
         """End open episodes (at the end of a finite source)."""
-        events: list[Event] = []
-        for key, tr in list(self.episodes.items()):
-            for ev in tr.flush(self._last_t):
-                o, d = ev.episode.stabilised()
-                events.append(self._episode_event("episode_ended", key, ev.episode, self._last_t,
-                                                  self.frames_seen, d, o, 0.05))
-        self.episodes.clear()
-        return events
+        return self.episode_stage.finish(self._last_t, self.frames_seen)
 
     # ----------------------------------------------------------------------------------------
     def run(self, source: Iterable[SourceItem], sinks: Iterable[Any] = (), *,
