@@ -21,8 +21,6 @@ The direction returned is unit, pointing end first.
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from deixis.noise import NoiseModel, get_noise_model
@@ -34,9 +32,8 @@ def _noise_sigmas(points: np.ndarray, noise: str | NoiseModel, focal_px: float) 
     center = points.mean(axis=0)
     z = float(max(center[2], 0.1))
     model = get_noise_model(noise)
-    sigma_ax = float(model.sigma(np.array([z]), np.array([0.0]))[0])
-    # disparity quantisation of structured-light sensors adds step^2/12 (Kinect: 2.85e-3 z^2)
-    sigma_ax = float(np.hypot(sigma_ax, 2.85e-3 * z * z / np.sqrt(12)))
+    # random noise and the sensor's quantisation step (step^2 / 12), from the noise model
+    sigma_ax = float(model.effective_sigma(np.array([z]), np.array([0.0]))[0])
     sigma_lat = 0.5 * z / focal_px
     ray = center / max(np.linalg.norm(center), 1e-9)
     return sigma_ax, sigma_lat, ray
@@ -100,7 +97,7 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
                 finger_radius_m: float = 0.011, cone_deg: float = 25.0,
                 flat_ratio: float = 0.5, plate_ratio: float = 0.5, refine: int = 2,
                 candidates: int = 160, score_points: int = 800, max_points: int = 2500, seed: int = 0,
-                **_: Any) -> tuple[np.ndarray, list[str], np.ndarray | None]:
+                ) -> tuple[np.ndarray, list[str], np.ndarray | None]:
     """Select the pointing part and fit it (see the module docstring).
 
     Returns:

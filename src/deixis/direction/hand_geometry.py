@@ -14,7 +14,9 @@ Methods, selectable by name through :func:`estimate_direction`:
   ``min_refined_points`` remain it retries, alternately with one plane fewer and a smaller
   divisor ``k`` (i.e. a *wider* neighbourhood), until one plane is left.
 - ``"pca"``: the principal eigenvector of the whole segment (the baseline).
-- ``"distal_line"`` is in :mod:`deixis.direction.distal` (registered here by name).
+- ``"distal_line"`` is in :mod:`deixis.direction.distal`, ``"keypoint_line"`` (the default:
+  2D index keypoints lifted with depth, ``distal_line`` without them) in
+  :mod:`deixis.direction.keypoints` (registered here by name).
 
 The sign: the end of the axis away from the human is the pointing end (seed: compare with the
 vector from the human centre to the hand centre). Without a human the *thin end* rule is used
@@ -36,11 +38,16 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from deixis.direction.distal import distal_line
+from deixis.direction.keypoints import keypoint_line
+from deixis.direction.plane_sweep import plane_sweep_paper, plane_sweep_reference
+from deixis.direction.registry import check_method_params, context_for
+from deixis.direction.result import DirectionEstimate
+from deixis.direction.uncertainty import predict_sigma
 from deixis.errors import InputError
 from deixis.noise import NoiseModel, davis_kahan_bound, sigma_star
 
@@ -62,84 +69,6 @@ __all__ = [
 MIN_SEGMENT_POINTS = 10
 #: A covariance whose two largest eigenvalues are this close (relative gap) has no axis.
 MIN_RELATIVE_EIGENGAP = 0.05
-
-
-@dataclass(frozen=True, eq=False)
-class DirectionEstimate:
-    """A 3D pointing direction from a hand segment, or the reason there is none.
-
-    All vectors are in the frame of the input points (the camera frame unless lifted).
-
-    Attributes:
-        status: ``"ok"`` or ``"failed"``.
-        reason: why it failed (empty when ok); notes on fallbacks otherwise go in ``notes``.
-        direction: (3,) unit vector, pointing end first; None on failure.
-        origin: (3,) metres, a point on the pointing axis (centroid of the pointing part).
-        tip: (3,) metres, the extreme point of the pointing part along ``direction``.
-        points_used: points the final axis was fitted to.
-        n_points: points in the segment.
-        eigenvalues: (3,) descending, of the covariance the direction came from (m^2).
-        eigenvalues_segment: (3,) descending, of the whole segment's covariance (m^2).
-        sign_resolved: True when an arm or human reference fixed the sign.
-        sign_source: ``"arm"``, ``"human"``, ``"thin_end"`` or ``"none"``.
-        bound_deg: Davis-Kahan bound on the axis error from sensor noise, degrees, with the
-            finite-sample term (see :func:`deixis.noise.davis_kahan_bound`).
-        bound_seed_deg: the seed's eq. 5 alone (``asin(sigma*^2 / eigengap)``), degrees.
-        bound_informative: False when the bound is 90 deg (eigengap too small for the noise).
-        sigma_star_m: the noise upper bound used for the bound, metres.
-        method: the method's name.
-        time_ms: time spent in the estimate, milliseconds.
-        notes: fallbacks taken (e.g. the refined set was too small).
-    """
-
-    status: str
-    reason: str = ""
-    direction: np.ndarray | None = None
-    origin: np.ndarray | None = None
-    tip: np.ndarray | None = None
-    points_used: int = 0
-    n_points: int = 0
-    eigenvalues: np.ndarray | None = None
-    eigenvalues_segment: np.ndarray | None = None
-    sign_resolved: bool = False
-    sign_source: str = "none"
-    bound_deg: float | None = None
-    bound_seed_deg: float | None = None
-    bound_informative: bool = False
-    sigma_star_m: float | None = None
-    method: str = ""
-    time_ms: float = 0.0
-    notes: tuple[str, ...] = field(default_factory=tuple)
-
-    @property
-    def ok(self) -> bool:
-        return self.status == "ok"
-
-    def to_dict(self) -> dict[str, Any]:
-        """A JSON-ready mapping (the ``deixis estimate --json`` fields)."""
-
-        def vec(a: np.ndarray | None) -> list[float] | None:
-            return None if a is None else [float(x) for x in a]
-
-        return {
-            "status": self.status,
-            "reason": self.reason,
-            "direction": vec(self.direction),
-            "origin": vec(self.origin),
-            "tip": vec(self.tip),
-            "sign_resolved": self.sign_resolved,
-            "sign_source": self.sign_source,
-            "bound_deg": self.bound_deg,
-            "bound_seed_deg": self.bound_seed_deg,
-            "bound_informative": self.bound_informative,
-            "sigma_star_m": self.sigma_star_m,
-            "points": self.points_used,
-            "segment_points": self.n_points,
-            "eigenvalues": vec(self.eigenvalues),
-            "method": self.method,
-            "time_ms": self.time_ms,
-            "notes": list(self.notes),
-        }
 
 
 # --------------------------------------------------------------------------------------------
@@ -170,72 +99,6 @@ def principal_axes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarr
     skew = ((q @ vecs) ** 3).sum(axis=0)
     vecs = vecs * np.where(skew < 0, -1.0, 1.0)
     return mean, np.maximum(vals[order], 0.0), vecs
-
-
-def _fullest_plane(s: np.ndarray, positions: np.ndarray, half_width: float) -> np.ndarray:
-    """Mask of the points within ``half_width`` of the plane position holding the most points."""
-    near = np.abs(s[:, None] - positions[None, :]) < half_width
-    best = int(np.argmax(near.sum(axis=0)))
-    return near[:, best]
-
-
-def plane_sweep_paper(points: np.ndarray, axes: np.ndarray, *, n2: int = 4, eps2: float = 0.33,
-                      n3: int = 3, eps3: float = 0.33) -> np.ndarray:
-    """The paper's selection ``H2 & H3`` as a boolean mask over ``points``.
-
-    ``n`` planes span the outermost points (positions ``min + k * delta``, ``k = 0..n-1``,
-    ``delta = range / (n - 1)``), a point is near a plane when closer than ``eps * delta``.
-    """
-    if n2 < 2 or n3 < 2:
-        raise InputError(f"n2 and n3 must be >= 2 planes, got n2={n2}, n3={n3}")
-    masks = []
-    for axis, n, eps in ((axes[:, 1], n2, eps2), (axes[:, 2], n3, eps3)):
-        s = points @ axis
-        lo, hi = float(s.min()), float(s.max())
-        delta = (hi - lo) / (n - 1)
-        if delta <= 0:
-            masks.append(np.ones(len(points), bool))
-            continue
-        masks.append(_fullest_plane(s, lo + delta * np.arange(n), eps * delta))
-    return masks[0] & masks[1]
-
-
-def _crowded_slab(points: np.ndarray, normal: np.ndarray, division: int, divisor: float) -> np.ndarray:
-    s = points @ normal
-    lo, hi = float(s.min()), float(s.max())
-    inc = (hi - lo) / division
-    if inc <= 0 or division < 2:
-        return np.ones(len(points), bool)
-    return _fullest_plane(s, lo + inc * np.arange(1, division), inc / divisor)
-
-
-def plane_sweep_reference(points: np.ndarray, axes: np.ndarray, *, n_first: int = 4,
-                          div_first: int = 3, n_second: int = 3, div_second: int = 3,
-                          min_refined_points: int = 10) -> tuple[np.ndarray, list[str]]:
-    """The reference implementation's selection, with its retry loop.
-
-    Returns:
-        (mask over ``points``, notes on retries).
-    """
-    notes: list[str] = []
-    n1, k1 = n_first, div_first
-    counter = 0
-    while True:
-        slab = _crowded_slab(points, axes[:, 2], n1, k1)
-        sub = np.flatnonzero(slab)
-        inner = _crowded_slab(points[sub], axes[:, 1], n_second, div_second)
-        mask = np.zeros(len(points), bool)
-        mask[sub[inner]] = True
-        if mask.sum() >= min_refined_points:
-            return mask, notes
-        if counter % 2 == 0:
-            n1 -= 1
-        else:
-            k1 = max(k1 - 1, 1)
-        notes.append(f"retry {counter + 1}: planes={n1}, divisor={k1}")
-        if n1 <= 1:
-            return mask, notes
-        counter += 1
 
 
 def thin_end_sign(points: np.ndarray, axis: np.ndarray, center: np.ndarray) -> float:
@@ -290,50 +153,50 @@ def pca_axis(points: np.ndarray) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------------------------
-# methods: each takes (points, mean, eigenvalues, eigenvectors, params) and returns
-# (mask of the pointing part, notes)
+# methods: each takes (points, axes, <the context arguments it names>, <its parameters>) and
+# returns (mask of the pointing part, notes[, direction[, info]]); see deixis.direction.registry
 
-#: ``fn(points, axes, **params) -> (mask, notes)`` or ``(mask, notes, direction)``; params
-#: include ``human_center``, ``noise``, ``focal_px`` and ``min_refined_points``.
+#: ``fn(points, axes, **params) -> (mask, notes)`` or ``(mask, notes, direction[, info])``;
+#: context arguments it names (``human_center``, ``noise``, ``focal_px``, ``pixels_uv``, ...)
+#: are filled in by :func:`estimate_direction`.
 MethodFn = Callable[..., tuple[Any, ...]]
 
 
-def _method_pca(points: np.ndarray, axes: np.ndarray, **_: Any) -> tuple[np.ndarray, list[str]]:
+def _method_pca(points: np.ndarray, axes: np.ndarray) -> tuple[np.ndarray, list[str]]:
     return np.ones(len(points), bool), []
 
 
 def _method_paper(points: np.ndarray, axes: np.ndarray, n2: int = 4, eps2: float = 0.33,
-                  n3: int = 3, eps3: float = 0.33, **_: Any) -> tuple[np.ndarray, list[str]]:
+                  n3: int = 3, eps3: float = 0.33) -> tuple[np.ndarray, list[str]]:
     return plane_sweep_paper(points, axes, n2=n2, eps2=eps2, n3=n3, eps3=eps3), []
 
 
 def _method_reference(points: np.ndarray, axes: np.ndarray, n_first: int = 4,
                       div_first: int = 3, n_second: int = 3, div_second: int = 3,
-                      min_refined_points: int = 10, **_: Any) -> tuple[np.ndarray, list[str]]:
+                      min_refined_points: int = 10) -> tuple[np.ndarray, list[str]]:
     return plane_sweep_reference(points, axes, n_first=n_first, div_first=div_first,
                                  n_second=n_second, div_second=div_second,
                                  min_refined_points=min_refined_points)
-
-
-def _method_distal(points: np.ndarray, axes: np.ndarray, **params: Any) -> tuple[Any, ...]:
-    from deixis.direction.distal import distal_line
-
-    return distal_line(points, axes, **params)
 
 
 DIRECTION_METHODS: dict[str, MethodFn] = {
     "plane_sweep": _method_paper,
     "plane_sweep_ref": _method_reference,
     "pca": _method_pca,
-    "distal_line": _method_distal,
+    "distal_line": distal_line,
+    "keypoint_line": keypoint_line,
 }
 
 #: The default method, chosen by measurement (see README, "Accuracy").
-DEFAULT_METHOD = "distal_line"
+DEFAULT_METHOD = "keypoint_line"
 
 
 def register_method(name: str, fn: MethodFn) -> None:
-    """Add a direction method: ``fn(points, axes, **params) -> (mask, notes)``."""
+    """Add a direction method: ``fn(points, axes, **params) -> (mask, notes)``.
+
+    Its parameters are the keyword arguments it names (besides the context arguments of
+    :data:`deixis.direction.registry.CONTEXT_ARGS`); a method taking ``**kwargs`` accepts any.
+    """
     DIRECTION_METHODS[name] = fn
 
 
@@ -348,6 +211,10 @@ def estimate_direction(
     min_points: int = MIN_SEGMENT_POINTS,
     min_refined_points: int = 10,
     focal_px: float = 525.0,
+    pixels_uv: np.ndarray | None = None,
+    index_mcp_px: np.ndarray | tuple[float, float] | None = None,
+    index_tip_px: np.ndarray | tuple[float, float] | None = None,
+    intrinsics: tuple[float, float, float, float] | None = None,
     **params: Any,
 ) -> DirectionEstimate:
     """Estimate the 3D pointing direction of a hand segment.
@@ -366,14 +233,20 @@ def estimate_direction(
         min_refined_points: fewest points of the pointing part before falling back to the
             whole segment's axis.
         focal_px: the camera's focal length in pixels (lateral noise of ``distal_line``).
+        pixels_uv: (N, 2) int pixel (u, v) of each point (``keypoint_line``).
+        index_mcp_px, index_tip_px: (2,) pixel (u, v) of the index knuckle and fingertip from a
+            hand-landmark detector (MediaPipe landmarks 5 and 8); ``keypoint_line`` uses them.
+        intrinsics: ``(fx, fy, cx, cy)`` of the depth image (``keypoint_line``).
         **params: method parameters (``n2, eps2, n3, eps3`` for ``plane_sweep``; ``n_first,
-            div_first, n_second, div_second`` for ``plane_sweep_ref``).
+            div_first, n_second, div_second`` for ``plane_sweep_ref``; see
+            :func:`deixis.direction.registry.method_parameters`). An unknown one raises.
 
     Returns:
         A :class:`DirectionEstimate`; degenerate input gives ``status="failed"`` and a reason.
 
     Raises:
-        InputError: ``points_cam`` not (N, 3) or not finite; an unknown method name.
+        InputError: ``points_cam`` not (N, 3) or not finite; an unknown method name or
+            parameter.
     """
     t0 = time.perf_counter()
     p = np.asarray(points_cam, dtype=np.float64)
@@ -390,6 +263,7 @@ def estimate_direction(
                 f"unknown direction method {name!r}; expected one of {sorted(DIRECTION_METHODS)}"
             )
         fn = DIRECTION_METHODS[name]
+    check_method_params(fn if callable(method) else name, params)
 
     def failed(reason: str, **kw: Any) -> DirectionEstimate:
         return DirectionEstimate(status="failed", reason=reason, n_points=len(p), method=name,
@@ -406,10 +280,13 @@ def estimate_direction(
             f"{100 * MIN_RELATIVE_EIGENGAP:.0f}% ({lam[0]:.3g}, {lam[1]:.3g} m^2)",
             eigenvalues_segment=lam,
         )
-    out = fn(p, axes, min_refined_points=min_refined_points, human_center=human_center,
-             arm_point=arm_point, noise=noise, focal_px=focal_px, **params)
+    context = {"min_refined_points": min_refined_points, "human_center": human_center,
+               "arm_point": arm_point, "noise": noise, "focal_px": focal_px, "pixels_uv": pixels_uv,
+               "index_mcp_px": index_mcp_px, "index_tip_px": index_tip_px, "intrinsics": intrinsics}
+    out = fn(p, axes, **context_for(fn, context), **params)
     mask, notes = out[0], list(out[1])
     method_direction = out[2] if len(out) > 2 else None
+    info = dict(out[3]) if len(out) > 3 else {}
     part = p[mask]
     if len(part) < max(min_refined_points, 3):
         notes.append(f"pointing part too small ({len(part)} points); used the whole segment")
@@ -432,6 +309,11 @@ def estimate_direction(
     tip = part[int(np.argmax(tip_t))]
     s_star = sigma_star_m if sigma_star_m is not None else sigma_star(part, noise, axes[:, 2])
     bound = davis_kahan_bound(plam, s_star, n_points=len(part))
+    if info.get("length_px") is not None:
+        # the 2D keypoints give the sign (knuckle -> tip)
+        resolved, source = True, "keypoints"
+    sig = predict_sigma(name, direction=direction, origin=pmean, points_used=len(part),
+                        n_points=len(p), bound_deg=bound.bound_deg, notes=notes, info=info)
     return DirectionEstimate(
         status="ok",
         direction=direction,
@@ -450,4 +332,9 @@ def estimate_direction(
         method=name,
         time_ms=(time.perf_counter() - t0) * 1e3,
         notes=tuple(notes),
+        sigma_deg=sig.sigma_deg,
+        uncertain=sig.uncertain,
+        uncertain_reasons=sig.reasons,
+        angle_to_los_deg=sig.angle_to_los_deg,
+        info=info,
     )
