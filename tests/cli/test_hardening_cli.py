@@ -24,7 +24,7 @@ def test_version_and_debug_anywhere(capsys):
 
 def test_help_shows_defaults(capsys):
     for args, want in ((["demo", "--help"], "(default: 2024)"), (["batch", "--help"], "--workers"),
-                       (["run", "--help"], "(default: 8765)"), (["estimate", "--help"], "distal_line (default)")):
+                       (["run", "--help"], "(default: 8765)"), (["estimate", "--help"], "keypoint_line")):
         with pytest.raises(SystemExit):
             cli.build_parser().parse_args(args)
         assert want in capsys.readouterr().out

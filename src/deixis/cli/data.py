@@ -72,11 +72,17 @@ def _run_synth(args: argparse.Namespace) -> int:
     return 0
 
 
+def _methods_help() -> str:
+    from deixis.cli.estimate import _methods_help as text
+
+    return text()
+
+
 def _build_eval(p: argparse.ArgumentParser) -> None:
     p.add_argument("dir", type=Path, help="data-set folder")
     p.add_argument("--format", dest="fmt", default="isl", choices=["isl"], help="data-set layout")
     p.add_argument("--method", default=None,
-                   help="direction method (default distal_line; the seed's: plane_sweep, plane_sweep_ref; pca)")
+                   help=f"direction method: {_methods_help()} (the seed's: plane_sweep, plane_sweep_ref)")
     p.add_argument("--score", default=None, choices=["nearest", "inverse_depth"],
                    help="segment score (default nearest; the reference's: inverse_depth)")
     p.add_argument("--camera", type=Path, default=None, help="camera file overriding the data set's")

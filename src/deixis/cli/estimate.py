@@ -11,6 +11,12 @@ from deixis.cli import dumps, register
 from deixis.errors import InputError
 
 
+def _methods_help() -> str:
+    from deixis.direction import DEFAULT_METHOD, DIRECTION_METHODS
+
+    return f"{DEFAULT_METHOD} (default), " + ", ".join(m for m in DIRECTION_METHODS if m != DEFAULT_METHOD)
+
+
 def _build_estimate(p: argparse.ArgumentParser) -> None:
     p.add_argument("--color", required=True, type=Path, help="colour image (PNG/JPEG)")
     p.add_argument("--depth", required=True, type=Path,
@@ -20,7 +26,7 @@ def _build_estimate(p: argparse.ArgumentParser) -> None:
                    "classify their gesture and estimate every pointing hand)")
     p.add_argument("--human-box", help="x0,y0,x1,y1 of the person (the sign reference)")
     p.add_argument("--method", default=None,
-                   help="direction method: distal_line (default), plane_sweep, plane_sweep_ref, pca")
+                   help=f"direction method: {_methods_help()}")
     p.add_argument("--noise", default="kinect", help="noise model for the bound: kinect, realsense_d4xx, constant")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--overlay", type=Path, default=None,
