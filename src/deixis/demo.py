@@ -143,7 +143,7 @@ def run_demo(out_dir: str | Path = "deixis-demo", frames: int = 170, seed: int =
             phases = [t["phase"] for t in res.meta.get("truth", [])]
             score = (1.0 - min(abs(ph - 0.5) for ph in phases)) if phases and res.rays else -1.0
             if score > best_score:
-                best, best_score = draw_result(res), score
+                best, best_score = draw_result(res, scene), score
     for s in sinks:
         s.close()
     # accuracy: episodes against the schedule, ray directions against the finger
@@ -189,16 +189,19 @@ def _plot(errors: dict[str, list[tuple[float, float]]], path: Path) -> Path | No
         import matplotlib.pyplot as plt
     except ImportError:
         return None
+    from deixis.outputs.overlay import ray_color_hex
+
     fig, ax = plt.subplots(figsize=(7, 4))
     for m, v in errors.items():
         if v:
             t, e = zip(*v, strict=True)
-            ax.plot(t, e, ".", ms=3, label=m)
+            ax.plot(t, e, ".", ms=3, label=m, color=ray_color_hex(m))
     ax.set_xlabel("time (s)")
     ax.set_ylabel("angle to the true finger direction (deg)")
     ax.set_ylim(0, 60)
     ax.set_title("deixis demo: per-frame ray error")
-    ax.legend()
+    if any(errors.values()):
+        ax.legend()
     ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

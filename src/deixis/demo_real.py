@@ -123,7 +123,7 @@ def run_real_demo(out_dir: str | Path, data: str | Path | None = None, *, mcap: 
                                  f"{(fused[(a.person, a.arm)].target or 'no target') if (a.person, a.arm) in fused else '-'}"
                                  for a in arms) or "nobody points"
                 lines.append(f"frame {res.index:2d}: {len(res.people)} people, {desc}")
-                best.append((len({r.person for r in res.rays}), res.index, draw_result(res)))
+                best.append((len({r.person for r in res.rays}), res.index, draw_result(res, scene)))
     finally:
         for s in sinks:
             s.close()

@@ -185,7 +185,7 @@ def _run(args: argparse.Namespace) -> int:
         if args.start and not hasattr(source, "start"):  # sources without a start index: skip ahead
             feed = (item for item in feed if item.index >= args.start)
         def halt() -> bool:
-            return stop["flag"] or failed is not None or (args.frames is not None and n >= args.frames)
+            return stop["flag"] or failed is not None or (args.frames is not None and pipe.items_read >= args.frames)
 
         if getattr(source, "stills", False):  # unrelated samples: no episode may join two of them
             import itertools

@@ -56,16 +56,23 @@ def plot_direction_report(rep: dict[str, Any], out_dir: str | Path) -> dict[str,
     fig.savefig(files["cumulative_accuracy"], dpi=110)
     plt.close(fig)
 
-    fig, ax = plt.subplots(figsize=(6, 4))
     bands = [b for b, v in rep["per_band"].items() if v["count"]]
     means = [rep["per_band"][b]["mean_axis_error_deg"] or 0 for b in bands]
     accs = [100 * (rep["per_band"][b]["accuracy_axis"] or {}).get("20", 0) for b in bands]
     x = np.arange(len(bands))
-    ax.bar(x - 0.2, means, 0.4, label="mean axis error (deg)")
-    ax.bar(x + 0.2, accs, 0.4, label="accuracy at 20 deg (%)")
-    ax.set_xticks(x, [f"{b}\n(n={rep['per_band'][b]['count']})" for b in bands])
-    ax.set_title("per distance band")
-    ax.legend()
+    labels = [f"{b}\n(n={rep['per_band'][b]['count']})" for b in bands]
+    # two panels: degrees and percent never share an axis
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(8, 3.6))
+    ax1.bar(x, means, 0.6, color="#4c72b0")
+    ax1.set_xticks(x, labels)
+    ax1.set_ylabel("mean axis error (deg)")
+    ax1.set_title("mean axis error")
+    ax2.bar(x, accs, 0.6, color="#55a868")
+    ax2.set_xticks(x, labels)
+    ax2.set_ylabel("samples within 20 deg (%)")
+    ax2.set_ylim(0, 100)
+    ax2.set_title("accuracy at 20 deg")
+    fig.suptitle("per distance band")
     files["per_band"] = out / "per_band.png"
     fig.tight_layout()
     fig.savefig(files["per_band"], dpi=110)

@@ -15,7 +15,8 @@ Keys of each line:
 - ``timing_ms``: per-stage times.
 
 :func:`frame_record` gives the same dict in Python. Lines are flushed as written (a crash keeps
-every complete line); an existing file is not replaced without ``overwrite``.
+every complete line); an existing file is not replaced without ``overwrite``, the file is locked
+while it is written, and a failed write stops the run without a torn line.
 
 Example:
     >>> with FramesJsonlSink("frames.jsonl", overwrite=True) as sink:  # doctest: +SKIP
@@ -24,13 +25,11 @@ Example:
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any
 
-from deixis.errors import OutputExistsError
-from deixis.outputs.base import Sink
+from deixis.outputs.jsonl import JsonlEventSink, event_line
 
 __all__ = ["FramesJsonlSink", "frame_record"]
 
@@ -64,27 +63,22 @@ def frame_record(res: Any) -> dict[str, Any]:
             "timing_ms": {k: round(float(v), 3) for k, v in res.timing_ms.items()}}
 
 
-class FramesJsonlSink(Sink):
-    """Write :func:`frame_record` of every processed frame to a JSON Lines file."""
+class FramesJsonlSink(JsonlEventSink):
+    """Write :func:`frame_record` of every processed frame to a JSON Lines file, with the event
+    log's safety rules (:class:`deixis.outputs.jsonl.JsonlEventSink`): an exclusive lock, one
+    whole line per frame, and a failed write that cuts the file back to its last complete line
+    and stops the run (:attr:`failed`)."""
 
     name = "frames"
+    kind = "frames"
 
-    def __init__(self, path: str | Path, *, overwrite: bool = False) -> None:
-        self.path = Path(path)
-        if self.path.exists() and not overwrite:
-            raise OutputExistsError(f"{self.path} exists; pass --overwrite to replace it")
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._fh: Any = self.path.open("w", encoding="utf-8")
-        self.count = 0
+    def __init__(self, path: str | Path, *, overwrite: bool = False, fsync_interval_s: float = 1.0) -> None:
+        super().__init__(path, overwrite=overwrite, fsync_interval_s=fsync_interval_s)
 
     def write(self, result: Any) -> None:
-        if self._fh is None or result.meta.get("final"):
+        if self._fd is None or result.meta.get("final"):
             return
-        self._fh.write(json.dumps(frame_record(result), allow_nan=False) + "\n")
-        self._fh.flush()
-        self.count += 1
-
-    def close(self) -> None:
-        if self._fh is not None:
-            self._fh.close()
-            self._fh = None
+        self._write_bytes(event_line(frame_record(result)), result.index)
+        if self._fd is not None:
+            self.count += 1
+            self.last_frame = result.index

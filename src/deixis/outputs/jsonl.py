@@ -76,6 +76,8 @@ class JsonlEventSink(Sink):
     """
 
     name = "events"
+    #: what the file holds, in messages
+    kind = "events"
 
     def __init__(self, path: str | Path, *, overwrite: bool = False, append: bool = False,
                  heartbeats: bool = True, fsync_interval_s: float = 1.0, header: dict[str, Any] | None = None,
@@ -85,7 +87,7 @@ class JsonlEventSink(Sink):
             raise InputError(f"fsync interval must be a finite number of seconds >= 0, got {fsync_interval_s!r}")
         self.path = Path(path)
         if self.path.is_dir():
-            raise InputError(f"events file {self.path} is a directory; expected a file")
+            raise InputError(f"{self.kind} file {self.path} is a directory; expected a file")
         if self.path.exists() and not (overwrite or append):
             raise OutputExistsError(f"{self.path} exists; pass --overwrite to replace it (or --resume)")
         self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -94,7 +96,7 @@ class JsonlEventSink(Sink):
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             os.close(fd)
-            raise InputError(f"events file {self.path} is in use by another deixis run (locked); "
+            raise InputError(f"{self.kind} file {self.path} is in use by another deixis run (locked); "
                              f"wait for it or choose another file") from None
         self._fd: int | None = fd
         if not append and os.path.isfile(self.path):
@@ -144,8 +146,8 @@ class JsonlEventSink(Sink):
         at = f"frame {frame}" if frame is not None else "the header"
         last = f"frames up to {self.last_frame}" if self.last_frame is not None else "no frames"
         self.failed = OutputWriteError(
-            f"events file {self.path}: writing {at} failed ({exc.strerror or exc}); the file keeps {kept} "
-            f"({self.count} events, {last}); events from {at} on are lost")
+            f"{self.kind} file {self.path}: writing {at} failed ({exc.strerror or exc}); the file keeps {kept} "
+            f"({self.count} records, {last}); {self.kind} from {at} on are lost")
         log.debug("%s", self.failed)
 
     def write(self, result: Any) -> None:

@@ -20,6 +20,7 @@ import logging
 import math
 import time
 from collections.abc import Callable, Iterable, Iterator
+from dataclasses import replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -85,6 +86,8 @@ class Pipeline:
         self._finger_rays: dict[tuple[int, str], Ray] = {}
         self.episode_stage = EpisodeStage(self.config, self._resolve)
         self.frames_seen = 0
+        #: source items taken by :meth:`run` (frames, dropped or not)
+        self.items_read = 0
         self.frames_dropped = 0
         self._last_t = 0.0
         #: seconds without a good frame after which heartbeats report the source as stalled
@@ -338,13 +341,19 @@ class Pipeline:
 
         Unreadable frames are counted (``frames_dropped``) and skipped; a frame that fails inside
         the pipeline is logged and reported as an error result; the run goes on. At the end (or
-        when ``stop()`` returns True) open episodes are ended and a final result carries their
-        events.
+        when ``stop()`` returns True) open episodes are ended. From a finite source (files, bags,
+        lists) each result is passed on one frame later, so the last frame's result also carries
+        the events that end the open episodes: one result per frame, none extra. A live source
+        (``source.live``) gets every result at once, and its closing events come in one more
+        result with no frame (``meta["final"]``).
         """
         sinks = list(sinks)
+        live = bool(getattr(source, "live", False))
+        pending: FrameResult | None = None
         for item in source:
             if stop is not None and stop():
                 break
+            self.items_read += 1
             if item.frame is None:
                 self.frames_dropped += 1
                 log.warning("frame %d dropped: %s", item.index, item.error)
@@ -363,10 +372,21 @@ class Pipeline:
                     log.warning("frame %d failed: %s", item.index, exc)
                     res = FrameResult(item.index, item.timestamp, item.frame, error=str(exc))
                 res.meta.update(item.meta)
-            self._emit(res, sinks, on_result)
-            yield res
+            if live:
+                self._emit(res, sinks, on_result)
+                yield res
+                continue
+            if pending is not None:
+                self._emit(pending, sinks, on_result)
+                yield pending
+            pending = res
         final = self.finish()
-        if final:
+        if pending is not None:
+            if final:
+                pending = replace(pending, events=pending.events + tuple(final))
+            self._emit(pending, sinks, on_result)
+            yield pending
+        elif final:
             res = FrameResult(self.frames_seen, self._last_t, None, events=tuple(final), meta={"final": True})
             self._emit(res, sinks, on_result)
             yield res
