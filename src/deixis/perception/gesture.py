@@ -172,6 +172,7 @@ class LandmarkGestureClassifier:
         self.model = Ensemble.from_json(data.get("mlps", data.get("mlp", data)))
         self.meta = {k: v for k, v in data.items() if k not in ("mlp", "mlps")}
         self.band = _band(threshold, abstain if abstain is not None else self.meta.get("abstain", (0.5, 0.5)))
+        self.features = str(self.meta.get("recipe", {}).get("features", "v2"))
 
     @property
     def threshold(self) -> float:
@@ -180,7 +181,7 @@ class LandmarkGestureClassifier:
 
     def predict_landmarks(self, landmarks: np.ndarray) -> np.ndarray:
         """Probability of pointing for (21, 2) or (N, 21, 2) landmarks: (N,)."""
-        return self.model.proba(hand_features(landmarks))[:, 1]
+        return self.model.proba(hand_features(landmarks, self.features))[:, 1]
 
     def __call__(self, image: np.ndarray | None, hand: HandDetection) -> GestureResult:
         if hand.landmarks_px is None:

@@ -33,7 +33,8 @@ import numpy as np
 
 from deixis.errors import InputError
 
-__all__ = ["FINGERS", "FINGER_NAMES", "N_FEATURES", "align_hand", "frontal_from_world", "hand_features"]
+__all__ = ["FEATURE_SETS", "FINGERS", "FINGER_NAMES", "N_FEATURES", "align_hand", "frontal_from_world",
+           "hand_features", "palm_frame"]
 
 WRIST, THUMB_MCP, INDEX_MCP, MIDDLE_MCP, PINKY_MCP = 0, 2, 5, 9, 17
 FINGER_NAMES = ("thumb", "index", "middle", "ring", "little")
@@ -41,7 +42,13 @@ FINGER_NAMES = ("thumb", "index", "middle", "ring", "little")
 FINGERS: tuple[tuple[int, int, int, int], ...] = (
     (1, 2, 3, 4), (5, 6, 7, 8), (9, 10, 11, 12), (13, 14, 15, 16), (17, 18, 19, 20),
 )
-N_FEATURES = 5 * 6 + 5 + 5 + 5 * 2 + 4
+_PER_FRAME = 5 * 6 + 5 + 5 + 5 * 2 + 4
+#: feature sets: ``"v2"`` the hand-aligned frame only; ``"v3"`` also the palm's affine frame
+FEATURE_SETS = {"v2": _PER_FRAME, "v3": 2 * _PER_FRAME}
+N_FEATURES = FEATURE_SETS["v3"]
+#: where :func:`palm_frame` puts the index and little-finger knuckles (the wrist at the origin):
+#: their median places in the hand-aligned frame over the real rows
+PALM_INDEX, PALM_PINKY = (0.27, -1.03), (-0.45, -0.71)
 
 
 def align_hand(lm: np.ndarray) -> np.ndarray:
@@ -60,6 +67,26 @@ def align_hand(lm: np.ndarray) -> np.ndarray:
     flip = np.where(q[:, INDEX_MCP, 0] < q[:, PINKY_MCP, 0], -1.0, 1.0)
     q[..., 0] *= flip[:, None]
     return q
+
+
+def palm_frame(lm: np.ndarray, min_ratio: float = 0.25) -> np.ndarray:
+    """(N, 21, 2) landmarks in the palm's affine frame: the wrist, index knuckle and little-finger
+    knuckle mapped onto a canonical palm triangle (:data:`PALM_INDEX`, :data:`PALM_PINKY`).
+
+    A planar palm turned out of the image plane is, in the image, an affine (orthographic)
+    image of the frontal one, so this undoes in-plane rotation, scale, handedness and most of a
+    3D turn of the palm (not of fingers bent out of the palm's plane). A palm seen nearly
+    edge-on would be stretched without bound: the map's smaller singular value is kept at least
+    ``min_ratio`` of the larger one.
+    """
+    p = lm - lm[:, WRIST : WRIST + 1]
+    a = np.stack([p[:, INDEX_MCP], p[:, PINKY_MCP]], axis=2)  # (N, 2, 2): columns index, pinky
+    c = np.array([PALM_INDEX, PALM_PINKY], dtype=np.float64).T  # (2, 2)
+    u, sv, vt = np.linalg.svd(a)
+    sv = np.maximum(sv, min_ratio * sv[:, :1] + 1e-12)
+    inv = np.transpose(vt, (0, 2, 1)) @ (np.transpose(u, (0, 2, 1)) / sv[:, :, None])  # clamped a^-1
+    m = c[None] @ inv  # (N, 2, 2): image -> canonical palm
+    return np.einsum("nij,nkj->nki", m, p)
 
 
 def frontal_from_world(world: np.ndarray) -> np.ndarray | None:
@@ -113,12 +140,16 @@ def _finger_features(q: np.ndarray) -> np.ndarray:
                            np.stack(direction, 1), np.stack(thumb, 1)], axis=1)
 
 
-def hand_features(landmarks: np.ndarray) -> np.ndarray:
-    """Features of (21, 2|3) or (N, 21, 2|3) landmarks (pixels or any unit): (N, ``N_FEATURES``).
+def hand_features(landmarks: np.ndarray, features: str = "v3") -> np.ndarray:
+    """Features of (21, 2|3) or (N, 21, 2|3) landmarks (pixels or any unit): (N, ``FEATURE_SETS[features]``).
 
-    Only ``x, y`` are used (see the module docstring). Raises ``InputError`` on other shapes
+    Only ``x, y`` are used (see the module docstring). ``features``: ``"v3"`` (default) the
+    per-finger features in the hand-aligned frame and again in the palm's affine frame
+    (:func:`palm_frame`); ``"v2"`` the first half only. Raises ``InputError`` on other shapes
     or non-finite values.
     """
+    if features not in FEATURE_SETS:
+        raise InputError(f"unknown hand feature set {features!r}; expected one of {sorted(FEATURE_SETS)}")
     lm = np.asarray(landmarks, dtype=np.float64)
     if lm.ndim == 2:
         lm = lm[None]
@@ -126,4 +157,6 @@ def hand_features(landmarks: np.ndarray) -> np.ndarray:
         raise InputError(f"hand landmarks must have shape (21, 2) or (N, 21, 2), got {lm.shape}")
     if not np.all(np.isfinite(lm)):
         raise InputError("hand landmarks must be finite")
-    return _finger_features(align_hand(lm[..., :2]))
+    xy = lm[..., :2]
+    f = _finger_features(align_hand(xy))
+    return f if features == "v2" else np.concatenate([f, _finger_features(palm_frame(xy))], axis=1)

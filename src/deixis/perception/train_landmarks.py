@@ -53,9 +53,10 @@ log = logging.getLogger(__name__)
 POINTING_LABELS = {2}
 ABSTAIN = (0.3, 0.7)
 #: the shipped recipe (``deixis train-gesture --model landmarks`` uses it as is)
-RECIPE = {"hidden": 48, "epochs": 200, "lr": 2e-3, "weight_decay": 1e-3, "patience": 20,
-          "per_shape": 160, "test_per_shape": 200, "gap": 15, "noise": 0.02, "tilt_deg": 50.0,
-          "members": 5, "pointing_weight": 1.0}
+RECIPE = {"hidden": 96, "epochs": 200, "lr": 2e-3, "weight_decay": 1e-3, "patience": 20,
+          "per_shape": 480, "test_per_shape": 200, "gap": 15, "noise": 0.02, "tilt_deg": 65.0,
+          "members": 5, "pointing_weight": 1.5, "features": "v2", "tilt_copies": 2,
+          "edits": "wide", "shape_tilt_deg": 25.0}
 TEST_ONLY_FLAT = "flat hand, a fist's tucked thumb (test only)"
 
 
@@ -193,7 +194,7 @@ def _shapes(pools: dict[int, np.ndarray], n: int, rng: np.random.Generator,
     out = {}
     for name in SHAPES:
         lm = make_shape(name, n, pools, rng, preset)
-        if preset == "train" and tilt_deg > 0:
+        if preset != "test" and tilt_deg > 0:
             lm = tilt(lm, rng, tilt_deg)
         out[name] = lm + rng.normal(0, noise, lm.shape)
     return out
@@ -222,14 +223,16 @@ def _training_sets(lm: np.ndarray, labels: np.ndarray, y_all: np.ndarray, feats:
     for name in ("train", "validation"):
         idx = splits[name]
         pools = {c: lm[idx[labels[idx] == c]] for c in (0, 1, 2)}
-        shapes = _shapes(pools, int(r["per_shape"]), rng, "train", r["noise"], float(r["tilt_deg"]))
+        shape_tilt = r["tilt_deg"] if r["shape_tilt_deg"] is None else r["shape_tilt_deg"]
+        shapes = _shapes(pools, int(r["per_shape"]), rng, r["edits"], r["noise"], float(shape_tilt))
         xs, ys = [feats[idx]], [y_all[idx]]
-        if name == "train":  # a copy of the real rows turned out of the image plane, jittered
+        for _ in range(int(r["tilt_copies"]) if name == "train" else 0):
+            # a copy of the real rows turned out of the image plane, jittered
             jittered = tilt(align_hand(lm[idx]), rng, r["tilt_deg"]) + rng.normal(0, r["noise"], (len(idx), 21, 2))
-            xs.append(hand_features(jittered))
+            xs.append(hand_features(jittered, r["features"]))
             ys.append(y_all[idx])
         for shape, slm in shapes.items():
-            xs.append(hand_features(slm))
+            xs.append(hand_features(slm, r["features"]))
             ys.append(np.full(len(slm), SHAPES[shape].target))
         x, y = np.concatenate(xs), np.concatenate(ys)
         out.append((x, y, np.where(y == 1.0, float(r["pointing_weight"]), 1.0)))
@@ -257,8 +260,15 @@ def _shape_row(p: np.ndarray, tgt: float) -> dict[str, Any]:
     return row
 
 
+def inside(labels: np.ndarray, within: float) -> np.ndarray:
+    """Row indices of the first ``within`` fraction of each class in capture order (the rows
+    before the test block), for a blocked cross-validation that never touches the test block."""
+    keep = [idx[: int(round(within * len(idx)))] for idx in (np.flatnonzero(labels == c) for c in np.unique(labels))]
+    return np.sort(np.concatenate(keep))
+
+
 def train_landmark_classifier(csv_path: str | Path, *, seed: int = 0, test_start: float = 0.85,
-                              **recipe: Any) -> tuple[dict[str, Any], dict[str, Any]]:
+                              within: float = 1.0, **recipe: Any) -> tuple[dict[str, Any], dict[str, Any]]:
     """Train on the CSV with the block split; returns (the model JSON to save, the report).
 
     The model is an ensemble of ``members`` MLPs (their probabilities averaged), each trained on
@@ -270,11 +280,14 @@ def train_landmark_classifier(csv_path: str | Path, *, seed: int = 0, test_start
         raise InputError(f"unknown training settings {sorted(unknown)}; expected some of {sorted(RECIPE)}")
     r = {**RECIPE, **recipe}
     lm, labels = load_keypoint_csv(csv_path)
+    if within < 1.0:  # cross-validation inside the rows before the test block
+        keep = inside(labels, within)
+        lm, labels = lm[keep], labels[keep]
     if not {0, 1, 2} <= set(labels.tolist()):
         raise InputError(f"{csv_path}: expected rows of labels 0 (open), 1 (fist) and 2 (pointer)")
     splits = block_split(labels, test_start=test_start, gap=int(r["gap"]))
     y_all = np.isin(labels, list(POINTING_LABELS)).astype(float)
-    feats = hand_features(lm)
+    feats = hand_features(lm, r["features"])
     members, epochs = [], []
     for k in range(int(r["members"])):
         rng = np.random.default_rng([seed, k])
@@ -288,12 +301,12 @@ def train_landmark_classifier(csv_path: str | Path, *, seed: int = 0, test_start
     table = {name: _table_row(model.proba(feats[idx])[:, 1], y_all[idx].astype(int), ABSTAIN)
              for name, idx in splits.items()}
     test_shapes = _test_shapes(lm, labels, splits["test"], r, np.random.default_rng([seed, 1000]))
-    shapes = {name: _shape_row(model.proba(hand_features(slm))[:, 1], SHAPES[name].target if name in SHAPES else 1.0)
+    shapes = {name: _shape_row(model.proba(hand_features(slm, r["features"]))[:, 1], SHAPES[name].target if name in SHAPES else 1.0)
               for name, slm in test_shapes.items()}
     report = {"table": table, "shapes": shapes, "epochs": epochs, "data": str(csv_path), "seed": seed,
-              "test_start": test_start, "recipe": r, "counts": {k: int(len(v)) for k, v in splits.items()}}
+              "test_start": test_start, "within": within, "recipe": r, "counts": {k: int(len(v)) for k, v in splits.items()}}
     model_json = {"kind": "deixis landmark gesture classifier", "classes": ["not_pointing", "pointing"],
-                  "features": "hand_shape v2", "trained_on": Path(csv_path).name, "seed": seed,
+                  "features": f"hand_shape {r['features']}", "trained_on": Path(csv_path).name, "seed": seed,
                   "split": f"contiguous blocks per class, test from {test_start:.2f}, gap {r['gap']}",
                   "abstain": list(ABSTAIN), "recipe": r, "table": table, "shapes": shapes,
                   "mlps": model.to_json()}
