@@ -8,6 +8,11 @@ Sections (``--section``, default all):
   block). Table IV layout on the real rows, then the accuracy per edited shape on the test block
   (shapes built from test-block rows with the ``"test"`` edit ranges), and a blocked
   cross-validation (the test block at five positions of the capture).
+- ``selection`` (not in ``all``; ~15 min): how the shipped recipe was chosen. A blocked
+  cross-validation *inside* the first 85% of each class (the rows before the test block): four
+  contiguous test folds at 0, 28, 57 and 85% of those rows (validation the block before each),
+  two MLPs per candidate, the edited shapes built from each fold's held-out rows. The candidates,
+  in the order they were tried; the test block is never touched.
 - ``detection``: hands found by the embedded MediaPipe on real photos and video frames, with and
   without the padded low-confidence second pass: ``hands.jpg``, ``pose.jpg``, every 5th frame of
   ``asl_hand.25fps.mp4``, and close-ups cut from those frames (the reference hand box shrunk by
@@ -19,7 +24,7 @@ Sections (``--section``, default all):
   matched to hand-labelled persons/arms by the labelled wrist (nearest within 40 px), and the
   classifier's answers against the labels (pointing arms vs resting hands).
 
-Run: python benchmarks/bench_gesture.py [--section landmarks|detection|cnn|realsense]
+Run: python benchmarks/bench_gesture.py [--section landmarks|selection|detection|cnn|realsense]
 """
 
 from __future__ import annotations
@@ -49,6 +54,26 @@ REALSENSE = DATA / "realsense-two-people-pointing"
 LABEL_DIRS = [ROOT / "benchmarks" / "labels" / "realsense-two-people-pointing",
               Path("/work/main/benchmarks/labels/realsense-two-people-pointing")]
 CV_STARTS = (0.0, 0.2125, 0.425, 0.6375, 0.85)
+INSIDE_STARTS = (0.0, 0.2833, 0.5667, 0.85)
+#: the recipe shipped before this selection, and the candidates tried (changes to it), in order
+PREVIOUS = {"hidden": 48, "per_shape": 160, "tilt_deg": 50.0, "pointing_weight": 1.0, "tilt_copies": 1,
+            "edits": "train", "shape_tilt_deg": None, "features": "v2"}
+_COMBO = {"edits": "wide", "hidden": 96, "per_shape": 320, "pointing_weight": 1.5, "tilt_deg": 65.0,
+          "tilt_copies": 2}
+CANDIDATES = {
+    "previous recipe": {},
+    "palm affine-frame features (v3)": {"features": "v3"},
+    "turns up to 65 deg, 2 copies": {"tilt_deg": 65.0, "tilt_copies": 2},
+    "wider edits": {"edits": "wide"},
+    "wider edits, pointing weight 1.5": {"edits": "wide", "pointing_weight": 1.5},
+    "wider edits, 96 hidden, 320 per shape": {"edits": "wide", "hidden": 96, "per_shape": 320},
+    "all of the above but v3 (combo)": _COMBO,
+    "combo, shapes turned up to 25 deg only": {**_COMBO, "shape_tilt_deg": 25.0},
+    "... + v3 features": {**_COMBO, "shape_tilt_deg": 25.0, "features": "v3"},
+    "... 128 hidden, weight decay 3e-4": {**_COMBO, "shape_tilt_deg": 25.0, "hidden": 128, "weight_decay": 3e-4},
+    "... turns up to 70 deg, 3 copies": {**_COMBO, "shape_tilt_deg": 25.0, "tilt_deg": 70.0, "tilt_copies": 3},
+    "... 480 per shape (shipped)": {**_COMBO, "shape_tilt_deg": 25.0, "per_shape": 480},
+}
 
 
 def pct(x: float | None) -> str:
@@ -95,6 +120,30 @@ def section_landmarks() -> dict:
     m = np.mean(cv, axis=0)
     print(f"| mean | {pct(m[0])} | {pct(m[1])} | {pct(m[2])} | {pct(m[3])} / {pct(float(np.min(cv, axis=0)[4]))} |\n")
     return rep
+
+
+def section_selection() -> None:
+    from deixis.perception.train_landmarks import train_landmark_classifier
+
+    print("## Recipe selection: blocked cross-validation inside the first 85% of each class "
+          f"(test folds from {', '.join(f'{x:.2f}' for x in INSIDE_STARTS)} of those rows, 2 MLPs each)\n")
+    print("| candidate | accuracy | pointing | edited shapes (mean) | weakest shape (mean over folds) | score |")
+    print("|---|---|---|---|---|---|")
+    for name, change in CANDIDATES.items():
+        rows, per_shape = [], {}
+        for s in INSIDE_STARTS:
+            _, r = train_landmark_classifier(CSV, seed=0, test_start=s, within=0.85,
+                                             **{**PREVIOUS, **change, "members": 2})
+            sh = {k: v["accuracy"] for k, v in r["shapes"].items() if "accuracy" in v and "test only" not in k}
+            for k, v in sh.items():
+                per_shape.setdefault(k, []).append(v)
+            t = r["table"]["test"]
+            rows.append((t["accuracy"], t["pointing_accuracy"], float(np.mean(list(sh.values())))))
+        m = np.mean(rows, axis=0)
+        weak = min(per_shape, key=lambda k: np.mean(per_shape[k]))
+        print(f"| {name} | {pct(m[0])} | {pct(m[1])} | {pct(m[2])} | {weak} {pct(float(np.mean(per_shape[weak])))} | "
+              f"{100 * float(np.mean(m)):.2f} |")
+    print("\n(score: the mean of the three; the same candidate with seed 1 moves it by about 0.2)\n")
 
 
 def _frames(path: Path, stride: int) -> list[tuple[int, np.ndarray]]:
@@ -271,11 +320,13 @@ def section_realsense(max_px: float = 40.0) -> None:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--section", choices=["all", "landmarks", "detection", "cnn", "realsense"], default="all")
+    ap.add_argument("--section", choices=["all", "landmarks", "selection", "detection", "cnn", "realsense"], default="all")
     args = ap.parse_args()
     print(f"machine: {machine()}\n")
     if args.section in ("all", "landmarks"):
         section_landmarks()
+    if args.section == "selection":
+        section_selection()
     if args.section in ("all", "detection"):
         section_detection()
     if args.section in ("all", "cnn"):

@@ -20,6 +20,7 @@ from deixis.perception.hand_edits import SHAPES, close_fingers, make_shape
 from deixis.perception.hand_shape import N_FEATURES, align_hand
 from deixis.perception.train_landmarks import (
     block_split,
+    inside,
     load_keypoint_csv,
     train_landmark_classifier,
 )
@@ -28,8 +29,8 @@ from tests.conftest import ROOT
 
 # what the shipped recipe reaches on the contiguous test block (per class, the last 15% of the
 # capture), computed by training here; the README's figures come from bench_gesture.py
-MIN_TEST_ACCURACY = 0.93
-MIN_TEST_POINTING = 0.89
+MIN_TEST_ACCURACY = 0.92
+MIN_TEST_POINTING = 0.91
 
 
 @pytest.fixture(scope="module")
@@ -59,6 +60,23 @@ def test_features_are_invariant_to_rotation_scale_and_mirror(keypoints):
     assert np.allclose(hand_features(mirrored), f, atol=1e-9)
     with_z = np.concatenate([lm, np.ones((50, 21, 1))], axis=2)
     assert np.allclose(hand_features(with_z), f)
+    v2 = hand_features(lm, "v2")
+    assert v2.shape == (50, N_FEATURES // 2) and np.allclose(f[:, : N_FEATURES // 2], v2)
+    with pytest.raises(InputError, match="unknown hand feature set 'v9'"):
+        hand_features(lm, "v9")
+
+
+def test_palm_frame_undoes_an_affine_view_of_the_palm(keypoints):
+    from deixis.perception.hand_shape import PALM_INDEX, PALM_PINKY, palm_frame
+
+    lm = keypoints[0][:40]
+    q = palm_frame(lm, min_ratio=0.0)  # exact (no bound on the stretch)
+    assert np.allclose(q[:, 0], 0) and np.allclose(q[:, 5], PALM_INDEX) and np.allclose(q[:, 17], PALM_PINKY)
+    squeeze = np.array([[0.5, 0.2], [-0.3, 1.4]])  # a palm turned out of the image plane, sheared
+    assert np.allclose(palm_frame(lm @ squeeze.T + 4.0, min_ratio=0.0), q, atol=1e-6)
+    flat = lm.copy()
+    flat[:, 17] = flat[:, 0] + 0.5 * (flat[:, 5] - flat[:, 0])  # a palm seen edge-on: bounded
+    assert np.all(np.isfinite(palm_frame(flat))) and np.abs(palm_frame(flat)).max() < 1e3
 
 
 def test_world_landmarks_are_seen_with_the_palm_facing_the_camera(tfjs, keypoints):
@@ -100,6 +118,10 @@ def test_block_split_keeps_neighbouring_frames_on_one_side(keypoints, test_start
             near = {int(i + k) for i in (idx[0], idx[-1]) for k in range(-15, 16)} & same
             assert not (near & sides["train"])  # no training frame within 15 rows of the block
     assert 0.65 < len(sp["train"]) / len(labels) < 0.7
+    # the recipe's cross-validation runs inside the rows before the default test block
+    before = set(inside(labels, 0.85).tolist())
+    assert not (before & set(block_split(labels).get("test").tolist()))
+    assert abs(len(before) / len(labels) - 0.85) < 0.01
 
 
 def test_edited_shapes_have_the_fingers_they_name(keypoints):

@@ -99,7 +99,7 @@ class EditParams:
 
 EDIT_PRESETS = {
     "train": EditParams(),
-    # wider training ranges (a training option; chosen or not by the blocked cross-validation)
+    # wider training ranges: the shipped recipe's (chosen by the blocked cross-validation)
     "wide": EditParams(jitter_deg=12.0, scale=(0.88, 1.12), blend=(0.8, 1.0), together=(0.72, 1.0),
                        flex=(0.7, 1.0), foreshorten=(0.25, 0.85)),
     "test": EditParams(jitter_deg=14.0, scale=(0.85, 1.15), blend=(0.75, 1.0), half=(0.42, 0.58),

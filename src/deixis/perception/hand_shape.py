@@ -16,6 +16,12 @@ knuckle (pinch, OK sign, thumb tucked or along the fingers). The aligned coordin
 are left out: on a held-out block of the capture they made the classifier worse (they carry
 how the palm happens to be turned, which drifts during a recording).
 
+Feature set ``"v3"`` adds the same per-finger features computed in the palm's affine frame
+(:func:`palm_frame`: wrist, index and little-finger knuckles mapped onto a canonical triangle),
+which also undoes the compression of a palm turned out of the image plane. In the recipe's
+blocked cross-validation it tied with ``"v2"`` (within seed noise), so the shipped model uses
+``"v2"``; ``hand_features`` defaults to ``"v3"`` for callers, the classifier uses its model's set.
+
 The training data of the shipped model are 2D image landmarks of hands that mostly face the
 camera, so the features are computed on 2D landmarks. Where the backend gives 3D world landmarks
 (MediaPipe does), :func:`frontal_from_world` can first turn the 3D hand so that its palm faces

@@ -14,14 +14,20 @@ neighbour of a frame of another side. Early stopping watches the validation bloc
 are built per split from that split's real rows (:mod:`deixis.perception.hand_edits`), with
 the ``"train"`` edit ranges for training and validation and the ``"test"`` ones for the test
 block. Two unclear shapes (a half-curled index, a half-closed hand) are trained towards a
-probability of 0.5, so that unclear hands fall in the classifier's abstain band. A copy of the
-real training rows is squeezed along a random axis (a hand turned out of the image plane).
+probability of 0.5, so that unclear hands fall in the classifier's abstain band. Copies of the
+real training rows (``tilt_copies``) are squeezed along a random axis by cos of up to
+``tilt_deg`` (a hand turned out of the image plane) and jittered; the edited shapes are turned
+by up to ``shape_tilt_deg``.
 
 **The model.** Five two-layer MLPs (:data:`RECIPE` ``members``), each on its own draw of edits
 and jitter, trained with Adam on soft targets and early-stopped on the validation block; their
-probabilities are averaged. The recipe was chosen while looking at the test block and the
-blocked cross-validation of ``benchmarks/bench_gesture.py`` (no per-row tuning), so the
-independent checks are the real photos, the video and the RealSense labels.
+probabilities are averaged.
+
+**How the recipe was chosen.** By a blocked cross-validation inside the rows before the test
+block only (``within=0.85``: per class the first 85% of the capture, four contiguous test folds
+in it), comparing candidates on the mean of overall accuracy, pointing accuracy and the mean
+edited-shape accuracy (``bench_gesture.py --section selection`` prints the table); the test
+block was looked at once, for the final figures.
 
 The report has the seed's Table IV columns per split on the real rows, and the accuracy per
 edited shape on the test block.
@@ -270,6 +276,9 @@ def inside(labels: np.ndarray, within: float) -> np.ndarray:
 def train_landmark_classifier(csv_path: str | Path, *, seed: int = 0, test_start: float = 0.85,
                               within: float = 1.0, **recipe: Any) -> tuple[dict[str, Any], dict[str, Any]]:
     """Train on the CSV with the block split; returns (the model JSON to save, the report).
+
+    ``within`` < 1 keeps only the first ``within`` of each class (see :func:`inside`) before
+    splitting, for the recipe's cross-validation.
 
     The model is an ensemble of ``members`` MLPs (their probabilities averaged), each trained on
     its own draw of edited shapes and landmark jitter, all from the training block, all early
