@@ -60,8 +60,9 @@ def test_features_are_invariant_to_rotation_scale_and_mirror(keypoints):
     assert np.allclose(hand_features(mirrored), f, atol=1e-9)
     with_z = np.concatenate([lm, np.ones((50, 21, 1))], axis=2)
     assert np.allclose(hand_features(with_z), f)
-    v2 = hand_features(lm, "v2")
-    assert v2.shape == (50, N_FEATURES // 2) and np.allclose(f[:, : N_FEATURES // 2], v2)
+    v3 = hand_features(lm, "v3")
+    assert v3.shape == (50, 2 * N_FEATURES) and np.allclose(v3[:, :N_FEATURES], f)
+    assert np.allclose(hand_features(mirrored @ r.T * 3.0 + 7.0, "v3"), v3, atol=1e-9)
     with pytest.raises(InputError, match="unknown hand feature set 'v9'"):
         hand_features(lm, "v9")
 
@@ -175,7 +176,7 @@ def test_shipped_model_is_what_the_recipe_trains(trained, keypoints):
     assert shipped.band == (0.3, 0.7)
     from deixis.perception.gesture import Ensemble
 
-    mine = Ensemble.from_json(model_json["mlps"]).proba(hand_features(lm))[:, 1]
+    mine = Ensemble.from_json(model_json["mlps"]).proba(hand_features(lm, model_json["recipe"]["features"]))[:, 1]
     assert np.allclose(shipped.predict_landmarks(lm), mine, atol=1e-3)
 
 

@@ -20,7 +20,7 @@ Feature set ``"v3"`` adds the same per-finger features computed in the palm's af
 (:func:`palm_frame`: wrist, index and little-finger knuckles mapped onto a canonical triangle),
 which also undoes the compression of a palm turned out of the image plane. In the recipe's
 blocked cross-validation it tied with ``"v2"`` (within seed noise), so the shipped model uses
-``"v2"``; ``hand_features`` defaults to ``"v3"`` for callers, the classifier uses its model's set.
+``"v2"`` (``hand_features``' default; the classifier uses its model's set).
 
 The training data of the shipped model are 2D image landmarks of hands that mostly face the
 camera, so the features are computed on 2D landmarks. Where the backend gives 3D world landmarks
@@ -51,7 +51,7 @@ FINGERS: tuple[tuple[int, int, int, int], ...] = (
 _PER_FRAME = 5 * 6 + 5 + 5 + 5 * 2 + 4
 #: feature sets: ``"v2"`` the hand-aligned frame only; ``"v3"`` also the palm's affine frame
 FEATURE_SETS = {"v2": _PER_FRAME, "v3": 2 * _PER_FRAME}
-N_FEATURES = FEATURE_SETS["v3"]
+N_FEATURES = FEATURE_SETS["v2"]
 #: where :func:`palm_frame` puts the index and little-finger knuckles (the wrist at the origin):
 #: their median places in the hand-aligned frame over the real rows
 PALM_INDEX, PALM_PINKY = (0.27, -1.03), (-0.45, -0.71)
@@ -146,12 +146,12 @@ def _finger_features(q: np.ndarray) -> np.ndarray:
                            np.stack(direction, 1), np.stack(thumb, 1)], axis=1)
 
 
-def hand_features(landmarks: np.ndarray, features: str = "v3") -> np.ndarray:
+def hand_features(landmarks: np.ndarray, features: str = "v2") -> np.ndarray:
     """Features of (21, 2|3) or (N, 21, 2|3) landmarks (pixels or any unit): (N, ``FEATURE_SETS[features]``).
 
-    Only ``x, y`` are used (see the module docstring). ``features``: ``"v3"`` (default) the
-    per-finger features in the hand-aligned frame and again in the palm's affine frame
-    (:func:`palm_frame`); ``"v2"`` the first half only. Raises ``InputError`` on other shapes
+    Only ``x, y`` are used (see the module docstring). ``features``: ``"v2"`` (default, the
+    shipped model's) the per-finger features in the hand-aligned frame; ``"v3"`` those and the
+    same again in the palm's affine frame (:func:`palm_frame`). Raises ``InputError`` on other shapes
     or non-finite values.
     """
     if features not in FEATURE_SETS:
