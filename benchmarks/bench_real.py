@@ -2,7 +2,7 @@
 
     python benchmarks/bench_real.py [--data ../shared/data/realsense-two-people-pointing]
                                     [--labels benchmarks/labels/realsense-two-people-pointing]
-                                    [--json OUT.json] [--runs 3]
+                                    [--json OUT.json] [--runs 3] [--write-readme [--no-speed]]
 
 Prints, per person and frame (ambiguous labels left out), for the default pipeline (``deixis run``
 with no options: MediaPipe in video mode, the kinematic arm decision) and for the issue's
@@ -21,7 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import platform
+import os
 import sys
 import time
 from pathlib import Path
@@ -30,6 +30,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from deixis.evaluation.real import angle_deg, load_labels, manual_rays, match_people  # noqa: E402
 from deixis.io.images import read_color, read_depth  # noqa: E402
@@ -38,8 +39,6 @@ BLOCKS = {"00020-00039": range(20, 40), "00040-00059": range(40, 60)}
 
 
 def _default_data() -> Path:
-    import os
-
     base = Path(os.environ.get("DEIXIS_SAMPLE_DATA", ROOT.parent / "shared" / "data"))
     return base / "realsense-two-people-pointing"
 
@@ -206,6 +205,9 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--labels", type=Path, default=ROOT / "benchmarks" / "labels" / "realsense-two-people-pointing")
     ap.add_argument("--json", type=Path, default=None)
     ap.add_argument("--runs", type=int, default=1, help="pipeline runs for the speed figure (median)")
+    ap.add_argument("--write-readme", action="store_true",
+                    help="replace the README's bench_real blocks (decisions, rays, lift, speed) with this run's")
+    ap.add_argument("--no-speed", action="store_true", help="with --write-readme: keep the README's speed block")
     args = ap.parse_args(argv)
     if not (args.data / "color").is_dir():
         sys.exit(f"no recording at {args.data} (set DEIXIS_SAMPLE_DATA or --data)")
@@ -214,7 +216,10 @@ def main(argv: list[str] | None = None) -> dict:
     runs = [pipeline(args.data, names) for _ in range(max(args.runs, 1))]
     ours, speed = runs[0]
     base = baseline(args.data, names)
-    report: dict = {"machine": f"{platform.processor() or platform.machine()}, {platform.python_version()}"}
+    from _common import machine
+
+    load = os.getloadavg()[0]
+    report: dict = {"machine": f"{machine()}, load {load:.1f} when started"}
     blocks = dict(BLOCKS, all=range(0, 100000))
     for label, res in (("deixis defaults", ours), ("baseline", base)):
         report[label] = {b: score(labels, res, args.data, fr) for b, fr in blocks.items()}
@@ -224,48 +229,90 @@ def main(argv: list[str] | None = None) -> dict:
                        "stages_ms": {k: {"median": float(np.median(v)), "p99": float(np.percentile(v, 99))}
                                      for k, v in speed["timing"].items()}}
     _print(report)
+    if args.write_readme:
+        only = tuple(k for k in BLOCK_TABLES if not (k == "speed" and args.no_speed))
+        print("README.md updated" if write_readme(report, only=only) else "README.md already up to date")
     if args.json:
         args.json.write_text(json.dumps(report, indent=1))
     return report
 
 
-def _print(rep: dict) -> None:
-    print("Pointing decisions per person and frame (ambiguous labels left out)")
-    print("| configuration | frames | pointing found | with the right arm | false alarms (people) | "
-          "false alarms (arms that do not point) |")
-    print("|---|---|---|---|---|---|")
+def decision_table(rep: dict) -> list[str]:
+    out = ["| configuration | frames | pointing found | with the right arm | false alarms (people) | "
+           "false alarms (arms that do not point) |", "|---|---|---|---|---|---|"]
     for label in ("deixis defaults", "baseline"):
         for b, s in rep[label].items():
-            print(f"| {label} | {b} | {s['found']} / {s['positives']} ({100 * s['recall']:.0f}%) | "
-                  f"{s['arm_right']} / {s['found']} | {s['false_alarms']} / {s['negatives']} "
-                  f"({100 * s['false_alarm_rate']:.0f}%) | {s['arm_false_alarms']} / {s['arm_negatives']} "
-                  f"({100 * s['arm_false_alarm_rate']:.0f}%) |")
-    print("\nRays against the manual 3D rays (all frames): median / 90th percentile (n)")
-    print("| configuration | ray model | to the arm ray | to the finger ray | in the image: to the arm | "
-          "to the finger |")
-    print("|---|---|---|---|---|---|")
+            if label == "baseline" and b in BLOCKS:
+                continue
+            fa = f"{100 * s['false_alarm_rate']:.0f}%" if s["negatives"] else "-"
+            out.append(f"| {label} | {b} | {s['found']} / {s['positives']} ({100 * s['recall']:.0f}%) | "
+                       f"{s['arm_right']} / {s['found']} | {s['false_alarms']} / {s['negatives']} ({fa}) | "
+                       f"{s['arm_false_alarms']} / {s['arm_negatives']} ({100 * s['arm_false_alarm_rate']:.0f}%) |")
+    return out
+
+
+def ray_table(rep: dict) -> list[str]:
+    out = ["| configuration | ray model | to the arm ray | to the finger ray | in the image: to the arm | "
+           "to the finger |", "|---|---|---|---|---|---|"]
     for label in ("deixis defaults", "baseline"):
-        for m, kinds in sorted(rep[label]["all"]["angles"].items()):  # noqa: B007
+        for m, kinds in sorted(rep[label]["all"]["angles"].items()):
             cells = [f"{k['median']:.1f}° / {k['p90']:.1f}° ({k['n']})" if (k := kinds.get(x)) else "-"
                      for x in ("arm", "finger", "arm_image", "finger_image")]
-            print(f"| {label} | `{m}` | " + " | ".join(cells) + " |")
-    print("\nDetected joints lifted to 3D against the labelled joints lifted (pointing arms): median / p90 (n)")
-    print("| lifting | shoulder | elbow | wrist |")
-    print("|---|---|---|---|")
+            out.append(f"| {label} | `{m}` | " + " | ".join(cells) + " |")
+    return out
+
+
+def lift_table(rep: dict) -> list[str]:
+    out = ["| lifting | shoulder | elbow | wrist |", "|---|---|---|---|"]
     for how, js in rep["deixis defaults"]["all"]["lift_error_m"].items():
         cells = [f"{100 * v['median']:.1f} / {100 * v['p90']:.1f} cm ({v['n']})" if (v := js.get(j)) else "-"
                  for j in ("shoulder", "elbow", "wrist")]
-        print(f"| {how} | " + " | ".join(cells) + " |")
+        out.append(f"| {how} | " + " | ".join(cells) + " |")
+    return out
+
+
+def speed_table(rep: dict) -> list[str]:
+    sp = rep["speed"]
+    out = [f"{sp['fps_median']:.1f} frames per second end to end (median of {sp['runs']} run(s) of "
+           f"{sp['frames']} frames; {rep['machine']})", "",
+           "| stage | median ms | p99 ms |", "|---|---|---|"]
+    out += [f"| {k} | {v['median']:.2f} | {v['p99']:.2f} |" for k, v in sp["stages_ms"].items()]
+    return out
+
+
+BLOCK_TABLES = {"decisions": decision_table, "rays": ray_table, "lift": lift_table, "speed": speed_table}
+
+
+def write_readme(rep: dict, readme: Path = ROOT / "README.md", only: tuple[str, ...] = tuple(BLOCK_TABLES)) -> bool:
+    """Replace the README's ``<!-- bench_real NAME -->`` blocks with this run's tables."""
+    import re
+
+    text = readme.read_text(encoding="utf-8")
+    new = text
+    for name in only:
+        start, end = f"<!-- bench_real {name} -->", f"<!-- /bench_real {name} -->"
+        body = "\n".join(BLOCK_TABLES[name](rep))
+        pat = re.compile(re.escape(start) + r"\n(?:.*?\n)?" + re.escape(end), re.S)
+        if not pat.search(new):
+            raise SystemExit(f"README.md has no {start} ... {end} block")
+        new = pat.sub(lambda _m: f"{start}\n{body}\n{end}", new)
+    if new != text:
+        readme.write_text(new, encoding="utf-8")
+    return new != text
+
+
+def _print(rep: dict) -> None:
+    print("Pointing decisions per person and frame (ambiguous labels left out)")
+    print("\n".join(decision_table(rep)))
+    print("\nRays against the manual 3D rays (all frames): median / 90th percentile (n)")
+    print("\n".join(ray_table(rep)))
+    print("\nDetected joints lifted to 3D against the labelled joints lifted (pointing arms): median / p90 (n)")
+    print("\n".join(lift_table(rep)))
     for label in ("deixis defaults", "baseline"):
         s = rep[label]["all"]
         print(f"\n{label}: missed {s['misses']}; false alarms {s['alarms']}; wrong arm {s['wrong_arm']}")
-    sp = rep["speed"]
-    print(f"\nSpeed ({rep['machine']}): {sp['fps_median']:.1f} frames per second end to end "
-          f"(median of {sp['runs']} run(s) of {sp['frames']} frames)")
-    print("| stage | median ms | p99 ms |")
-    print("|---|---|---|")
-    for k, v in sp["stages_ms"].items():
-        print(f"| {k} | {v['median']:.2f} | {v['p99']:.2f} |")
+    print("\nSpeed")
+    print("\n".join(speed_table(rep)))
 
 
 if __name__ == "__main__":

@@ -45,10 +45,12 @@ def test_real_recording_decisions_rays_and_readme(sample_data, tmp_path):
     assert ours["arm_right"] == ours["found"]
     assert ours["recall"] > base["recall"] and ours["arm_false_alarms"] <= base["arm_false_alarms"]
     assert ours["angles"]["shoulder_wrist"]["arm"]["median"] <= 10.0
-    # the README's table is this benchmark's output
+    # the README's tables are this benchmark's output (python benchmarks/bench_real.py --write-readme)
+    bench = _bench()
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
-    row = re.search(r"\| deixis defaults \| all \| (\d+) / (\d+) .*?\| (\d+) / (\d+) .*?\| (\d+) / (\d+)", readme)
-    assert row, "README lacks the real-recording table (python benchmarks/bench_real.py)"
-    assert (int(row[1]), int(row[2])) == (ours["found"], ours["positives"])
+    for name in ("decisions",):
+        block = "\n".join(bench.BLOCK_TABLES[name](rep))
+        assert f"<!-- bench_real {name} -->\n{block}\n<!-- /bench_real {name} -->" in readme, \
+            f"README's {name} table is stale: run python benchmarks/bench_real.py --write-readme"
     med = re.search(r"\| deixis defaults \| `shoulder_wrist` \| ([\d.]+)°", readme)
     assert med and abs(float(med[1]) - ours["angles"]["shoulder_wrist"]["arm"]["median"]) < 0.5

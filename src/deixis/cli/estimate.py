@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -75,7 +76,7 @@ def _run_estimate(args: argparse.Namespace) -> int:
                                   noise=args.noise)
     out = _finite_result(res.to_dict())
     if args.overlay is not None:
-        _write_overlay(args.overlay, frame, [(hand_box, res, "hand")])
+        _write_overlay(args.overlay, frame, [(hand_box, res, "hand")], quiet_stdout=args.json)
     if args.json:
         print(dumps(out))
     else:
@@ -97,7 +98,8 @@ def _finite_result(out: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def _write_overlay(path: Path, frame: Any, items: list[tuple[Any, Any, str]], draw: Any = None) -> None:
+def _write_overlay(path: Path, frame: Any, items: list[tuple[Any, Any, str]], draw: Any = None,
+                   quiet_stdout: bool = False) -> None:
     from deixis.viz.overlay import draw_box, draw_direction
 
     img = frame.color.copy() if draw is None else draw
@@ -114,7 +116,7 @@ def _write_overlay(path: Path, frame: Any, items: list[tuple[Any, Any, str]], dr
         put_label(img, "nothing found", (10, 22), (255, 255, 255))
     path.parent.mkdir(parents=True, exist_ok=True)
     write_color(path, img)
-    print(f"wrote {path}")
+    print(f"wrote {path}", file=sys.stderr if quiet_stdout else sys.stdout)  # --json: stdout is JSON only
 
 
 def _run_detected(args: argparse.Namespace, frame: Any) -> int:
@@ -134,7 +136,7 @@ def _run_detected(args: argparse.Namespace, frame: Any) -> int:
     if args.overlay is not None:
         base = _draw(frame.color, rep.detections, [h.gesture for h in rep.hands])
         _write_overlay(args.overlay, frame, [(h.detection.box, h.direction, "") for h in rep.hands
-                                             if h.direction is not None], base)
+                                             if h.direction is not None], base, quiet_stdout=args.json)
     if args.json:
         print(dumps(out))
         return 0

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -119,7 +120,7 @@ def _run_detect(args: argparse.Namespace) -> int:
                     put_label(drawn, "nothing found", (10, 22), (255, 255, 255))
                 targets[path].parent.mkdir(parents=True, exist_ok=True)
                 write_color(targets[path], drawn)
-                print(f"wrote {targets[path]}")
+                print(f"wrote {targets[path]}", file=sys.stderr if args.json else sys.stdout)  # --json: JSON only
     finally:
         detector.close()
     return 0
