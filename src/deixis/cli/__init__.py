@@ -8,64 +8,20 @@ from __future__ import annotations
 
 import argparse
 import errno
-import json
 import logging
 import os
 import sys
 import traceback
 import warnings
-from collections.abc import Callable, Sequence
-from typing import Any
+from collections.abc import Sequence
 
+from deixis.cli.common import COMMANDS as _COMMANDS
+from deixis.cli.common import dumps, finite_json, one_line, register
 from deixis.errors import DeixisError, InputError, InputTypeError, OutputExistsError
 
 __all__ = ["build_parser", "dumps", "finite_json", "main", "one_line", "register"]
 
 log = logging.getLogger("deixis")
-
-Command = Callable[[argparse.Namespace], int]
-Builder = Callable[[argparse.ArgumentParser], None]
-_COMMANDS: dict[str, tuple[Command, Builder, str]] = {}
-
-
-def register(name: str, run: Command, build: Builder, help_text: str) -> None:
-    """Add a sub-command: ``build`` adds its arguments, ``run`` executes it."""
-    _COMMANDS[name] = (run, build, help_text)
-
-
-def _json_default(o: Any) -> Any:
-    import numpy as np
-
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, np.floating | np.integer):
-        return o.item()
-    if isinstance(o, np.bool_):
-        return bool(o)
-    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
-
-
-def finite_json(obj: Any) -> Any:
-    """``obj`` with every NaN or infinite float replaced by None (JSON has no NaN)."""
-    import math
-
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: finite_json(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [finite_json(v) for v in obj]
-    if hasattr(obj, "tolist") and not isinstance(obj, str | bytes):
-        return finite_json(obj.tolist())
-    if hasattr(obj, "item") and not isinstance(obj, str | bytes | int):
-        return finite_json(obj.item())
-    return obj
-
-
-def dumps(obj: Any) -> str:
-    """JSON text of ``obj`` (numpy values converted; NaN and infinity become null)."""
-    return json.dumps(finite_json(obj), default=_json_default, allow_nan=False)
-
 
 # --------------------------------------------------------------------------------------------
 # entry point
@@ -79,7 +35,6 @@ def _load_commands() -> None:
 _GLOBAL_FLAGS = {"--debug": "debug", "-v": "verbose", "--verbose": "verbose", "--version": "version"}
 #: OSError numbers that mean an output could not be written (exit 1, not "bad input")
 _WRITE_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EIO, errno.EFBIG}
-_MESSAGE_LIMIT = 600
 
 
 class _Formatter(argparse.ArgumentDefaultsHelpFormatter):
@@ -136,12 +91,6 @@ def _split_globals(argv: list[str]) -> tuple[list[str], dict[str, bool]]:
             rest.append(a)
         i += 1
     return pixels + rest, flags
-
-
-def one_line(text: str, limit: int = _MESSAGE_LIMIT) -> str:
-    """A message on one line, at most ``limit`` characters (paths with newlines, huge values)."""
-    text = " ".join(str(text).replace("\r", "\n").split("\n")).strip()
-    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def _classify(exc: BaseException) -> tuple[int, str]:

@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from deixis.cli import one_line, register
+from deixis.cli.common import one_line, register
 from deixis.errors import InputError
 from deixis.io.paths import check_outputs_apart
 

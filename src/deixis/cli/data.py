@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from deixis.cli import dumps, register
+from deixis.cli.common import dumps, register
 from deixis.errors import InputError, OutputExistsError
 
 #: the largest data set ``deixis synth`` writes in one go (about 600 KB and 0.3 s a sample)

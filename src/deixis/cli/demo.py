@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from deixis.cli import dumps, register
+from deixis.cli.common import dumps, register
 from deixis.errors import InputError
 
 #: what ``run_demo`` writes into ``--out``

@@ -8,7 +8,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from deixis.cli import dumps, register
+from deixis.cli.common import dumps, register
 from deixis.errors import InputError
 
 

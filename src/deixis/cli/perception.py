@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from deixis.cli import dumps, register
+from deixis.cli.common import dumps, register
 from deixis.errors import InputError
 
 

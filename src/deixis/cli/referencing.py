@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from deixis.cli import dumps, register
+from deixis.cli.common import dumps, register
 from deixis.errors import InputError, OutputExistsError
 
 RAY_CHOICES = ["shoulder_wrist", "elbow_wrist", "head_wrist", "eye_fingertip", "wrist_fingertip"]

@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from deixis.cli import one_line, register
+from deixis.cli.common import one_line, register
 from deixis.errors import InputError
 
 

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from deixis.cli import register
+from deixis.cli.common import register
 from deixis.errors import InputError, OutputExistsError
 
 

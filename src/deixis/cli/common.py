@@ -1,0 +1,65 @@
+"""What every command module shares: registration of sub-commands, JSON output, one-line
+messages. (Kept apart from :mod:`deixis.cli` so that commands do not import the package that
+imports them.)"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Callable
+from typing import Any
+
+__all__ = ["COMMANDS", "dumps", "finite_json", "one_line", "register"]
+
+_MESSAGE_LIMIT = 600
+
+Command = Callable[[argparse.Namespace], int]
+Builder = Callable[[argparse.ArgumentParser], None]
+COMMANDS: dict[str, tuple[Command, Builder, str]] = {}
+
+
+def register(name: str, run: Command, build: Builder, help_text: str) -> None:
+    """Add a sub-command: ``build`` adds its arguments, ``run`` executes it."""
+    COMMANDS[name] = (run, build, help_text)
+
+
+def _json_default(o: Any) -> Any:
+    import numpy as np
+
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, np.floating | np.integer):
+        return o.item()
+    if isinstance(o, np.bool_):
+        return bool(o)
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def finite_json(obj: Any) -> Any:
+    """``obj`` with every NaN or infinite float replaced by None (JSON has no NaN)."""
+    import math
+
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: finite_json(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [finite_json(v) for v in obj]
+    if hasattr(obj, "tolist") and not isinstance(obj, str | bytes):
+        return finite_json(obj.tolist())
+    if hasattr(obj, "item") and not isinstance(obj, str | bytes | int):
+        return finite_json(obj.item())
+    return obj
+
+
+def dumps(obj: Any) -> str:
+    """JSON text of ``obj`` (numpy values converted; NaN and infinity become null)."""
+    return json.dumps(finite_json(obj), default=_json_default, allow_nan=False)
+
+
+def one_line(text: str, limit: int = _MESSAGE_LIMIT) -> str:
+    """A message on one line, at most ``limit`` characters (paths with newlines, huge values)."""
+    text = " ".join(str(text).replace("\r", "\n").split("\n")).strip()
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
