@@ -46,7 +46,7 @@ def _default_data() -> Path:
 # --------------------------------------------------------------------------------------------
 def baseline(data: Path, names: list[str]) -> dict[str, list[dict]]:
     """The issue's baseline: static MediaPipe Pose (both people), depth at each joint, the rule."""
-    from deixis.camera import load_camera
+    from deixis.io.cameras import load_camera
     from deixis.lift import lift_keypoints
     from deixis.perception.mediapipe_backend import _mp
     from deixis.perception.mediapipe_people import MultiPersonPose
@@ -125,7 +125,7 @@ def image_angle_deg(cam, origin: np.ndarray, a: np.ndarray, b: np.ndarray, lengt
 
 
 def score(labels: dict, results: dict[str, list[dict]], data: Path, frames: range, ambiguous: bool = False) -> dict:
-    from deixis.camera import load_camera
+    from deixis.io.cameras import load_camera
 
     cam = load_camera(data / "camera.json")
     found = arm_ok = pos = neg = fa = arm_neg = arm_fa = 0

@@ -8,15 +8,14 @@ from deixis.camera import (
     Intrinsics,
     camera_from_camera_info,
     camera_from_dict,
-    load_camera,
     points_from_depth,
     project_points,
     range_from_z,
-    save_camera,
     transform_points,
     z_from_range,
 )
 from deixis.errors import InputError
+from deixis.io.cameras import load_camera, save_camera
 
 PLAIN = {"fx": 525.0, "fy": 525.0, "cx": 319.5, "cy": 239.5, "width": 640, "height": 480,
          "depth_scale": 0.001, "depth_encoding": "range"}

@@ -41,8 +41,8 @@ def test_cli_estimate_without_box(sample_data, tmp_path, capsys):
 
     import cv2
 
-    from deixis.camera import save_camera
     from deixis.cli import main
+    from deixis.io.cameras import save_camera
 
     frame, _ = hybrid_frame(sample_data / "tfjs-hands-pose", 19)
     cv2.imwrite(str(tmp_path / "c.png"), cv2.cvtColor(frame.color, cv2.COLOR_RGB2BGR))

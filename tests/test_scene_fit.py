@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
-from deixis.camera import Camera, Intrinsics, load_camera
+from deixis.camera import Camera, Intrinsics
 from deixis.errors import InputError
+from deixis.io.cameras import load_camera
 from deixis.io.images import read_depth
 from deixis.scene_fit import fit_planes, panel_grid, scene_dict
 from deixis.targets import resolve_ray, scene_from_dict

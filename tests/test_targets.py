@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 
 from deixis.errors import InputError
-from deixis.targets import intersect_plane, load_scene, resolve_ray, scene_from_dict
+from deixis.io.scenes import load_scene
+from deixis.targets import intersect_plane, resolve_ray, scene_from_dict
 
 SCENE = """planes:
   - {name: ceiling, point: [0, 0, 2.7], normal: [0, 0, -1]}

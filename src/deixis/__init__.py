@@ -19,10 +19,8 @@ from deixis.camera import (
     Intrinsics,
     camera_from_camera_info,
     camera_from_dict,
-    load_camera,
     points_from_depth,
     project_points,
-    save_camera,
 )
 from deixis.direction.hand_geometry import DIRECTION_METHODS, DirectionEstimate, estimate_direction
 from deixis.errors import (
@@ -35,6 +33,7 @@ from deixis.errors import (
 )
 from deixis.estimate import HandDirection, estimate_hand_direction
 from deixis.frame import Box, RGBDFrame
+from deixis.io.cameras import load_camera, save_camera
 from deixis.noise import davis_kahan_bound, get_noise_model
 from deixis.segment import Segment, segment_box
 

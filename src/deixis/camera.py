@@ -21,17 +21,14 @@ Example:
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from deixis.errors import InputError, InputTypeError, shown
-from deixis.io.structured import load_structured
 
 __all__ = [
     "DEPTH_ENCODINGS",
@@ -41,14 +38,12 @@ __all__ = [
     "camera_from_dict",
     "camera_to_dict",
     "check_transform",
-    "load_camera",
     "backproject",
     "pixel_ray_norms",
     "pixel_rays",
     "points_from_depth",
     "project_points",
     "range_from_z",
-    "save_camera",
     "transform_directions",
     "transform_points",
     "z_from_range",
@@ -401,30 +396,6 @@ def camera_to_dict(camera: Camera) -> dict[str, Any]:
     if camera.depth2color is not None:
         out["depth2color"] = camera.depth2color.tolist()
     return out
-
-
-def load_camera(path: str | Path) -> Camera:
-    """Load a camera file (JSON, or YAML when the name ends in .yaml/.yml).
-
-    Example:
-        >>> cam = load_camera("camera.json")  # doctest: +SKIP
-    """
-    p = Path(path)
-    data = load_structured(p, "camera file")
-    return camera_from_dict(data, where=f"camera file {p}")
-
-
-def save_camera(camera: Camera, path: str | Path) -> Path:
-    """Write ``camera`` as JSON (or YAML for .yaml/.yml); returns the path."""
-    p = Path(path)
-    data = camera_to_dict(camera)
-    if p.suffix.lower() in (".yaml", ".yml"):
-        import yaml
-
-        p.write_text(yaml.safe_dump(data, sort_keys=False))
-    else:
-        p.write_text(json.dumps(data, indent=2) + "\n")
-    return p
 
 
 # --------------------------------------------------------------------------------------------

@@ -69,7 +69,7 @@ def run_real_demo(out_dir: str | Path, data: str | Path | None = None, *, mcap: 
     """Run the real act (see the module docstring) into ``out_dir``; returns a summary dict."""
     import yaml
 
-    from deixis.camera import load_camera
+    from deixis.io.cameras import load_camera
     from deixis.io.images import read_depth
     from deixis.outputs.frames import FramesJsonlSink
     from deixis.outputs.jsonl import JsonlEventSink

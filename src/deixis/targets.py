@@ -33,13 +33,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from deixis.errors import InputError, shown
-from deixis.io.structured import read_text
 
 __all__ = [
     "Plane",
@@ -48,7 +46,6 @@ __all__ = [
     "Scene",
     "Target",
     "intersect_plane",
-    "load_scene",
     "resolve_ray",
     "scene_from_dict",
     "target_probabilities",
@@ -212,24 +209,6 @@ def scene_from_dict(data: Any, source: str = "<scene>", lines: dict[tuple[str, i
     if not planes and not targets:
         raise InputError(f"{source}: the scene has no planes and no targets")
     return Scene(tuple(planes), tuple(targets), source)
-
-
-def load_scene(path: str | Path) -> Scene:
-    """Load a scene YAML (safe loading); errors name the file and line of the bad entry."""
-    import yaml
-
-    from deixis.io.structured import yaml_document
-
-    p = Path(path)
-    text = read_text(p, "scene file", allow_empty=True)
-    data, node = yaml_document(text, f"scene file {p}")
-    lines: dict[tuple[str, int], int] = {}
-    if isinstance(node, yaml.MappingNode):
-        for key, val in node.value:
-            if isinstance(val, yaml.SequenceNode):
-                for i, item in enumerate(val.value):
-                    lines[(key.value, i)] = item.start_mark.line + 1
-    return scene_from_dict(data, str(p), lines)
 
 
 # --------------------------------------------------------------------------------------------

@@ -6,8 +6,8 @@ import cv2
 import numpy as np
 import pytest
 
-from deixis.camera import save_camera
 from deixis.cli import main
+from deixis.io.cameras import save_camera
 from deixis.synth import render_pointing_scene
 
 

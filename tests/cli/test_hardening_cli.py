@@ -118,7 +118,8 @@ def test_json_output_never_holds_nan():
 
 
 def test_scene_loading_is_linear_and_huge_normals_are_scaled(tmp_path):
-    from deixis.targets import load_scene, scene_from_dict
+    from deixis.io.scenes import load_scene
+    from deixis.targets import scene_from_dict
 
     n = 20_000
     text = "targets:\n" + "".join(f"  - {{id: t{i}, center: [{i * 0.001}, 0, 1]}}\n" for i in range(n))

@@ -7,8 +7,8 @@ import re
 import numpy as np
 import pytest
 
-from deixis.camera import load_camera
 from deixis.evaluation.real import load_labels, manual_rays
+from deixis.io.cameras import load_camera
 from deixis.io.images import read_depth
 from tests.conftest import ROOT
 

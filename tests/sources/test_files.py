@@ -2,8 +2,8 @@ import cv2
 import numpy as np
 import pytest
 
-from deixis.camera import save_camera
 from deixis.errors import InputError
+from deixis.io.cameras import save_camera
 from deixis.sources.files import ImageFolderSource, IslSource
 from deixis.synth import render_pointing_scene
 

@@ -46,7 +46,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.detector:
         cfg = cfg.override(detector=args.detector)
     if args.scene is not None:
-        from deixis.targets import load_scene
+        from deixis.io.scenes import load_scene
 
         load_scene(args.scene)  # checked here, once, not in every worker
         cfg = cfg.override(scene=str(args.scene.resolve()))

@@ -15,7 +15,7 @@ MAX_SYNTH_COUNT = 100_000
 
 def _write_camera(out: Path, overwrite: bool) -> Path | None:
     """``camera.json`` of a synthetic set: the camera its depth was written with (range encoding)."""
-    from deixis.camera import save_camera
+    from deixis.io.cameras import save_camera
     from deixis.io.isl import ISL_CAMERA
 
     p = out / "camera.json"

@@ -39,9 +39,9 @@ def _build_estimate(p: argparse.ArgumentParser) -> None:
 
 
 def _run_estimate(args: argparse.Namespace) -> int:
-    from deixis.camera import load_camera
     from deixis.estimate import estimate_hand_direction
     from deixis.frame import Box, RGBDFrame
+    from deixis.io.cameras import load_camera
     from deixis.io.images import read_color, read_depth
 
     camera = load_camera(args.camera)

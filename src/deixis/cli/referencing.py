@@ -46,9 +46,9 @@ def _build_targets(p: argparse.ArgumentParser) -> None:
 
 def _run_targets(args: argparse.Namespace) -> int:
     from deixis.io.profiles import load_profiles
+    from deixis.io.scenes import load_scene
     from deixis.io.skeletons import read_skeleton_jsonl
     from deixis.referencing import reference_episodes
-    from deixis.targets import load_scene
 
     _check_out(args.out, args.overwrite, {"--keypoints": args.keypoints, "--scene": args.scene,
                                           "--calibration": args.calibration})
@@ -82,9 +82,9 @@ def _build_calibrate(p: argparse.ArgumentParser) -> None:
 
 def _run_calibrate(args: argparse.Namespace) -> int:
     from deixis.io.profiles import save_profiles
+    from deixis.io.scenes import load_scene
     from deixis.io.skeletons import read_skeleton_jsonl
     from deixis.referencing import calibrate_from_episodes, reference_episodes
-    from deixis.targets import load_scene
 
     _check_out(args.out, args.overwrite, {"--keypoints": args.keypoints, "--scene": args.scene})
     scene = load_scene(args.scene)

@@ -56,7 +56,7 @@ def open_source(spec: str, args: argparse.Namespace) -> Any:
 
     scene = None
     if spec == "synth" and args.scene is not None:
-        from deixis.targets import load_scene
+        from deixis.io.scenes import load_scene
 
         scene = load_scene(args.scene)
     return _open(spec, args.camera, start=getattr(args, "start", 0), frames=args.frames, scene=scene,

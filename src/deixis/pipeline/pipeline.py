@@ -73,7 +73,7 @@ class Pipeline:
         self._classifier = classifier
         self.scene = scene
         if self.scene is None and self.config.scene:
-            from deixis.targets import load_scene
+            from deixis.io.scenes import load_scene
 
             self.scene = load_scene(self.config.scene)
         self.profiles = profiles

@@ -28,9 +28,10 @@ from pathlib import Path
 
 import cv2
 
-from deixis.camera import Camera, load_camera
+from deixis.camera import Camera
 from deixis.errors import DeixisError, InputError, shown
 from deixis.frame import RGBDFrame
+from deixis.io.cameras import load_camera
 from deixis.io.images import read_color, read_depth
 from deixis.io.paths import check_inside
 from deixis.sources.base import FrameSource, SourceItem

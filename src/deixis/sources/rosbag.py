@@ -365,7 +365,7 @@ class RosbagSource(FrameSource):
                      for n, i in topics.items() if i.msgtype == CAMERA_INFO and i.msgcount > 0}
             if not cands:
                 raise InputError(f"rosbag {self.path} has no sensor_msgs/msg/CameraInfo topic; pass "
-                                 f"camera= (deixis.camera.load_camera); topics found: "
+                                 f"camera= (deixis.io.cameras.load_camera); topics found: "
                                  f"{self._found(topics)}")
             info = self._pick("camera info", cands, "info_topic", topics, "sensor_msgs/msg/CameraInfo")
             self.info_topic = info
