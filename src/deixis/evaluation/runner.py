@@ -58,11 +58,7 @@ def _detected_boxes(detector: Any, s: Any) -> tuple[Any, Any, str]:
     det = associate(detector.detect(s.frame.color))
     best, best_iou = None, 0.0
     for h in det.hands:
-        b, g = h.box, s.hand_box
-        ix = max(0, min(b.x1, g.x1) - max(b.x0, g.x0))
-        iy = max(0, min(b.y1, g.y1) - max(b.y0, g.y0))
-        inter = ix * iy
-        iou = inter / max(b.area + g.area - inter, 1)
+        iou = h.box.iou(s.hand_box)
         if iou > best_iou:
             best, best_iou = h, iou
     if best is None or best_iou < 0.1:

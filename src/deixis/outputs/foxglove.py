@@ -116,24 +116,11 @@ def _ns(t: float) -> int | None:
 
 
 def _quat_from_matrix(r: np.ndarray) -> tuple[float, float, float, float]:
-    """(x, y, z, w) unit quaternion of a (3, 3) rotation matrix (Shepperd's method)."""
-    m = np.asarray(r, dtype=np.float64)
-    tr = float(np.trace(m))
-    if tr > 0:
-        s = 2.0 * math.sqrt(tr + 1.0)
-        q = [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, s / 4]
-    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
-        q = [s / 4, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s]
-    elif m[1, 1] > m[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
-        q = [(m[0, 1] + m[1, 0]) / s, s / 4, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s]
-    else:
-        s = 2.0 * math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
-        q = [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, s / 4, (m[1, 0] - m[0, 1]) / s]
-    a = np.asarray(q, dtype=np.float64)
-    a /= np.linalg.norm(a)
-    return (float(a[0]), float(a[1]), float(a[2]), float(a[3]))
+    """(x, y, z, w) unit quaternion of a (3, 3) rotation matrix (``scipy.spatial.transform``)."""
+    from scipy.spatial.transform import Rotation
+
+    q = Rotation.from_matrix(np.asarray(r, dtype=np.float64)).as_quat()
+    return (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
 
 
 def _frame_with_x(d: np.ndarray) -> np.ndarray:

@@ -58,14 +58,6 @@ def _mp() -> Any:
     return mp
 
 
-def _iou(a: Box, b: Box) -> float:
-    iw = max(0, min(a.x1, b.x1) - max(a.x0, b.x0))
-    ih = max(0, min(a.y1, b.y1) - max(a.y0, b.y0))
-    inter = iw * ih
-    union = a.area + b.area - inter
-    return inter / union if union > 0 else 0.0
-
-
 class MediaPipeDetector:
     """Hands, several people's poses and a person mask from MediaPipe's legacy solutions.
 
@@ -171,7 +163,7 @@ class MediaPipeDetector:
             big = cv2.copyMakeBorder(rgb, pad, pad, pad, pad, cv2.BORDER_REPLICATE) if pad else rgb
             extra = self._hands_of(self._hands2.process(big), big.shape[1], big.shape[0], pad, (w, h))
             for e in extra:
-                if len(hands) < self.max_hands and all(_iou(e.box, k.box) < 0.3 for k in hands):
+                if len(hands) < self.max_hands and all(e.box.iou(k.box) < 0.3 for k in hands):
                     hands = (*hands, e)
         return hands, (time.perf_counter() - t0) * 1e3
 
