@@ -21,7 +21,6 @@ Example:
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -29,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from deixis.errors import InputError, InputTypeError, shown
+from deixis.validation import finite_number, positive_int, positive_number
 
 __all__ = [
     "DEPTH_ENCODINGS",
@@ -58,19 +58,8 @@ FOCAL_RANGE_PX = (1.0, 1e6)
 CENTER_LIMIT_PX = 1e6
 
 
-def _float(name: str, value: Any, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
-        raise InputError(f"{where}: {name} must be a number, got {type(value).__name__} {shown(value)}")
-    try:
-        return float(value)
-    except OverflowError:
-        raise InputError(f"{where}: {name} must be a finite number, got a {len(str(value))}-digit integer") from None
-
-
 def _finite_positive(name: str, value: Any, where: str) -> float:
-    v = _float(name, value, where)
-    if not math.isfinite(v) or v <= 0:
-        raise InputError(f"{where}: {name} must be a finite number > 0, got {shown(value)}")
+    v = positive_number(name, value, where)
     if name in ("fx", "fy") and not FOCAL_RANGE_PX[0] <= v <= FOCAL_RANGE_PX[1]:
         raise InputError(f"{where}: {name} must be a focal length in {FOCAL_RANGE_PX[0]:g}..{FOCAL_RANGE_PX[1]:g} "
                          f"pixels, got {shown(value)}")
@@ -78,23 +67,14 @@ def _finite_positive(name: str, value: Any, where: str) -> float:
 
 
 def _finite(name: str, value: Any, where: str) -> float:
-    v = _float(name, value, where)
-    if not math.isfinite(v):
-        raise InputError(f"{where}: {name} must be finite, got {shown(value)}")
+    v = finite_number(name, value, where)
     if name in ("cx", "cy") and abs(v) > CENTER_LIMIT_PX:
         raise InputError(f"{where}: {name} must be within +-{CENTER_LIMIT_PX:g} pixels, got {shown(value)}")
     return v
 
 
 def _positive_int(name: str, value: Any, where: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer | float):
-        raise InputError(f"{where}: {name} must be a whole number, got {type(value).__name__} {shown(value)}")
-    if isinstance(value, float) and not value.is_integer():
-        raise InputError(f"{where}: {name} must be a whole number, got {shown(value)}")
-    v = int(value)
-    if v <= 0 or v > 100_000:
-        raise InputError(f"{where}: {name} must be a whole number in 1..100000, got {shown(value)}")
-    return v
+    return positive_int(name, value, where, high=100_000)
 
 
 def check_transform(name: str, matrix: Any, where: str = "camera") -> np.ndarray:

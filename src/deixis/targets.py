@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from deixis.errors import InputError, shown
+from deixis.validation import unit, vec3
 
 __all__ = [
     "Plane",
@@ -50,11 +51,6 @@ __all__ = [
     "scene_from_dict",
     "target_probabilities",
 ]
-
-
-def _unit(v: np.ndarray) -> np.ndarray:
-    v = v / np.max(np.abs(v))  # scaled first: the norm of (1e308, 0, 0) overflows to inf
-    return v / np.linalg.norm(v)
 
 
 @dataclass(frozen=True, eq=False)
@@ -73,8 +69,8 @@ class Plane:
         u = np.cross(up, n)
         if np.linalg.norm(u) < 1e-6:  # horizontal plane: u along world x
             u = np.array([1.0, 0.0, 0.0]) - n * n[0]
-        u = _unit(u)
-        return u, _unit(np.cross(n, u))
+        u = unit(u)
+        return u, unit(np.cross(n, u))
 
     def to_plane_coords(self, p: np.ndarray) -> np.ndarray:
         """(..., 2) coordinates of world points in the plane's (u, v) axes, origin ``point``."""
@@ -116,22 +112,6 @@ class Scene:
 # loading with errors that point at the line
 
 
-def _vec3(value: Any, where: str, what: str, bound_m: float | None = 1e6) -> np.ndarray:
-    if not isinstance(value, list | tuple) or len(value) != 3:
-        raise InputError(f"{where}: {what} must be 3 numbers [x, y, z], got {shown(value)}")
-    if any(isinstance(x, bool) or not isinstance(x, int | float) for x in value):
-        raise InputError(f"{where}: {what} must be 3 numbers [x, y, z], got {shown(value)}")
-    try:
-        v = np.array([float(x) for x in value])
-    except (TypeError, ValueError, OverflowError):
-        raise InputError(f"{where}: {what} must be 3 finite numbers [x, y, z], got {shown(value)}") from None
-    if not np.all(np.isfinite(v)):
-        raise InputError(f"{where}: {what} must be finite, got {shown(value)}")
-    if bound_m is not None and np.any(np.abs(v) > bound_m):
-        raise InputError(f"{where}: {what} must be within +-{bound_m:g} m, got {shown(value)}")
-    return v
-
-
 def scene_from_dict(data: Any, source: str = "<scene>", lines: dict[tuple[str, int], int] | None = None,
                     on_plane_tolerance_m: float = 0.02) -> Scene:
     """Validate and build a :class:`Scene` (``lines`` maps (section, index) to a file line)."""
@@ -163,13 +143,13 @@ def scene_from_dict(data: Any, source: str = "<scene>", lines: dict[tuple[str, i
                 raise InputError(f"{w}: missing key {k!r}")
         if not isinstance(p["name"], str) or not p["name"]:
             raise InputError(f"{w}: name must be a non-empty string, got {shown(p['name'])}")
-        n = _vec3(p["normal"], w, "normal", bound_m=None)
+        n = vec3(p["normal"], w, "normal", bound_m=None)
         if np.max(np.abs(n)) < 1e-9:
             raise InputError(f"{w}: normal must not be zero")
         if p["name"] in plane_names:
             raise InputError(f"{w}: duplicate plane name {shown(p['name'])}")
         plane_names[p["name"]] = len(planes)
-        planes.append(Plane(p["name"], _vec3(p["point"], w, "point"), _unit(n)))
+        planes.append(Plane(p["name"], vec3(p["point"], w, "point"), unit(n)))
     targets: list[Target] = []
     for i, t in enumerate(data.get("targets") or []):
         w = where("targets", i)
@@ -186,7 +166,7 @@ def scene_from_dict(data: Any, source: str = "<scene>", lines: dict[tuple[str, i
         if tid in target_ids:
             raise InputError(f"{w}: duplicate target id {shown(tid)}")
         target_ids.add(tid)
-        c = _vec3(t["center"], w, "center")
+        c = vec3(t["center"], w, "center")
         plane = t.get("plane")
         size = None
         if plane is not None:
@@ -228,7 +208,7 @@ class PlaneHit:
 def intersect_plane(origin: np.ndarray, direction: np.ndarray, plane: Plane) -> PlaneHit:
     """Ray-plane intersection with explicit misses (parallel, behind)."""
     o = np.asarray(origin, float)
-    d = _unit(np.asarray(direction, float))
+    d = unit(np.asarray(direction, float))
     denom = float(plane.normal @ d)
     if abs(denom) < 1e-9:
         return PlaneHit(plane.name, None, None, "ray parallel to the plane")
@@ -254,7 +234,7 @@ def target_probabilities(scene: Scene, origin: np.ndarray, direction: np.ndarray
                          hit: np.ndarray | None = None, none_sigmas: float = 3.0) -> dict[str, float]:
     """Probability of each target (and ``"none"``) from the ray's angular uncertainty."""
     o = np.asarray(origin, float)
-    d = _unit(np.asarray(direction, float))
+    d = unit(np.asarray(direction, float))
     sigma = max(float(sigma_rad), 1e-4)
     kappa = 1.0 / (sigma * sigma)
     logits: dict[str, float] = {}
@@ -309,7 +289,7 @@ def resolve_ray(scene: Scene, origin: np.ndarray, direction: np.ndarray, sigma_r
     reasons = {h.plane: h.reason for h in hits if h.point is None}
     valid = [h for h in hits if h.point is not None]
     o = np.asarray(origin, float)
-    d = _unit(np.asarray(direction, float))
+    d = unit(np.asarray(direction, float))
     if not valid:
         # point targets can still be referred to without a plane
         point_targets = [t for t in scene.targets if t.plane is None]

@@ -118,12 +118,12 @@ def recording(rs, tmp_path_factory):
 
 @pytest.mark.parametrize(("kwargs", "match"), [
     ({"serial": "123", "bag": "x.bag"}, "not both"),
-    ({"width": 0}, "width must be a positive integer, got 0"),
-    ({"height": -1}, "height must be a positive integer"),
-    ({"fps": 1.5}, "fps must be a positive integer, got 1.5"),
-    ({"timeout_ms": 0}, "timeout_ms must be a positive integer"),
-    ({"max_retries": -1}, "max_retries must be an integer >= 0, got -1"),
-    ({"max_retries": True}, "max_retries must be an integer >= 0"),
+    ({"width": 0}, "width must be a whole number >= 1, got 0"),
+    ({"height": -1}, "height must be a whole number >= 1"),
+    ({"fps": 1.5}, "fps must be a whole number, got 1.5"),
+    ({"timeout_ms": 0}, "timeout_ms must be a whole number >= 1"),
+    ({"max_retries": -1}, "max_retries must be a whole number >= 0, got -1"),
+    ({"max_retries": True}, "max_retries must be a whole number >= 0"),
     ({"backoff_s": -0.1}, r"backoff_s must be a number >= 0"),
     ({"backoff_s": math.nan}, r"backoff_s must be a number >= 0"),
 ])

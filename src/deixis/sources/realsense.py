@@ -48,6 +48,7 @@ from deixis.camera import Camera, Intrinsics
 from deixis.errors import DeixisError, InputError, SourceError
 from deixis.frame import RGBDFrame
 from deixis.sources.base import FrameSource, SourceItem
+from deixis.validation import non_negative_int, positive_int
 
 __all__ = [
     "BACKOFF_CAP_S",
@@ -184,18 +185,6 @@ def _unpaired_reason(keys: tuple[_FrameKey, _FrameKey], last: tuple[Any, Any],
     return ""
 
 
-def _positive_int(name: str, value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value <= 0:
-        raise InputError(f"{name} must be a positive integer, got {value!r}")
-    return int(value)
-
-
-def _non_negative_int(name: str, value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 0:
-        raise InputError(f"{name} must be an integer >= 0, got {value!r}")
-    return int(value)
-
-
 def _non_negative(name: str, value: Any) -> float:
     ok = isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool)
     if not ok or not np.isfinite(value) or value < 0:
@@ -251,11 +240,11 @@ class RealSenseSource(FrameSource):
             )
         self.serial = None if serial is None else str(serial)
         self.bag = None if bag is None else Path(bag)
-        self.width = _positive_int("width", width)
-        self.height = _positive_int("height", height)
-        self.fps = _positive_int("fps", fps)
-        self.timeout_ms = _positive_int("timeout_ms", timeout_ms)
-        self.max_retries = _non_negative_int("max_retries", max_retries)
+        self.width = positive_int("width", width)
+        self.height = positive_int("height", height)
+        self.fps = positive_int("fps", fps)
+        self.timeout_ms = positive_int("timeout_ms", timeout_ms)
+        self.max_retries = non_negative_int("max_retries", max_retries)
         self.backoff_s = _non_negative("backoff_s", backoff_s)
         self.align_to_color = bool(align_to_color)
         self.realtime = bool(realtime)
