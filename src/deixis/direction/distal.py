@@ -62,6 +62,14 @@ def whitened_axis(points: np.ndarray, sigma_ax: float, sigma_lat: float, ray: np
     return axis / np.linalg.norm(axis)
 
 
+def _eig(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues (descending) and eigenvectors (columns) of the covariance, signs arbitrary
+    (every use here orients them; :func:`principal_axes` also fixes signs, which costs more)."""
+    q = points - points.mean(axis=0)
+    vals, vecs = np.linalg.eigh(q.T @ q / len(points))
+    return vals[::-1], vecs[:, ::-1]
+
+
 def _quantile(x: np.ndarray, q: float) -> float:
     """The ``q`` quantile by partial sort (nearest rank; np.quantile costs ~10x more here)."""
     k = int(round(q * (len(x) - 1)))
@@ -82,7 +90,8 @@ def _tip(points: np.ndarray, direction: np.ndarray) -> np.ndarray:
 
 def _lateral_width(points: np.ndarray, center: np.ndarray, axis: np.ndarray, ray: np.ndarray) -> float:
     """Width across ``axis`` in the image plane (depth noise does not inflate it)."""
-    w = np.cross(axis, ray)
+    w = np.array([axis[1] * ray[2] - axis[2] * ray[1], axis[2] * ray[0] - axis[0] * ray[2],
+                  axis[0] * ray[1] - axis[1] * ray[0]])  # the cross product (np.cross is slow)
     nw = np.linalg.norm(w)
     if nw < 1e-6 or len(points) < 3:
         return float("nan")
@@ -104,7 +113,7 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
         (mask of the points the direction was fitted to, notes, direction (3,) oriented toward
         the fingertip, or None to let the caller take the principal axis of the mask).
     """
-    from deixis.direction.hand_geometry import orient_direction, principal_axes
+    from deixis.direction.hand_geometry import orient_direction
 
     notes: list[str] = []
     full = points
@@ -124,7 +133,7 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
         notes.append("hand region too small; used the whole segment")
         return np.ones(len(full), bool), notes, None
     hand = points[hand_idx]
-    _, hand_lam, hand_axes = principal_axes(hand)
+    hand_lam, hand_axes = _eig(hand)
     a1 = hand_axes[:, 0]
     if hand_lam[1] > plate_ratio * hand_lam[0] and abs(hand_axes[:, 1] @ d0) > abs(a1 @ d0):
         # a plate (flat fingers seen without the palm): of its two in-plane axes take the one
@@ -168,7 +177,7 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
     if finger.sum() < 5:
         notes.append("finger line has fewer than 5 points; used the hand axis")
         return hand_mask, notes, a1
-    axis = principal_axes(hand[finger])[2][:, 0]
+    axis = _eig(hand[finger])[1][:, 0]
     axis = axis if axis @ a1 >= 0 else -axis
     # 4. refine: keep the points close to the fitted line over one finger length, refit
     r_keep = 0.8 * finger_radius_m + sigma_ax
@@ -182,6 +191,6 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
         if keep.sum() < 5:
             break
         finger = keep
-        new = principal_axes(hand[finger])[2][:, 0]
+        new = _eig(hand[finger])[1][:, 0]
         axis = new if new @ axis >= 0 else -new
     return _full_mask(len(full), sub_idx, hand_idx[finger]), notes, axis

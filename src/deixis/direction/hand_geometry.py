@@ -87,16 +87,20 @@ def principal_axes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarr
         mean (3,), eigenvalues (3,) m^2, eigenvectors (3, 3) with ``vecs[:, i]`` for ``v_{i+1}``.
     """
     p = np.asarray(points, dtype=np.float64)
-    mean = p.mean(axis=0)
+    n = p.shape[0]
+    # sums as matrix products (BLAS): a column mean of (N, 3) is several times slower
+    ones = np.ones(n)
+    mean = ones @ p / n
     q = p - mean
-    cov = q.T @ q / p.shape[0]
+    cov = q.T @ q / n
     vals, vecs = np.linalg.eigh(cov)
     order = np.argsort(vals)[::-1]
     vecs = vecs[:, order]
     # an eigenvector's sign is arbitrary; fix it by the sign of the third moment along it, so
     # that everything built on the axes (plane sweeps, ties between planes) rotates with the
     # points
-    skew = ((q @ vecs) ** 3).sum(axis=0)
+    t = q @ vecs
+    skew = ones @ (t * t * t)  # not ``t ** 3``: numpy's float power is ~30x slower
     vecs = vecs * np.where(skew < 0, -1.0, 1.0)
     return mean, np.maximum(vals[order], 0.0), vecs
 
@@ -300,6 +304,11 @@ def estimate_direction(
         part, pmean, plam, paxes = p, mean, lam, axes
     if method_direction is None:
         direction, resolved, source = orient_direction(paxes[:, 0], mean, human_center, p, arm_point)
+    elif info.get("length_px") is not None:
+        # the 2D keypoints give the sign (knuckle -> tip)
+        direction = np.asarray(method_direction, dtype=np.float64)
+        direction = direction / np.linalg.norm(direction)
+        resolved, source = True, "keypoints"
     else:
         # the method oriented its own line; report how the coarse axis' sign was decided
         direction = np.asarray(method_direction, dtype=np.float64)
@@ -309,9 +318,6 @@ def estimate_direction(
     tip = part[int(np.argmax(tip_t))]
     s_star = sigma_star_m if sigma_star_m is not None else sigma_star(part, noise, axes[:, 2])
     bound = davis_kahan_bound(plam, s_star, n_points=len(part))
-    if info.get("length_px") is not None:
-        # the 2D keypoints give the sign (knuckle -> tip)
-        resolved, source = True, "keypoints"
     sig = predict_sigma(name, direction=direction, origin=pmean, points_used=len(part),
                         n_points=len(p), bound_deg=bound.bound_deg, notes=notes, info=info)
     return DirectionEstimate(

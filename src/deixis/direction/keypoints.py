@@ -42,6 +42,11 @@ def pixel_rays(uv: np.ndarray, fx: float, fy: float, cx: float, cy: float) -> np
     return np.stack([(uv[:, 0] - cx) / fx, (uv[:, 1] - cy) / fy, np.ones(len(uv))], axis=1)
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The cross product of two 3-vectors (np.cross costs ~20 us per call)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def _line(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     c = p.mean(axis=0)
     q = p - c
@@ -59,8 +64,13 @@ def _depth_regression(uv: np.ndarray, z: np.ndarray, e0: np.ndarray, fx: float, 
     sp = q2 @ e
     keep = np.ones(len(z), bool)
     for _ in range(3):
-        a = np.c_[np.ones(int(keep.sum())), sp[keep]]
-        coef, *_ = np.linalg.lstsq(a, z[keep], rcond=None)
+        # least squares of z on (1, sp), in closed form
+        xk, yk = sp[keep], z[keep]
+        xm, ym = float(xk.mean()), float(yk.mean())
+        dx = xk - xm
+        sxx = float(dx @ dx)
+        slope = float(dx @ (yk - ym)) / sxx if sxx > 1e-12 else 0.0
+        coef = (ym - slope * xm, slope)
         res = z - (coef[0] + coef[1] * sp)
         mad = float(np.median(np.abs(res[keep]))) * 1.4826 + 1e-4
         new = np.abs(res) <= 2.5 * mad
@@ -92,10 +102,11 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
                   keypoint_sigma_px: float = 3.0, min_finger_points: int = 6,
                   finger_length_m: float = 0.09, line_floor_deg: float = 3.0, distal_from: float = 0.2,
                   use_length_prior: bool = True, use_plane: bool = True, band_sigma: float = 0.0,
-                  fit: str = "regression", search: str = "auto", flat_ratio: float = 0.5,
+                  fit: str = "regression", search: str = "none", flat_ratio: float = 0.5,
                   side_on_min: float = 0.8, front_layer: bool = False,
                   depth_sigma_deg: float = 8.0, max_disagree_deg: float = 90.0,
-                  distal_points: int = 1000, distal_candidates: int = 80, length_sigma_scale: float = 0.5,
+                  distal_points: int = 600, distal_candidates: int = 40, length_sigma_scale: float = 0.5,
+                  max_points: int = 1500,
                   ) -> tuple[np.ndarray, list[str], np.ndarray | None, dict[str, float]]:
     """Fit the index finger between two 2D keypoints (see the module docstring).
 
@@ -112,6 +123,8 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
         margin_px: extra pixels around the finger (keypoint noise, blur).
         keypoint_sigma_px: the detector's keypoint noise (for the interpretation plane's weight).
         min_finger_points: fewest finger points before falling back to ``distal_line``.
+        max_points: a larger segment (a close hand) is fitted on an evenly strided subset of
+            about this many points (speed; the mask still covers the whole segment).
 
     Returns:
         (mask of the finger points, notes, direction toward the tip or None, info) where info
@@ -120,13 +133,19 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
     """
     from deixis.direction.distal import distal_line
 
+    points_all = points
+
     def fallback(why: str) -> tuple[np.ndarray, list[str], np.ndarray | None, dict[str, float]]:
-        mask, notes, direction = distal_line(points, axes, human_center=human_center,
+        mask, notes, direction = distal_line(points_all, axes, human_center=human_center,
                                              arm_point=arm_point, noise=noise, focal_px=focal_px)
         return mask, [why, *notes], direction, {}
 
     if pixels_uv is None or index_mcp_px is None or index_tip_px is None or intrinsics is None:
         return fallback("no 2D index keypoints: distal_line")
+    n_all = len(points)
+    step = -(-n_all // max_points) if n_all > max_points else 1
+    if step > 1:
+        points, pixels_uv = points[::step], np.asarray(pixels_uv)[::step]
     fx, fy, cx, cy = (float(x) for x in intrinsics)
     m = np.asarray(index_mcp_px, dtype=np.float64).reshape(2)
     t = np.asarray(index_tip_px, dtype=np.float64).reshape(2)
@@ -239,7 +258,7 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
             z_m = (rp + np.sqrt(disc)) / rr if d[2] < 0 else (rp - np.sqrt(disc)) / rr
             d_len = p_tip - r * z_m
             d_len /= np.linalg.norm(d_len)
-            lateral = float(np.linalg.norm(np.cross(d_len, p_tip / np.linalg.norm(p_tip))))
+            lateral = float(np.linalg.norm(_cross(d_len, p_tip / np.linalg.norm(p_tip))))
             cos_t = float(np.sqrt(max(1.0 - lateral * lateral, 1e-4)))
             dl = np.sqrt(2.0) * keypoint_sigma_px * z_tip / fx / finger_length_m
             # the prior is trusted more for a finger near end-on (the case it is there for)
@@ -250,7 +269,7 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
             notes.append(f"length-prior weight {w_len / (w_line + w_len):.2f}")
     plane_sigma = float("inf")
     if use_plane and length > 1e-6:
-        normal = np.cross(rays[0], rays[1])
+        normal = _cross(rays[0], rays[1])
         nn = float(np.linalg.norm(normal))
         if nn > 1e-12:
             normal /= nn
@@ -266,7 +285,7 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
         # 5. the depth geometry's own line (distal_line on the whole segment), averaged in by
         # the two uncertainties; how far apart they are tells the sigma model a lot
         _, _, d_geo = distal_line(points, axes, arm_point=None if length <= 1e-6 else
-                                  rays[0] * float(np.median(points[:, 2])), noise=noise, focal_px=focal_px,
+                                  rays[0] * z_med, noise=noise, focal_px=focal_px,
                                   **fast)
         if d_geo is not None:
             d_geo = d_geo if d_geo @ d >= 0 else -d_geo
@@ -277,8 +296,8 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
                 d = wk * d + wg * d_geo
                 d /= np.linalg.norm(d)
                 notes.append(f"depth-geometry weight {wg / (wk + wg):.2f}")
-    mask = np.zeros(len(points), bool)
-    mask[idx] = True
+    mask = np.zeros(n_all, bool)
+    mask[idx * step] = True
     info = {"length_px": length, "disagree_deg": agree, "finger_points": float(n), "line_sigma_deg": float(np.degrees(line_sigma)),
             "plane_sigma_deg": float(np.degrees(plane_sigma)) if np.isfinite(plane_sigma) else 90.0,
             "length_sigma_deg": float(np.degrees(len_sigma)) if np.isfinite(len_sigma) else 90.0}
