@@ -60,6 +60,8 @@ SEED_CONFIGS = [
     ("distal_line", "distal_line", {"score": "nearest"}, "none"),
     ("keypoint_line (default), simulated keypoints", "keypoint_line", {"score": "nearest"}, "noisy"),
 ]
+#: The sigma fit pools the benchmark's seed with these (the tuning family's development set).
+FIT_EXTRA_SEEDS = (1,)
 #: The staleness test's fixed set: a held-out family, few frames, its own seed.
 CHECK = {"family": "realsense_d435-b", "count": 12, "seed": 7}
 
@@ -78,20 +80,21 @@ def check_figure(cache: Path = DEFAULT_CACHE) -> float:
 
 
 def fit_sigma(args: argparse.Namespace) -> None:
-    print(f"fitting sigma weights on the tuning families {TUNING_FAMILIES} only\n")
+    seeds = (args.seed, *FIT_EXTRA_SEEDS)
+    print(f"fitting sigma weights on the tuning families {TUNING_FAMILIES} only, seeds {seeds} pooled\n")
     out = {}
     for method in ("keypoint_line", "distal_line", "pca", "plane_sweep", "plane_sweep_ref"):
-        for kp in (("noisy", "none") if method == "keypoint_line" else ("none",)):
-            rep = evaluate_families(list(TUNING_FAMILIES), count=args.count, seed=args.seed, method=method,
-                                    keypoints=kp, cache=args.cache)
-            if method == "keypoint_line" and kp == "none":
-                continue  # the fallback is distal_line, whose weights it uses
-            rows = [r for r in rep["tuning_rows"] if r.get("estimate_features") is not None]
-            if method == "keypoint_line":
-                rows = [r for r in rows if r["estimate_features"][8] == 0.0]  # with keypoints
-            x = np.array([r["estimate_features"] for r in rows])
-            e = np.array([r["axis_error_deg"] for r in rows])
-            out[method] = fit_sigma_weights(x, e, coverage_2sigma=0.95)
+        rows = []
+        for seed in seeds:
+            rep = evaluate_families(list(TUNING_FAMILIES), count=args.count, seed=seed, method=method,
+                                    keypoints="noisy" if method == "keypoint_line" else "none",
+                                    cache=args.cache)
+            rows += [r for r in rep["tuning_rows"] if r.get("estimate_features") is not None]
+        if method == "keypoint_line":
+            rows = [r for r in rows if r["estimate_features"][8] == 0.0]  # with keypoints
+        x = np.array([r["estimate_features"] for r in rows])
+        e = np.array([r["axis_error_deg"] for r in rows])
+        out[method] = fit_sigma_weights(x, e, coverage_2sigma=0.95)
     print("SIGMA_WEIGHTS = {")
     for k, w in out.items():
         print(f'    "{k}": ({", ".join(f"{v:.4f}" for v in w)}),')

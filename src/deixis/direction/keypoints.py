@@ -104,9 +104,9 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
                   use_length_prior: bool = True, use_plane: bool = True, band_sigma: float = 0.0,
                   fit: str = "regression", search: str = "none", flat_ratio: float = 0.5,
                   side_on_min: float = 0.8, front_layer: bool = False,
-                  depth_sigma_deg: float = 8.0, max_disagree_deg: float = 90.0,
+                  depth_sigma_deg: float = 6.0, max_disagree_deg: float = 90.0,
                   distal_points: int = 600, distal_candidates: int = 40, length_sigma_scale: float = 0.5,
-                  max_points: int = 1500,
+                  max_points: int = 1500, plane_exact: bool = False,
                   ) -> tuple[np.ndarray, list[str], np.ndarray | None, dict[str, float]]:
     """Fit the index finger between two 2D keypoints (see the module docstring).
 
@@ -275,7 +275,7 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
             normal /= nn
             plane_sigma = float(np.arctan2(np.sqrt(2.0) * keypoint_sigma_px, length))
             comb = 1.0 / np.sqrt(1.0 / line_sigma**2 + 1.0 / len_sigma**2)
-            alpha = plane_sigma**2 / (plane_sigma**2 + comb**2)
+            alpha = 0.0 if plane_exact else plane_sigma**2 / (plane_sigma**2 + comb**2)
             # shrink the out-of-plane part toward the plane by (1 - alpha)
             d = d - (1.0 - alpha) * float(d @ normal) * normal
             d = d / np.linalg.norm(d)

@@ -10,7 +10,8 @@ features every estimate has:
                           log(angle between keypoint and depth-geometry lines + 1)]
 
 with one weight vector per method (:data:`SIGMA_WEIGHTS`), fitted by least squares of the log
-error on the *tuning* family only (``kinect_v1-a`` of :mod:`deixis.synth.variation`; the fit is
+error on the *tuning* family only (``kinect_v1-a`` of :mod:`deixis.synth.variation`, the
+benchmark's seed and the development seed 1 pooled; the fit is
 ``fit_sigma_weights``, run by ``benchmarks/bench_accuracy.py --fit-sigma``), then spread (its
 non-constant weights scaled) and shifted so 68% of that family's errors fall within 1 sigma and
 about 95% within 2 (chosen over the plain shift by cross-validation by capture inside the tuning
@@ -48,12 +49,13 @@ MAX_TRUSTED_SIGMA_DEG = 25.0
 #: Fitted weights per method (see the module docstring); a method without weights gets
 #: ``_GENERIC`` (a constant 10 deg).
 SIGMA_WEIGHTS: dict[str, tuple[float, ...]] = {
-    # python benchmarks/bench_accuracy.py --fit-sigma (kinect_v1-a, 184 frames, seed 20261214)
-    "keypoint_line": (-1.0444, 0.1674, 0.1479, 0.0061, 0.2319, 0.0000, 0.1374, 0.2041, 0.0000, 0.4618),
-    "distal_line": (2.4927, -0.0885, -0.8304, -0.4243, 0.4082, 1.0740, 0.0000, 0.0000, 0.0000, 0.0000),
-    "pca": (2.9027, 0.0022, -0.6851, -0.2580, 0.3461, 0.0000, 0.0000, 0.0000, 0.0000, 0.0000),
-    "plane_sweep": (2.7586, 0.0178, -0.6482, -0.2481, 0.3527, 0.0000, 0.0000, 0.0000, 0.0000, 0.0000),
-    "plane_sweep_ref": (2.8764, 0.0052, -0.4573, -0.1456, 0.2568, 0.0000, 0.0000, 0.0000, 0.0000, 0.0000),
+    # python benchmarks/bench_accuracy.py --fit-sigma (kinect_v1-a, 184 frames each of seeds
+    # 20261214 and 1, pooled)
+    "keypoint_line": (-0.0256, 0.0722, 0.1451, 0.3712, 0.1278, 0.0000, 0.1255, 0.0256, 0.0000, 0.3706),
+    "distal_line": (2.8936, -0.1095, -0.6502, -0.2129, 0.2667, 0.8630, 0.0000, 0.0000, 0.0000, 0.0000),
+    "pca": (4.6133, -0.2157, -1.1460, -0.4690, 0.3439, 0.0000, 0.0000, 0.0000, 0.0000, 0.0000),
+    "plane_sweep": (2.9315, 0.0041, -0.5531, -0.2710, 0.2844, 0.0000, 0.0000, 0.0000, 0.0000, 0.0000),
+    "plane_sweep_ref": (3.4693, -0.0866, -0.6846, -0.3361, 0.2581, 0.0000, 0.0000, 0.0000, 0.0000, 0.0000),
 }
 _GENERIC = (float(np.log(10.0)),) + (0.0,) * 9
 
