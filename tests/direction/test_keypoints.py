@@ -65,6 +65,18 @@ def test_keypoint_line_recovers_finger_and_sign(d, tol_deg):
     assert "length_px" in est.info
 
 
+def test_keypoint_line_on_a_strided_subset_of_a_large_segment():
+    d = np.array([1.0, 0.2, -0.3]) / np.linalg.norm([1.0, 0.2, -0.3])
+    pts, uv, mcp_px, tip_px = _hand(np.random.default_rng(3), d, z=0.4, n_fist=4000)
+    kw = {"pixels_uv": uv, "index_mcp_px": mcp_px, "index_tip_px": tip_px, "intrinsics": INTR}
+    sub = estimate_direction(pts, method="keypoint_line", max_points=1000, **kw)
+    full = estimate_direction(pts, method="keypoint_line", max_points=len(pts), **kw)
+    assert len(pts) > 3000 and sub.n_points == full.n_points == len(pts)
+    # the mask is over the whole segment: only every k-th point can be in it
+    assert 0 < sub.points_used < full.points_used
+    assert _err(sub.direction, d) < 5.0 and _err(full.direction, d) < 5.0
+
+
 def test_keypoint_line_without_keypoints_is_distal_line():
     rng = np.random.default_rng(2)
     pts, uv, _, _ = _hand(rng, np.array([1.0, 0.1, -0.2]))
