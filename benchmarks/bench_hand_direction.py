@@ -20,6 +20,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import statistics  # noqa: E402
 import time  # noqa: E402
 
+import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
 from _common import machine  # noqa: E402
@@ -43,6 +44,7 @@ def median_ms(fn, repeat: int = 7, number: int = 50) -> tuple[float, list[float]
 
 
 def main() -> None:
+    cv2.setNumThreads(1)  # one core: OpenCV's pool (connected components) would add threads
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--method", default="keypoint_line")
     ap.add_argument("--repeat", type=int, default=7)

@@ -42,6 +42,16 @@ def pixel_rays(uv: np.ndarray, fx: float, fy: float, cx: float, cy: float) -> np
     return np.stack([(uv[:, 0] - cx) / fx, (uv[:, 1] - cy) / fy, np.ones(len(uv))], axis=1)
 
 
+def _pct(x: np.ndarray, q: float) -> float:
+    """The ``q`` percentile with numpy's default (linear) interpolation, by partial sort
+    (np.percentile and np.median cost several times more on these small arrays)."""
+    pos = q / 100.0 * (len(x) - 1)
+    lo = int(np.floor(pos))
+    hi = min(lo + 1, len(x) - 1)
+    part = np.partition(x, (lo, hi))
+    return float(part[lo] + (part[hi] - part[lo]) * (pos - lo))
+
+
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The cross product of two 3-vectors (np.cross costs ~20 us per call)."""
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
@@ -72,7 +82,7 @@ def _depth_regression(uv: np.ndarray, z: np.ndarray, e0: np.ndarray, fx: float, 
         slope = float(dx @ (yk - ym)) / sxx if sxx > 1e-12 else 0.0
         coef = (ym - slope * xm, slope)
         res = z - (coef[0] + coef[1] * sp)
-        mad = float(np.median(np.abs(res[keep]))) * 1.4826 + 1e-4
+        mad = _pct(np.abs(res[keep]), 50.0) * 1.4826 + 1e-4
         new = np.abs(res) <= 2.5 * mad
         if new.sum() < 4 or np.array_equal(new, keep):
             break
@@ -157,7 +167,7 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
     fast = {"max_points": distal_points, "candidates": distal_candidates, "score_points": 400}
     uv = np.asarray(pixels_uv, dtype=np.float64)
     rel = uv - m
-    z_med = float(np.median(points[:, 2]))
+    z_med = _pct(points[:, 2], 50.0)
     r_px = finger_radius_m * fx / max(z_med, 0.1) + margin_px + band_sigma * keypoint_sigma_px
     if length > 1e-6:
         s = rel @ seg2 / (length * length)
@@ -197,7 +207,7 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
     # the finger is the nearest layer along its pixels: drop what lies far behind it (palm
     # seen past the finger's edge, flying pixels)
     zf = p[:, 2]
-    front = zf <= np.percentile(zf, 10) + 0.11
+    front = zf <= _pct(zf, 10.0) + 0.11
     if not searched and length > 1e-6 and front_layer:
         # along the finger's pixels the finger is the front layer: in each 1-px slice across
         # the 2D finger keep what lies within a finger's thickness of the nearest point
@@ -214,7 +224,7 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
     q = p - c
     along = q @ d
     rad = np.linalg.norm(q - np.outer(along, d), axis=1)
-    keep = rad <= np.percentile(rad, 80) + 1e-4
+    keep = rad <= _pct(rad, 80.0) + 1e-4
     if keep.sum() >= min_finger_points:
         idx, p = idx[keep], p[keep]
         c, d, sv = _line(p)
