@@ -96,6 +96,20 @@ def test_multipath_reads_farther_in_front_of_a_surface():
     assert 0.001 < float(np.median(out[25:35, 25:35] - 1.0)) < 0.03
 
 
+def test_stereo_loses_depth_on_thin_structures():
+    h, w = 60, 80
+    z = np.full((h, w), 2.5, np.float32)  # the wall
+    z[20:40, 10:30] = 2.0  # a palm, 20 px wide
+    z[28:31, 30:60] = 2.0  # a finger, 3 px wide, 30 px long
+    art = SensorArtefacts(noise="constant", lateral_jitter_px=0, quantisation=0, noise_scale=1e-6,
+                          flying_pixel_fraction=0, thin_structure_px=5)
+    out = apply_depth_noise(z, np.ones((h, w), np.float32), np.random.default_rng(0), art)
+    assert np.allclose(out[22:38, 12:28], 2.0, atol=1e-3)  # the palm keeps its depth
+    assert np.allclose(out[28:31, 36:60], 2.5, atol=1e-3)  # the distal finger reads the wall
+    assert np.allclose(out[28:31, 30:32], 2.0, atol=0.5) and float(out[29, 30]) < 2.5
+    assert SENSORS["realsense_d435"].thin_structure_px > 0 and SENSORS["kinect_v1"].thin_structure_px == 0
+
+
 def test_quantisation_lives_in_the_noise_model():
     k, rs, az = (get_noise_model(n) for n in ("kinect", "realsense_d4xx", "azure_kinect"))
     assert float(k.quantisation_step_m(2.0)) == pytest.approx(2.85e-3 * 4)

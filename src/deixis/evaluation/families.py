@@ -25,7 +25,9 @@ from deixis.synth.variation import FAMILIES, HELD_OUT_FAMILIES, TUNING_FAMILIES
 
 __all__ = ["DEFAULT_CACHE", "evaluate_families", "family_dataset", "near_camera"]
 
-DEFAULT_CACHE = Path(tempfile.gettempdir()) / "deixis-families"
+#: Rendered families are cached by family, seed and count; the suffix is bumped whenever the
+#: generator changes what it renders (v2: the D435's missing depth on thin structures).
+DEFAULT_CACHE = Path(tempfile.gettempdir()) / "deixis-families-v2"
 
 
 def family_dataset(family: str, count: int, seed: int, cache: str | Path = DEFAULT_CACHE) -> Path:

@@ -17,7 +17,10 @@ Three sensor presets (:data:`SENSORS`, by name through :func:`sensor_artefacts`)
 - ``realsense_d435``: stereo disparity noise growing with ``z^2`` (Intel's RMS formula), 1/32 px
   disparity steps, *edge fattening* (the matcher's window drags foreground depth 1-3 px over
   the background), the occlusion *shadow* left of foreground objects (background the second
-  imager cannot see, ``f b (1/z_bg - 1/z_fg)`` px wide) and speckle holes;
+  imager cannot see, ``f b (1/z_bg - 1/z_fg)`` px wide), speckle holes, and *no depth on thin
+  structures*: a foreground part narrower than the matcher's window (a finger 2 m away) reads
+  the surface behind it beyond a few pixels from a wider part (as measured on the real D435
+  recording: the distal half of a finger reads the wall);
 - ``azure_kinect``: time of flight, small noise and no quantisation, wide *flying pixels*
   (mixed returns stretched along the viewing ray over two pixels at every depth edge) and
   *multipath* (a surface within 15 cm in front of another reads farther, by a share of the gap).
@@ -63,6 +66,10 @@ class SensorArtefacts:
     edge_fattening_px: int = 0
     #: stereo: baseline (m) for the occlusion shadow left of foreground objects (0: none)
     shadow_baseline_m: float = 0.0
+    #: stereo: a foreground structure narrower than this many pixels (a distant finger) has no
+    #: depth of its own beyond about half of it from a wider part: it reads the surface behind
+    #: it, mixed in near the transition (the matcher's window sees mostly the background; 0: off)
+    thin_structure_px: int = 0
     #: fraction of pixels lost in speckle holes (clusters of about 4x4 px)
     hole_fraction: float = 0.0
     #: time of flight: flying pixels over this many pixels on each side of an edge
@@ -78,7 +85,7 @@ SENSORS: dict[str, SensorArtefacts] = {
                                       quantisation=1.0 / (32 * 424.0 * 0.050),
                                       grazing_start_deg=75.0, grazing_end_deg=88.0,
                                       flying_pixel_fraction=0.1, edge_fattening_px=2,
-                                      shadow_baseline_m=0.050, hole_fraction=0.02,
+                                      shadow_baseline_m=0.050, hole_fraction=0.02, thin_structure_px=5,
                                       min_range_m=0.3, max_range_m=8.0),
     "azure_kinect": SensorArtefacts(noise="azure_kinect", lateral_jitter_px=0.2,
                                     quantisation=0.0, grazing_start_deg=72.0, grazing_end_deg=86.0,
@@ -105,6 +112,34 @@ def _edge_fatten(z: np.ndarray, out: np.ndarray, k: int, step: float, rng: np.ra
     nearest = cv2.erode(far, np.ones((1, 2 * k + 1), np.uint8))
     fat = (nearest < far - step) & (nearest < 1e3) & (rng.random(z.shape, dtype=np.float32) < 0.7)
     out[fat] = nearest[fat]
+
+
+def _thin_structures(z: np.ndarray, out: np.ndarray, k: int, step: float, far_m: float,
+                     rng: np.random.Generator) -> None:
+    """Pixels of foreground structures narrower than ``k`` px read the depth behind them.
+
+    A grey closing of the depth (largest, then smallest over a ``k`` x ``k`` window) fills in
+    near structures narrower than the window with the background around them; where it lies
+    more than ``step`` behind the surface, the reading is the background's, mixed with the
+    surface's by a random share next to where the structure keeps its depth.
+    """
+    import cv2
+
+    zz = np.where(z > 0, z, np.float32(far_m)).astype(np.float32)
+    kernel = np.ones((k, k), np.uint8)
+    closed = cv2.erode(cv2.dilate(zz, kernel), kernel)
+    thin = (z > 0) & (closed - zz > step)
+    if not thin.any():
+        return
+    # the share of background: full far from where the structure keeps its depth, mixed next to it
+    # next to a pixel of the same surface that keeps its depth (the palm the finger leaves)
+    kept_z = np.where((z > 0) & ~thin, zz, np.float32(far_m))
+    near_kept = thin & (cv2.erode(kept_z, np.ones((3, 3), np.uint8)) < zz + step)
+    share = np.ones(z.shape, np.float32)
+    share[near_kept] = rng.uniform(0.0, 1.0, int(near_kept.sum())).astype(np.float32)
+    bg = closed[thin]
+    val = out[thin] * (1 - share[thin]) + bg * share[thin]
+    out[thin] = np.where(bg >= far_m, np.float32(0.0), val)
 
 
 def _stereo_shadow(z: np.ndarray, focal_px: float, baseline_m: float) -> np.ndarray:
@@ -190,6 +225,8 @@ def apply_depth_noise(depth_m: np.ndarray, cos_view: np.ndarray,
             _multipath(z, out, a.multipath)
         if a.edge_fattening_px > 0:
             _edge_fatten(z, out, a.edge_fattening_px, a.edge_step_m, rng)
+        if a.thin_structure_px > 1:
+            _thin_structures(z, out, a.thin_structure_px, a.edge_step_m, a.max_range_m, rng)
         # flying pixels between the two sides of a depth edge
         if a.flying_pixel_fraction > 0:
             zc = np.where(valid, z, np.float32(0.0))
