@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from deixis.errors import InputError, InputTypeError
+from deixis.errors import InputError, InputTypeError, shown
 from deixis.io.structured import load_structured
 
 __all__ = [
@@ -42,7 +42,9 @@ __all__ = [
     "camera_to_dict",
     "check_transform",
     "load_camera",
+    "backproject",
     "pixel_ray_norms",
+    "pixel_rays",
     "points_from_depth",
     "project_points",
     "range_from_z",
@@ -55,32 +57,48 @@ __all__ = [
 DEPTH_ENCODINGS = ("z", "range")
 
 
-def _finite_positive(name: str, value: Any, where: str) -> float:
+#: focal lengths and principal points outside these pixel ranges are refused (a focal length of
+#: 1e-200 px would pass "> 0" and turn every back-projection into inf/NaN)
+FOCAL_RANGE_PX = (1.0, 1e6)
+CENTER_LIMIT_PX = 1e6
+
+
+def _float(name: str, value: Any, where: str) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
-        raise InputError(f"{where}: {name} must be a number, got {type(value).__name__} {value!r}")
-    v = float(value)
+        raise InputError(f"{where}: {name} must be a number, got {type(value).__name__} {shown(value)}")
+    try:
+        return float(value)
+    except OverflowError:
+        raise InputError(f"{where}: {name} must be a finite number, got a {len(str(value))}-digit integer") from None
+
+
+def _finite_positive(name: str, value: Any, where: str) -> float:
+    v = _float(name, value, where)
     if not math.isfinite(v) or v <= 0:
-        raise InputError(f"{where}: {name} must be a finite number > 0, got {value!r}")
+        raise InputError(f"{where}: {name} must be a finite number > 0, got {shown(value)}")
+    if name in ("fx", "fy") and not FOCAL_RANGE_PX[0] <= v <= FOCAL_RANGE_PX[1]:
+        raise InputError(f"{where}: {name} must be a focal length in {FOCAL_RANGE_PX[0]:g}..{FOCAL_RANGE_PX[1]:g} "
+                         f"pixels, got {shown(value)}")
     return v
 
 
 def _finite(name: str, value: Any, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
-        raise InputError(f"{where}: {name} must be a number, got {type(value).__name__} {value!r}")
-    v = float(value)
+    v = _float(name, value, where)
     if not math.isfinite(v):
-        raise InputError(f"{where}: {name} must be finite, got {value!r}")
+        raise InputError(f"{where}: {name} must be finite, got {shown(value)}")
+    if name in ("cx", "cy") and abs(v) > CENTER_LIMIT_PX:
+        raise InputError(f"{where}: {name} must be within +-{CENTER_LIMIT_PX:g} pixels, got {shown(value)}")
     return v
 
 
 def _positive_int(name: str, value: Any, where: str) -> int:
     if isinstance(value, bool) or not isinstance(value, int | np.integer | float):
-        raise InputError(f"{where}: {name} must be a whole number, got {type(value).__name__} {value!r}")
+        raise InputError(f"{where}: {name} must be a whole number, got {type(value).__name__} {shown(value)}")
     if isinstance(value, float) and not value.is_integer():
-        raise InputError(f"{where}: {name} must be a whole number, got {value!r}")
+        raise InputError(f"{where}: {name} must be a whole number, got {shown(value)}")
     v = int(value)
     if v <= 0 or v > 100_000:
-        raise InputError(f"{where}: {name} must be a whole number in 1..100000, got {value!r}")
+        raise InputError(f"{where}: {name} must be a whole number in 1..100000, got {shown(value)}")
     return v
 
 
@@ -224,10 +242,6 @@ class Camera:
     @property
     def height(self) -> int:
         return self.intrinsics.height
-
-    def with_pose(self, cam2world: np.ndarray) -> Camera:
-        """The same camera placed at another pose."""
-        return replace(self, cam2world=np.asarray(cam2world, dtype=np.float64))
 
 
 # --------------------------------------------------------------------------------------------
@@ -427,9 +441,37 @@ def pixel_ray_norms(intr: Intrinsics, u: np.ndarray | None = None,
     """
     if u is None or v is None:
         v, u = np.mgrid[0 : intr.height, 0 : intr.width]
-    x = (np.asarray(u, np.float64) - intr.cx) / intr.fx
-    y = (np.asarray(v, np.float64) - intr.cy) / intr.fy
-    return np.sqrt(x * x + y * y + 1.0)
+    uu, vv = np.broadcast_arrays(np.asarray(u, np.float64), np.asarray(v, np.float64))
+    rays = pixel_rays(np.stack([uu.ravel(), vv.ravel()], axis=1), intr)
+    return np.linalg.norm(rays, axis=1).reshape(uu.shape)
+
+
+def pixel_rays(uv: np.ndarray, intr: Intrinsics, *, undistort: bool = True) -> np.ndarray:
+    """Viewing rays ``(x', y', 1)`` of pixels, (N, 2) -> (N, 3) (or (2,) -> (3,)).
+
+    The one back-projection of deixis: with lens distortion (and ``undistort``) the pixels are
+    undistorted by OpenCV's model first, so that ``ray * z`` is the camera-frame point at depth z.
+    """
+    q = np.asarray(uv, dtype=np.float64)
+    flat = q.reshape(-1, 2)
+    if intr.distortion and undistort:
+        import cv2
+
+        xy = cv2.undistortPointsIter(
+            flat.reshape(-1, 1, 2), intr.K, np.asarray(intr.distortion), None, None,
+            (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 20, 1e-6),
+        ).reshape(-1, 2)
+    else:
+        xy = np.stack([(flat[:, 0] - intr.cx) / intr.fx, (flat[:, 1] - intr.cy) / intr.fy], axis=1)
+    rays = np.concatenate([xy, np.ones((len(xy), 1))], axis=1)
+    return rays.reshape(3) if q.ndim == 1 else rays
+
+
+def backproject(uv: np.ndarray, z: np.ndarray | float, intr: Intrinsics, *, undistort: bool = True) -> np.ndarray:
+    """Camera-frame points (m) of pixels at z depths: :func:`pixel_rays` times z."""
+    rays = pixel_rays(uv, intr, undistort=undistort)
+    zz = np.asarray(z, dtype=np.float64)
+    return rays * (zz[..., None] if zz.ndim else zz)
 
 
 def z_from_range(depth_range_m: np.ndarray, intr: Intrinsics) -> np.ndarray:
@@ -488,11 +530,10 @@ def points_from_depth(
     d = sub[rows, cols].astype(np.float64)
     u = cols + x0
     v = rows + y0
-    x = (u - intr.cx) / intr.fx
-    y = (v - intr.cy) / intr.fy
-    z = d / np.sqrt(x * x + y * y + 1.0) if encoding == "range" else d
-    points = np.stack([x * z, y * z, z], axis=1)
-    return points, np.stack([u, v], axis=1)
+    uv = np.stack([u, v], axis=1)
+    rays = pixel_rays(uv.astype(np.float64), intr)
+    z = d / np.linalg.norm(rays, axis=1) if encoding == "range" else d
+    return rays * z[:, None], uv
 
 
 def project_points(points_cam: np.ndarray, intr: Intrinsics, *,

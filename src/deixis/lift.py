@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from deixis.camera import Camera, transform_points
+from deixis.camera import Camera, pixel_rays, transform_points
 
 __all__ = ["LIMB_MAX_M", "Skeleton3D", "depth_candidates", "keypoint_depth", "lift_keypoints"]
 
@@ -113,7 +113,7 @@ def _on_ray_at(ray: np.ndarray, parent: np.ndarray, length: float) -> float:
     disc = b * b - 4 * a * c
     if disc < 0:
         return max(-b / (2 * a), 0.05)
-    return max((-b - np.sqrt(disc)) / (2 * a), 0.05)
+    return max(float((-b - np.sqrt(disc)) / (2 * a)), 0.05)
 
 
 def lift_keypoints(keypoints_px: Mapping[str, np.ndarray], depth_z: np.ndarray, camera: Camera, *,
@@ -146,7 +146,7 @@ def lift_keypoints(keypoints_px: Mapping[str, np.ndarray], depth_z: np.ndarray, 
         if not (0 <= round(u) < w and 0 <= round(v) < h):
             missing[name] = "outside the image"
             continue
-        ray = np.array([(u - intr.cx) / intr.fx, (v - intr.cy) / intr.fy, 1.0])
+        ray = pixel_rays(np.array([u, v]), intr)
         link = _CHAIN.get(name) if limbs else None
         parent = cam.get(link[0]) if link is not None else None
         z: float | None

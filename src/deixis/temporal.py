@@ -87,7 +87,8 @@ class OneEuroFilter:
         dt = t - self._t
         dx = (x - self._x) / dt
         a_d = self._alpha(self.d_cutoff, dt)
-        self._dx = a_d * dx + (1 - a_d) * self._dx
+        prev_dx = self._dx if self._dx is not None else np.zeros_like(x)
+        self._dx = a_d * dx + (1 - a_d) * prev_dx
         cutoff = self.min_cutoff + self.beta * float(np.linalg.norm(self._dx))
         a = self._alpha(cutoff, dt)
         y = a * x + (1 - a) * self._x
@@ -105,7 +106,7 @@ class OneEuroFilter:
             f.update(k / fps, a)
         for k in range(1, 300):
             y = f.update((9 + k) / fps, b)
-            ang = math.degrees(math.acos(max(-1.0, min(1.0, float(y @ a)))))  # type: ignore[operator]
+            ang = math.degrees(math.acos(max(-1.0, min(1.0, float(y @ a)))))
             if ang >= settle * step_deg:
                 return k
         return 300
@@ -213,7 +214,9 @@ class EpisodeTracker:
 
 
 class PersonTracker:
-    """Stable ids for people across frames (greedy nearest neighbour with a gate)."""
+    """Stable ids for people across frames: the optimal one-to-one assignment of this frame's
+    people to the live tracks by 3D distance (``scipy.optimize.linear_sum_assignment``), pairs
+    farther than ``gate_m`` apart left unmatched; a track unseen for ``max_missed`` frames ends."""
 
     def __init__(self, gate_m: float = 0.6, max_missed: int = 15) -> None:
         self.gate_m, self.max_missed = gate_m, max_missed
@@ -222,20 +225,19 @@ class PersonTracker:
 
     def update(self, t: float, positions: list[np.ndarray] | None) -> list[int]:
         """Ids for this frame's people, in the order given (``None``/``[]``: nobody)."""
+        from scipy.optimize import linear_sum_assignment
+
         pos = [np.asarray(p, float) for p in (positions or [])]
         ids: list[int] = [-1] * len(pos)
-        free = set(self._tracks)
-        pairs = sorted(
-            ((float(np.linalg.norm(p - self._tracks[k][0])), i, k) for i, p in enumerate(pos) for k in free),
-            key=lambda x: x[0],
-        )
-        used_i: set[int] = set()
-        for d, i, k in pairs:
-            if d > self.gate_m or i in used_i or k not in free:
-                continue
-            ids[i] = k
-            used_i.add(i)
-            free.discard(k)
+        keys = list(self._tracks)
+        free = set(keys)
+        if pos and keys:
+            cost = np.linalg.norm(np.array(pos)[:, None, :] - np.array([self._tracks[k][0] for k in keys])[None], axis=2)
+            gated = np.where(cost <= self.gate_m, cost, 1e6)  # beyond the gate: never preferred
+            for i, j in zip(*linear_sum_assignment(gated), strict=True):
+                if cost[i, j] <= self.gate_m:
+                    ids[i] = keys[j]
+                    free.discard(keys[j])
         for i, p in enumerate(pos):
             if ids[i] < 0:
                 ids[i] = self._next

@@ -20,11 +20,12 @@ import logging
 import math
 import time
 from collections.abc import Callable, Iterable, Iterator
+from dataclasses import replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from deixis.camera import transform_points
+from deixis.camera import backproject, transform_points
 from deixis.direction.landmarks import index_finger_ray
 from deixis.direction.skeleton import Ray, assemble_rays, hand_ray, joint_sigma_m
 from deixis.errors import DeixisError, InputError
@@ -52,7 +53,7 @@ _IMAGE_DOWN = np.array([0.0, 1.0, 0.0])  # the camera frame's image-down axis (O
 #: the body keypoints the rays and the arm decision use (the rest are not lifted to 3D)
 LIFTED_JOINTS = frozenset(
     {"nose", "left_eye", "right_eye"}
-    | {f"{s}_{j}" for s in ("left", "right") for j in ("shoulder", "elbow", "wrist", "index", "hip")})
+    | {f"{s}_{j}" for s in ("left", "right") for j in ("shoulder", "elbow", "wrist", "index", "hip", "knee")})
 
 
 class Pipeline:
@@ -77,7 +78,7 @@ class Pipeline:
             self.scene = load_scene(self.config.scene)
         self.profiles = profiles
         if self.profiles is None and self.config.calibration:
-            from deixis.calibration import load_profiles
+            from deixis.io.profiles import load_profiles
 
             self.profiles = load_profiles(self.config.calibration)
         self.persons = PersonTracker(gate_m=0.8)
@@ -85,6 +86,8 @@ class Pipeline:
         self._finger_rays: dict[tuple[int, str], Ray] = {}
         self.episode_stage = EpisodeStage(self.config, self._resolve)
         self.frames_seen = 0
+        #: source items taken by :meth:`run` (frames, dropped or not)
+        self.items_read = 0
         self.frames_dropped = 0
         self._last_t = 0.0
         #: seconds without a good frame after which heartbeats report the source as stalled
@@ -151,13 +154,13 @@ class Pipeline:
             if uv is not None:
                 z = keypoint_depth(depth_z, float(uv[0]), float(uv[1]))
                 if z is not None:
-                    pts.append([(uv[0] - intr.cx) / intr.fx * z, (uv[1] - intr.cy) / intr.fy * z, z])
+                    pts.append(backproject(np.asarray(uv, float), z, intr))
         if not pts:
             u, v = p.box.center
             z = keypoint_depth(depth_z, u, v, radius=max(int(min(p.box.width, p.box.height) / 6), 2))
             if z is None:
                 return np.full(3, 1e3 + k)  # no depth: a far-away placeholder, its own track
-            pts.append([(u - intr.cx) / intr.fx * z, (v - intr.cy) / intr.fy * z, z])
+            pts.append(backproject(np.array([u, v], float), z, intr))
         return transform_points(np.mean(np.array(pts, float), axis=0), cam.cam2world)
 
     # ----------------------------------------------------------------------------------------
@@ -243,9 +246,9 @@ class Pipeline:
                 j = sk.joints_cam
                 sh = [j[k] for k in ("left_shoulder", "right_shoulder") if k in j]
                 toward = -np.mean(sh, axis=0) / max(float(np.linalg.norm(np.mean(sh, axis=0))), 1e-9) if sh else None
-                for arm in ("left", "right"):
-                    f = arm_features(j, arm, image_down=_IMAGE_DOWN, toward_camera=toward)
-                    arms.append(self.decider.update(pid, arm, f, gesture_by_arm.get((pid, arm))))
+                feats = {arm: arm_features(j, arm, image_down=_IMAGE_DOWN, toward_camera=toward)
+                         for arm in ("left", "right")}
+                arms += self.decider.update_person(pid, feats, {a: gesture_by_arm.get((pid, a)) for a in feats})
             self.decider.tick()
         decided = {(a.person, a.arm) for a in arms if a.features is not None}
         for h, g in zip(det.hands, gestures, strict=True):
@@ -338,13 +341,19 @@ class Pipeline:
 
         Unreadable frames are counted (``frames_dropped``) and skipped; a frame that fails inside
         the pipeline is logged and reported as an error result; the run goes on. At the end (or
-        when ``stop()`` returns True) open episodes are ended and a final result carries their
-        events.
+        when ``stop()`` returns True) open episodes are ended. From a finite source (files, bags,
+        lists) each result is passed on one frame later, so the last frame's result also carries
+        the events that end the open episodes: one result per frame, none extra. A live source
+        (``source.live``) gets every result at once, and its closing events come in one more
+        result with no frame (``meta["final"]``).
         """
         sinks = list(sinks)
+        live = bool(getattr(source, "live", False))
+        pending: FrameResult | None = None
         for item in source:
             if stop is not None and stop():
                 break
+            self.items_read += 1
             if item.frame is None:
                 self.frames_dropped += 1
                 log.warning("frame %d dropped: %s", item.index, item.error)
@@ -363,10 +372,21 @@ class Pipeline:
                     log.warning("frame %d failed: %s", item.index, exc)
                     res = FrameResult(item.index, item.timestamp, item.frame, error=str(exc))
                 res.meta.update(item.meta)
-            self._emit(res, sinks, on_result)
-            yield res
+            if live:
+                self._emit(res, sinks, on_result)
+                yield res
+                continue
+            if pending is not None:
+                self._emit(pending, sinks, on_result)
+                yield pending
+            pending = res
         final = self.finish()
-        if final:
+        if pending is not None:
+            if final:
+                pending = replace(pending, events=pending.events + tuple(final))
+            self._emit(pending, sinks, on_result)
+            yield pending
+        elif final:
             res = FrameResult(self.frames_seen, self._last_t, None, events=tuple(final), meta={"final": True})
             self._emit(res, sinks, on_result)
             yield res
