@@ -76,18 +76,19 @@ def baseline(data: Path, names: list[str]) -> dict[str, list[dict]]:
     return out
 
 
-def pipeline(data: Path, names: list[str]) -> tuple[dict[str, list[dict]], dict]:
+def pipeline(data: Path, names: list[str], config: object = None) -> tuple[dict[str, list[dict]], dict]:
     """``deixis run`` with its defaults on the recording (an image folder source)."""
     from deixis.lift import lift_keypoints
     from deixis.pipeline import Pipeline, PipelineConfig
+    from deixis.sources.base import prefetch
     from deixis.sources.files import ImageFolderSource
 
-    src = ImageFolderSource(data)
+    src = prefetch(iter(ImageFolderSource(data)))  # as `deixis run` reads files: decoded ahead in a thread
     out: dict[str, list[dict]] = {}
     timing: dict[str, list[float]] = {}
     t0 = time.perf_counter()
     n = 0
-    with Pipeline(PipelineConfig()) as pipe:
+    with Pipeline(config or PipelineConfig()) as pipe:
         for res in pipe.run(src):
             if res.meta.get("final") or res.frame is None:
                 continue
@@ -225,7 +226,9 @@ def main(argv: list[str] | None = None) -> dict:
         report[label] = {b: score(labels, res, args.data, fr) for b, fr in blocks.items()}
         report[label]["all, ambiguous included"] = score(labels, res, args.data, blocks["all"], ambiguous=True)
     fps = [r[1]["frames"] / r[1]["wall_s"] for r in runs]
+    steady = [float(np.median(r[1]["timing"]["total"][5:])) for r in runs]  # after the graphs' start-up
     report["speed"] = {"fps_median": float(np.median(fps)), "runs": len(runs), "frames": speed["frames"],
+                       "steady_ms": float(np.median(steady)), "steady_fps": 1000.0 / float(np.median(steady)),
                        "stages_ms": {k: {"median": float(np.median(v)), "p99": float(np.percentile(v, 99))}
                                      for k, v in speed["timing"].items()}}
     _print(report)
@@ -273,8 +276,9 @@ def lift_table(rep: dict) -> list[str]:
 
 def speed_table(rep: dict) -> list[str]:
     sp = rep["speed"]
-    out = [f"{sp['fps_median']:.1f} frames per second end to end (median of {sp['runs']} run(s) of "
-           f"{sp['frames']} frames; {rep['machine']})", "",
+    out = [f"{sp['steady_fps']:.1f} frames per second once running (median frame {sp['steady_ms']:.1f} ms, "
+           f"frames 6-{sp['frames']}); {sp['fps_median']:.1f} frames per second over the whole run including "
+           f"MediaPipe's start-up (median of {sp['runs']} run(s) of {sp['frames']} frames; {rep['machine']})", "",
            "| stage | median ms | p99 ms |", "|---|---|---|"]
     out += [f"| {k} | {v['median']:.2f} | {v['p99']:.2f} |" for k, v in sp["stages_ms"].items()]
     return out

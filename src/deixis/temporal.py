@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from scipy.optimize import linear_sum_assignment
 
 __all__ = ["Episode", "EpisodeEvent", "EpisodeTracker", "OneEuroFilter", "PersonTracker", "stabilise"]
 
@@ -225,8 +226,6 @@ class PersonTracker:
 
     def update(self, t: float, positions: list[np.ndarray] | None) -> list[int]:
         """Ids for this frame's people, in the order given (``None``/``[]``: nobody)."""
-        from scipy.optimize import linear_sum_assignment
-
         pos = [np.asarray(p, float) for p in (positions or [])]
         ids: list[int] = [-1] * len(pos)
         keys = list(self._tracks)

@@ -7,8 +7,9 @@ MediaPipe 0.10.14's legacy ``solutions.pose`` finds one person per image. deixis
   graph, blank the person it found (their box, widened for the arms) with the image's mean
   colour, and run it again, until nobody more is found or ``max_people`` are.
 - **Tracking** (video mode): every person found gets a video-mode pose graph of their own, fed a
-  crop around where they were in the previous frame (widened so a pointing arm stays inside); a
-  person the graph loses is dropped and found again by the next discovery.
+  crop around where they were in the previous frame (widened so a pointing arm stays inside),
+  the graphs of several people running in parallel threads; a person the graph loses is dropped
+  and found again by the next discovery.
 
 Each person is returned as pixel keypoints of the full image (:data:`BODY_KEYPOINTS` names),
 visibilities and MediaPipe's metric world landmarks.
@@ -21,6 +22,7 @@ Example:
 from __future__ import annotations
 
 import logging
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -102,6 +104,7 @@ class MultiPersonPose:
         self._static_graph = self._graph(static=True)
         self._tracks: list[tuple[Any, Box]] = []
         self._frame_no = 0
+        self._pool = ThreadPoolExecutor(max_workers=max_people) if max_people > 1 and not static_image_mode else None
 
     def _graph(self, *, static: bool) -> Any:
         return self._mp.solutions.pose.Pose(
@@ -114,6 +117,9 @@ class MultiPersonPose:
         for g, _ in self._tracks:
             g.close()
         self._tracks = []
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+            self._pool = None
 
     # ----------------------------------------------------------------------------------------
     def _discover(self, rgb: np.ndarray, known: list[Box], room: int) -> list[PosePerson]:
@@ -143,9 +149,16 @@ class MultiPersonPose:
             return sorted(self._discover(rgb, [], self.max_people), key=lambda p: p.box.center[0])
         people: list[PosePerson] = []
         kept: list[tuple[Any, Box]] = []
-        for graph, crop in self._tracks:
+
+        def track(gc: tuple[Any, Box]) -> PosePerson | None:
+            graph, crop = gc
             sub = np.ascontiguousarray(rgb[crop.y0:crop.y1, crop.x0:crop.x1])
-            p = _to_person(graph.process(sub), crop.x0, crop.y0, crop.width, crop.height, w, h)
+            return _to_person(graph.process(sub), crop.x0, crop.y0, crop.width, crop.height, w, h)
+
+        # each person's graph in its own thread (MediaPipe releases the GIL while it runs)
+        found = list(self._pool.map(track, self._tracks)) if self._pool and len(self._tracks) > 1 \
+            else [track(gc) for gc in self._tracks]
+        for (graph, _crop), p in zip(self._tracks, found, strict=True):
             if p is None or _overlaps(p.box, [q.box for q in people], 0.5):
                 graph.close()
                 continue
