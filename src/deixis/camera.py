@@ -394,7 +394,7 @@ def pixel_ray_norms(intr: Intrinsics, u: np.ndarray | None = None,
         v, u = np.mgrid[0 : intr.height, 0 : intr.width]
     uu, vv = np.broadcast_arrays(np.asarray(u, np.float64), np.asarray(v, np.float64))
     rays = pixel_rays(np.stack([uu.ravel(), vv.ravel()], axis=1), intr)
-    return np.linalg.norm(rays, axis=1).reshape(uu.shape)
+    return np.asarray(np.linalg.norm(rays, axis=1).reshape(uu.shape), dtype=np.float64)
 
 
 def pixel_rays(uv: np.ndarray, intr: Intrinsics, *, undistort: bool = True) -> np.ndarray:
@@ -408,10 +408,11 @@ def pixel_rays(uv: np.ndarray, intr: Intrinsics, *, undistort: bool = True) -> n
     if intr.distortion and undistort:
         import cv2
 
-        xy = cv2.undistortPointsIter(
+        und = cv2.undistortPointsIter(  # type: ignore[call-overload]  # R, P None: normalised output
             flat.reshape(-1, 1, 2), intr.K, np.asarray(intr.distortion), None, None,
             (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 20, 1e-6),
-        ).reshape(-1, 2)
+        )
+        xy = np.asarray(und, dtype=np.float64).reshape(-1, 2)
     else:
         xy = np.stack([(flat[:, 0] - intr.cx) / intr.fx, (flat[:, 1] - intr.cy) / intr.fy], axis=1)
     rays = np.concatenate([xy, np.ones((len(xy), 1))], axis=1)
@@ -521,9 +522,9 @@ def project_points(points_cam: np.ndarray, intr: Intrinsics, *,
 def transform_points(points: np.ndarray, a2b: np.ndarray) -> np.ndarray:
     """Apply a (4, 4) transform to (N, 3) points (or one (3,) point)."""
     p = np.asarray(points, dtype=np.float64)
-    return p @ a2b[:3, :3].T + a2b[:3, 3]
+    return np.asarray(p @ a2b[:3, :3].T + a2b[:3, 3], dtype=np.float64)
 
 
 def transform_directions(directions: np.ndarray, a2b: np.ndarray) -> np.ndarray:
     """Rotate (N, 3) directions (or one (3,) direction) by the rotation part of ``a2b``."""
-    return np.asarray(directions, dtype=np.float64) @ a2b[:3, :3].T
+    return np.asarray(np.asarray(directions, dtype=np.float64) @ a2b[:3, :3].T, dtype=np.float64)

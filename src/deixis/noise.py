@@ -79,7 +79,8 @@ class NoiseModel:
     def effective_sigma(self, z_m: np.ndarray | float, theta_rad: np.ndarray | float = 0.0) -> np.ndarray:
         """Random noise and quantisation together: ``hypot(sigma, step / sqrt(12))`` (m)."""
         z = np.asarray(z_m, dtype=np.float64)
-        return np.hypot(self.sigma(z, theta_rad), self.quantisation_step_m(z) / math.sqrt(12.0))
+        return np.asarray(np.hypot(self.sigma(z, theta_rad), self.quantisation_step_m(z) / math.sqrt(12.0)),
+                          dtype=np.float64)
 
 
 @dataclass(frozen=True)
@@ -190,9 +191,9 @@ def incidence_angles(points_cam: np.ndarray, normal: np.ndarray) -> np.ndarray:
     """
     p = np.asarray(points_cam, dtype=np.float64)
     n = np.asarray(normal, dtype=np.float64)
-    n = n / max(np.linalg.norm(n), 1e-12)
+    n = n / max(float(np.linalg.norm(n)), 1e-12)
     rays = p / np.maximum(np.linalg.norm(p, axis=1, keepdims=True), 1e-12)
-    return np.arccos(np.clip(np.abs(rays @ n), 0.0, 1.0))
+    return np.asarray(np.arccos(np.clip(np.abs(rays @ n), 0.0, 1.0)), dtype=np.float64)
 
 
 def sigma_star(points_cam: np.ndarray, model: str | NoiseModel = "kinect",

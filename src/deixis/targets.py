@@ -273,7 +273,7 @@ class Resolution:
 
     @property
     def most_probable(self) -> str:
-        return max(self.probabilities, key=self.probabilities.get) if self.probabilities else "none"
+        return max(self.probabilities, key=lambda k: self.probabilities[k]) if self.probabilities else "none"
 
 
 def resolve_ray(scene: Scene, origin: np.ndarray, direction: np.ndarray, sigma_rad: float = 0.1,

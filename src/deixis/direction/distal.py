@@ -1,22 +1,22 @@
-"""``distal_line``: a direction method that isolates the pointing part and fits it as a depth
-sensor sees it (beyond the seed).
+"""``distal_line``: a direction method that isolates the pointing part of the hand (beyond the
+seed).
 
 Plane sweeps through the whole hand often land near plain PCA when a fist (or a forearm caught
 in the box) dominates the points. This method:
 
 1. orients the segment's principal axis (away from the human, else toward the thin end) and
    takes the *tip*: the centroid of the outermost 1% of points along it;
-2. keeps the *distal region*: points within ``reach_m`` (12 cm, a finger and a half) of the tip;
-3. finds the finger by 1-point RANSAC: every candidate line passes through the tip and one
-   region point; the line with the most points within ``finger_radius_m`` plus twice the
-   sensor's axial noise wins (the knuckle row cannot win: it does not pass through the tip);
-4. fits the inliers by *noise-whitened* total least squares: the points are scaled by the
-   inverse square root of the sensor's noise covariance (axial sigma along the viewing ray,
-   lateral sigma of half a pixel across it), their principal axis is found there and mapped
-   back. For Gaussian noise of that covariance this is the maximum-likelihood line; plain PCA
-   instead tilts toward the viewing ray as axial noise grows with distance.
+2. keeps the *hand*: points within ``hand_length_m`` (19 cm) of the tip, which drops the forearm;
+3. tells a flat hand from a protruding finger: the lateral width near the tip under
+   ``flat_ratio`` of the width behind it means a finger; a flat hand keeps the hand's axis;
+4. for a finger, fits the line through the tip by 1-point RANSAC in a ``cone_deg`` cone (every
+   candidate line passes through the tip and one point; the one with the most points within
+   ``finger_radius_m`` plus twice the sensor's axial noise wins, so the knuckle row cannot),
+   then refits it to its inliers by plain PCA ``refine`` times. (A noise-whitened fit was tried
+   and measured slightly worse, so it is not used.)
 
-The direction returned is unit, pointing end first.
+The sensor's axial noise, with its quantisation step, comes from the noise model. The direction
+returned is unit, pointing end first.
 """
 
 from __future__ import annotations
@@ -25,41 +25,18 @@ import numpy as np
 
 from deixis.noise import NoiseModel, get_noise_model
 
-__all__ = ["distal_line", "whitened_axis"]
+__all__ = ["distal_line"]
 
 
-def _noise_sigmas(points: np.ndarray, noise: str | NoiseModel, focal_px: float) -> tuple[float, float, np.ndarray]:
+def _noise_sigmas(points: np.ndarray, noise: str | NoiseModel) -> tuple[float, np.ndarray]:
+    """The sensor's axial noise sigma (m) at the points' depth and their unit viewing ray."""
     center = points.mean(axis=0)
     z = float(max(center[2], 0.1))
     model = get_noise_model(noise)
     # random noise and the sensor's quantisation step (step^2 / 12), from the noise model
     sigma_ax = float(model.effective_sigma(np.array([z]), np.array([0.0]))[0])
-    sigma_lat = 0.5 * z / focal_px
     ray = center / max(np.linalg.norm(center), 1e-9)
-    return sigma_ax, sigma_lat, ray
-
-
-def whitened_axis(points: np.ndarray, sigma_ax: float, sigma_lat: float, ray: np.ndarray) -> np.ndarray:
-    """Principal axis of ``points`` after whitening by the anisotropic noise covariance.
-
-    Args:
-        points: (N, 3) metres.
-        sigma_ax: noise sigma along ``ray`` (m); sigma_lat: noise sigma across it (m).
-        ray: (3,) unit viewing direction.
-
-    Returns:
-        (3,) unit axis in the original frame (sign arbitrary).
-    """
-    r = ray / np.linalg.norm(ray)
-    # W = Sigma^(-1/2) = (1/s_lat) (I - r r^T) + (1/s_ax) r r^T
-    w = (np.eye(3) - np.outer(r, r)) / sigma_lat + np.outer(r, r) / sigma_ax
-    q = (points - points.mean(axis=0)) @ w.T
-    _, _, vt = np.linalg.svd(q, full_matrices=False)
-    axis_w = vt[0]
-    # a direction maps back through W^-1
-    winv = (np.eye(3) - np.outer(r, r)) * sigma_lat + np.outer(r, r) * sigma_ax
-    axis = winv @ axis_w
-    return axis / np.linalg.norm(axis)
+    return sigma_ax, ray
 
 
 def _eig(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -85,7 +62,7 @@ def _full_mask(n: int, keep: np.ndarray | None, idx: np.ndarray) -> np.ndarray:
 
 def _tip(points: np.ndarray, direction: np.ndarray) -> np.ndarray:
     t = points @ direction
-    return points[t >= _quantile(t, 0.99)].mean(axis=0)
+    return np.asarray(points[t >= _quantile(t, 0.99)].mean(axis=0), dtype=np.float64)
 
 
 def _lateral_width(points: np.ndarray, center: np.ndarray, axis: np.ndarray, ray: np.ndarray) -> float:
@@ -142,7 +119,7 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
         notes.append("hand region is a plate: in-plane axis chosen by the forearm")
     a1 = a1 if a1 @ d0 >= 0 else -a1
     tip = _tip(hand, a1)
-    sigma_ax, sigma_lat, ray = _noise_sigmas(hand, noise, focal_px)
+    sigma_ax, ray = _noise_sigmas(hand, noise)
     hand_mask = _full_mask(len(full), sub_idx, hand_idx)
     # 2. one finger or a flat hand? compare the width near the tip with the width behind it
     t = (hand - tip) @ a1

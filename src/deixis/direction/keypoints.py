@@ -26,6 +26,8 @@ The sign comes from the keypoints (MCP -> tip), so it is resolved without a huma
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from deixis.noise import NoiseModel
@@ -164,7 +166,7 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
     seg2 = t - m
     length = float(np.linalg.norm(seg2))
     # distal_line as a helper here: on fewer points and candidate lines than on its own
-    fast = {"max_points": distal_points, "candidates": distal_candidates, "score_points": 400}
+    fast: dict[str, Any] = {"max_points": distal_points, "candidates": distal_candidates, "score_points": 400}
     uv = np.asarray(pixels_uv, dtype=np.float64)
     rel = uv - m
     z_med = _pct(points[:, 2], 50.0)
@@ -240,10 +242,11 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
         # depth is the noisy coordinate, the pixels are not: the finger's image line from
         # its pixels, its depth as a straight function of the position along it (robust least
         # squares); PCA would tilt toward the viewing ray as depth noise grows
-        d, c, line_sigma = _depth_regression(uv[idx], p[:, 2], seg2 / length, fx, fy, cx, cy,
-                                             refine_2d=True)
-        if d is None:
+        d_reg, c, line_sigma = _depth_regression(uv[idx], p[:, 2], seg2 / length, fx, fy, cx, cy,
+                                                 refine_2d=True)
+        if d_reg is None:
             return fallback("finger depth regression failed: distal_line")
+        d = d_reg
     else:
         resid = np.sqrt(max(float((sv[1:] ** 2).sum()) / max(n - 2, 1), 1e-12))
         line_sigma = float(np.arctan2(resid, max(float(sv[0]), 1e-6)))

@@ -16,7 +16,7 @@ def _fullest_plane(s: np.ndarray, positions: np.ndarray, half_width: float) -> n
     """Mask of the points within ``half_width`` of the plane position holding the most points."""
     near = np.abs(s[:, None] - positions[None, :]) < half_width
     best = int(np.argmax(near.sum(axis=0)))
-    return near[:, best]
+    return np.asarray(near[:, best], dtype=bool)
 
 
 def plane_sweep_paper(points: np.ndarray, axes: np.ndarray, *, n2: int = 4, eps2: float = 0.33,

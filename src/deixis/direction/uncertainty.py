@@ -139,7 +139,7 @@ def fit_sigma_weights(features: np.ndarray, errors_deg: np.ndarray, coverage: fl
         return tuple(float(v) for v in w)
     # spread the predicted sigmas by a power (scale the non-constant weights) so that, with the
     # intercept shifted to ``coverage`` within 1 sigma, ``coverage_2sigma`` fall within 2
-    best = None
+    best: tuple[float, np.ndarray] | None = None
     for gamma in np.linspace(0.5, 2.5, 41):
         wg = w * gamma
         wg[0] = 0.0
@@ -147,4 +147,5 @@ def fit_sigma_weights(features: np.ndarray, errors_deg: np.ndarray, coverage: fl
         cov2 = float(np.mean(y <= x @ wg + np.log(2.0)))
         if best is None or abs(cov2 - coverage_2sigma) < best[0]:
             best = (abs(cov2 - coverage_2sigma), wg)
+    assert best is not None  # the loop runs 41 times
     return tuple(float(v) for v in best[1])
