@@ -9,10 +9,10 @@ import pytest
 
 from deixis.errors import InputError
 from deixis.frame import Box
+from deixis.perception.classifiers import get_gesture_classifier
 from deixis.perception.gesture import (
     GestureResult,
     LandmarkGestureClassifier,
-    get_gesture_classifier,
     hand_features,
     label_of,
 )

@@ -13,7 +13,8 @@ import numpy as np
 
 from deixis.errors import InputError
 from deixis.perception.association import associate
-from deixis.perception.gesture import GestureResult, get_gesture_classifier
+from deixis.perception.classifiers import get_gesture_classifier
+from deixis.perception.gesture import GestureResult
 from deixis.perception.keypoints import BODY_KEYPOINTS, HAND_LANDMARKS
 from deixis.perception.types import Detections, HandDetection, PersonDetection
 

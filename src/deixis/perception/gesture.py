@@ -39,12 +39,10 @@ from deixis.perception.hand_shape import frontal_from_world, hand_features
 from deixis.perception.types import HandDetection
 
 __all__ = [
-    "GESTURE_CLASSIFIERS",
     "Ensemble",
     "GestureResult",
     "LandmarkGestureClassifier",
     "MLP",
-    "get_gesture_classifier",
     "hand_features",
     "label_of",
 ]
@@ -196,27 +194,3 @@ class LandmarkGestureClassifier:
 
 
 GestureFn = Callable[[np.ndarray | None, HandDetection], GestureResult]
-
-
-def _cnn(**kwargs: Any) -> GestureFn:
-    from deixis.perception.gesture_cnn import CnnGestureClassifier
-
-    return CnnGestureClassifier(**kwargs)
-
-
-GESTURE_CLASSIFIERS: dict[str, Callable[..., GestureFn]] = {
-    "landmarks": LandmarkGestureClassifier,
-    "cnn": _cnn,
-}
-
-
-def get_gesture_classifier(spec: str | GestureFn = "landmarks", **kwargs: Any) -> GestureFn:
-    """A gesture classifier by name (``landmarks``, ``cnn``) or a callable as given."""
-    if callable(spec) and not isinstance(spec, str):
-        return spec
-    try:
-        factory = GESTURE_CLASSIFIERS[spec]
-    except KeyError:
-        raise InputError(f"unknown gesture classifier {spec!r}; expected one of "
-                         f"{sorted(GESTURE_CLASSIFIERS)} or a callable") from None
-    return factory(**kwargs)
