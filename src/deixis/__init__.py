@@ -22,7 +22,8 @@ from deixis.camera import (
     points_from_depth,
     project_points,
 )
-from deixis.direction.hand_geometry import DIRECTION_METHODS, DirectionEstimate, estimate_direction
+from deixis.direction.hand_geometry import DirectionEstimate, estimate_direction
+from deixis.direction.registry import DIRECTION_METHODS
 from deixis.errors import (
     DeixisError,
     InputError,

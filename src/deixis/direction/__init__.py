@@ -1,15 +1,16 @@
 """Pointing-direction estimators: hand geometry (first seed system), 2D keypoints lifted with
 depth, the methods' parameter registry and the predicted uncertainty."""
 
-from deixis.direction.hand_geometry import (
+from deixis.direction.axes import principal_axes
+from deixis.direction.hand_geometry import DirectionEstimate, estimate_direction
+from deixis.direction.registry import (
     DEFAULT_METHOD,
     DIRECTION_METHODS,
-    DirectionEstimate,
-    estimate_direction,
-    principal_axes,
+    check_method_params,
+    list_methods,
+    method_parameters,
     register_method,
 )
-from deixis.direction.registry import check_method_params, list_methods, method_parameters
 
 __all__ = [
     "DEFAULT_METHOD",

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from deixis.direction.axes import orient_direction
 from deixis.noise import NoiseModel, get_noise_model
 
 __all__ = ["distal_line"]
@@ -90,7 +91,6 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
         (mask of the points the direction was fitted to, notes, direction (3,) oriented toward
         the fingertip, or None to let the caller take the principal axis of the mask).
     """
-    from deixis.direction.hand_geometry import orient_direction
 
     notes: list[str] = []
     full = points

@@ -37,15 +37,20 @@ Example:
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
-from deixis.direction.distal import distal_line
-from deixis.direction.keypoints import keypoint_line
+from deixis.direction.axes import orient_direction, pca_axis, principal_axes, thin_end_sign
 from deixis.direction.plane_sweep import plane_sweep_paper, plane_sweep_reference
-from deixis.direction.registry import check_method_params, context_for
+from deixis.direction.registry import (
+    DEFAULT_METHOD,
+    DIRECTION_METHODS,
+    MethodFn,
+    check_method_params,
+    context_for,
+    register_method,
+)
 from deixis.direction.result import DirectionEstimate
 from deixis.direction.uncertainty import predict_sigma
 from deixis.errors import InputError
@@ -69,139 +74,6 @@ __all__ = [
 MIN_SEGMENT_POINTS = 10
 #: A covariance whose two largest eigenvalues are this close (relative gap) has no axis.
 MIN_RELATIVE_EIGENGAP = 0.05
-
-
-# --------------------------------------------------------------------------------------------
-# building blocks
-
-
-def principal_axes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Mean, eigenvalues (descending) and eigenvectors (columns v1, v2, v3) of the covariance.
-
-    The covariance is normalised by N (as PCL's ``computeMeanAndCovarianceMatrix``).
-
-    Args:
-        points: (N, 3) float metres.
-
-    Returns:
-        mean (3,), eigenvalues (3,) m^2, eigenvectors (3, 3) with ``vecs[:, i]`` for ``v_{i+1}``.
-    """
-    p = np.asarray(points, dtype=np.float64)
-    n = p.shape[0]
-    # sums as matrix products (BLAS): a column mean of (N, 3) is several times slower
-    ones = np.ones(n)
-    mean = ones @ p / n
-    q = p - mean
-    cov = q.T @ q / n
-    vals, vecs = np.linalg.eigh(cov)
-    order = np.argsort(vals)[::-1]
-    vecs = vecs[:, order]
-    # an eigenvector's sign is arbitrary; fix it by the sign of the third moment along it, so
-    # that everything built on the axes (plane sweeps, ties between planes) rotates with the
-    # points
-    t = q @ vecs
-    skew = ones @ (t * t * t)  # not ``t ** 3``: numpy's float power is ~30x slower
-    vecs = vecs * np.where(skew < 0, -1.0, 1.0)
-    return mean, np.maximum(vals[order], 0.0), vecs
-
-
-def thin_end_sign(points: np.ndarray, axis: np.ndarray, center: np.ndarray) -> float:
-    """+1 when the end of ``points`` along ``axis`` is narrower than the other end, else -1.
-
-    The cross-section is the median distance to the axis of the outer 25% of points at each end.
-    Returns 0 when the ends differ by less than 10% (undecided).
-    """
-    q = points - center
-    t = q @ axis
-    radial2 = np.einsum("ij,ij->i", q, q) - t * t
-    n = len(t)
-    k = max(n // 4, 1)
-    order = np.argpartition(t, (k - 1, n - k))
-    # medians of the squared radial distance at each end (same order as of the distance)
-    r_lo = float(np.sqrt(max(np.median(radial2[order[:k]]), 0.0)))
-    r_hi = float(np.sqrt(max(np.median(radial2[order[n - k:]]), 0.0)))
-    if max(r_hi, r_lo) <= 0 or abs(r_hi - r_lo) < 0.1 * max(r_hi, r_lo):
-        return 0.0
-    return 1.0 if r_hi < r_lo else -1.0
-
-
-def orient_direction(direction: np.ndarray, hand_center: np.ndarray,
-                     human_center: np.ndarray | None, points: np.ndarray,
-                     arm_point: np.ndarray | None = None) -> tuple[np.ndarray, bool, str]:
-    """Fix the sign of an axis.
-
-    In order of preference: away from ``arm_point`` (a point on the arm side of the hand: the
-    wrist, or where the arm leaves the hand box); away from the human centre (the seed's rule);
-    toward the thin end of the hand.
-
-    Returns:
-        (direction, sign_resolved, sign_source) with source ``"arm"``, ``"human"``,
-        ``"thin_end"`` or ``"none"``; resolved is True for the first two.
-    """
-    d = direction / np.linalg.norm(direction)
-    for ref, source in ((arm_point, "arm"), (human_center, "human")):
-        if ref is None:
-            continue
-        h = hand_center - np.asarray(ref, dtype=np.float64)
-        if np.linalg.norm(h) > 1e-6 and abs(float(h @ d)) > 1e-9:
-            return (d if h @ d > 0 else -d), True, source
-    s = thin_end_sign(points, d, hand_center)
-    if s != 0:
-        return d * s, False, "thin_end"
-    return d, False, "none"
-
-
-def pca_axis(points: np.ndarray) -> np.ndarray:
-    """The principal eigenvector of (N, 3) points."""
-    return principal_axes(points)[2][:, 0]
-
-
-# --------------------------------------------------------------------------------------------
-# methods: each takes (points, axes, <the context arguments it names>, <its parameters>) and
-# returns (mask of the pointing part, notes[, direction[, info]]); see deixis.direction.registry
-
-#: ``fn(points, axes, **params) -> (mask, notes)`` or ``(mask, notes, direction[, info])``;
-#: context arguments it names (``human_center``, ``noise``, ``focal_px``, ``pixels_uv``, ...)
-#: are filled in by :func:`estimate_direction`.
-MethodFn = Callable[..., tuple[Any, ...]]
-
-
-def _method_pca(points: np.ndarray, axes: np.ndarray) -> tuple[np.ndarray, list[str]]:
-    return np.ones(len(points), bool), []
-
-
-def _method_paper(points: np.ndarray, axes: np.ndarray, n2: int = 4, eps2: float = 0.33,
-                  n3: int = 3, eps3: float = 0.33) -> tuple[np.ndarray, list[str]]:
-    return plane_sweep_paper(points, axes, n2=n2, eps2=eps2, n3=n3, eps3=eps3), []
-
-
-def _method_reference(points: np.ndarray, axes: np.ndarray, n_first: int = 4,
-                      div_first: int = 3, n_second: int = 3, div_second: int = 3,
-                      min_refined_points: int = 10) -> tuple[np.ndarray, list[str]]:
-    return plane_sweep_reference(points, axes, n_first=n_first, div_first=div_first,
-                                 n_second=n_second, div_second=div_second,
-                                 min_refined_points=min_refined_points)
-
-
-DIRECTION_METHODS: dict[str, MethodFn] = {
-    "plane_sweep": _method_paper,
-    "plane_sweep_ref": _method_reference,
-    "pca": _method_pca,
-    "distal_line": distal_line,
-    "keypoint_line": keypoint_line,
-}
-
-#: The default method, chosen by measurement (see README, "Accuracy").
-DEFAULT_METHOD = "keypoint_line"
-
-
-def register_method(name: str, fn: MethodFn) -> None:
-    """Add a direction method: ``fn(points, axes, **params) -> (mask, notes)``.
-
-    Its parameters are the keyword arguments it names (besides the context arguments of
-    :data:`deixis.direction.registry.CONTEXT_ARGS`); a method taking ``**kwargs`` accepts any.
-    """
-    DIRECTION_METHODS[name] = fn
 
 
 def estimate_direction(

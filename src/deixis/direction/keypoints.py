@@ -30,6 +30,8 @@ from typing import Any
 
 import numpy as np
 
+from deixis.direction.axes import principal_axes
+from deixis.direction.distal import distal_line
 from deixis.noise import NoiseModel
 
 __all__ = ["KEYPOINT_CONTEXT", "keypoint_line", "pixel_rays"]
@@ -143,7 +145,6 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
         holds ``length_px``, ``finger_points``, ``line_sigma_deg`` (the line fit's statistical
         angular sigma) and ``plane_sigma_deg``.
     """
-    from deixis.direction.distal import distal_line
 
     points_all = points
 
@@ -191,7 +192,6 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
             (perp <= r_px + 2.5 * keypoint_sigma_px)
         widx = np.flatnonzero(wide)
         if widx.size >= 3 * min_finger_points:
-            from deixis.direction.hand_geometry import principal_axes
 
             sub = points[widx]
             back = sub[s[widx] < 0.3]

@@ -23,9 +23,15 @@ from collections.abc import Callable, Mapping
 from functools import lru_cache
 from typing import Any
 
+import numpy as np
+
+from deixis.direction.distal import distal_line
+from deixis.direction.keypoints import keypoint_line
+from deixis.direction.plane_sweep import plane_sweep_paper, plane_sweep_reference
 from deixis.errors import InputError
 
-__all__ = ["CONTEXT_ARGS", "check_method_params", "context_for", "list_methods", "method_parameters"]
+__all__ = ["CONTEXT_ARGS", "DEFAULT_METHOD", "DIRECTION_METHODS", "MethodFn", "check_method_params", "context_for",
+           "list_methods", "method_parameters", "register_method"]
 
 #: Arguments :func:`deixis.direction.estimate_direction` passes to methods that name them.
 CONTEXT_ARGS = ("human_center", "arm_point", "noise", "focal_px", "min_refined_points",
@@ -48,8 +54,6 @@ def _signature(fn: Callable[..., Any]) -> tuple[dict[str, Any] | None, tuple[str
 
 
 def _resolve(method: str | Callable[..., Any]) -> tuple[str, Callable[..., Any]]:
-    from deixis.direction.hand_geometry import DEFAULT_METHOD, DIRECTION_METHODS
-
     if callable(method):
         return getattr(method, "__name__", "custom"), method
     name = method or DEFAULT_METHOD
@@ -66,8 +70,6 @@ def method_parameters(method: str | Callable[..., Any]) -> dict[str, Any] | None
 
 def list_methods() -> dict[str, dict[str, Any] | None]:
     """Every registered method with its parameters (for a CLI's ``--method`` / ``--param``)."""
-    from deixis.direction.hand_geometry import DIRECTION_METHODS
-
     return {name: method_parameters(fn) for name, fn in DIRECTION_METHODS.items()}
 
 
@@ -92,3 +94,51 @@ def context_for(fn: Callable[..., Any], context: Mapping[str, Any]) -> dict[str,
     if names is None:
         return dict(context)
     return {k: context[k] for k in names if k in context}
+
+
+# --------------------------------------------------------------------------------------------
+# the methods: each takes (points, axes, <the context arguments it names>, <its parameters>)
+# and returns (mask of the pointing part, notes[, direction[, info]])
+
+#: ``fn(points, axes, **params) -> (mask, notes)`` or ``(mask, notes, direction[, info])``;
+#: context arguments it names (``human_center``, ``noise``, ``focal_px``, ``pixels_uv``, ...)
+#: are filled in by :func:`estimate_direction`.
+MethodFn = Callable[..., tuple[Any, ...]]
+
+
+def _method_pca(points: np.ndarray, axes: np.ndarray) -> tuple[np.ndarray, list[str]]:
+    return np.ones(len(points), bool), []
+
+
+def _method_paper(points: np.ndarray, axes: np.ndarray, n2: int = 4, eps2: float = 0.33,
+                  n3: int = 3, eps3: float = 0.33) -> tuple[np.ndarray, list[str]]:
+    return plane_sweep_paper(points, axes, n2=n2, eps2=eps2, n3=n3, eps3=eps3), []
+
+
+def _method_reference(points: np.ndarray, axes: np.ndarray, n_first: int = 4,
+                      div_first: int = 3, n_second: int = 3, div_second: int = 3,
+                      min_refined_points: int = 10) -> tuple[np.ndarray, list[str]]:
+    return plane_sweep_reference(points, axes, n_first=n_first, div_first=div_first,
+                                 n_second=n_second, div_second=div_second,
+                                 min_refined_points=min_refined_points)
+
+
+DIRECTION_METHODS: dict[str, MethodFn] = {
+    "plane_sweep": _method_paper,
+    "plane_sweep_ref": _method_reference,
+    "pca": _method_pca,
+    "distal_line": distal_line,
+    "keypoint_line": keypoint_line,
+}
+
+#: The default method, chosen by measurement (see README, "Accuracy").
+DEFAULT_METHOD = "keypoint_line"
+
+
+def register_method(name: str, fn: MethodFn) -> None:
+    """Add a direction method: ``fn(points, axes, **params) -> (mask, notes)``.
+
+    Its parameters are the keyword arguments it names (besides the context arguments of
+    :data:`deixis.direction.registry.CONTEXT_ARGS`); a method taking ``**kwargs`` accepts any.
+    """
+    DIRECTION_METHODS[name] = fn

@@ -252,7 +252,7 @@ def evaluate_isl(folder: str | Path, *, method: str | None = None,
         rows = evaluate_samples(folder, ids, method=method, camera=camera, method_params=method_params,
                                 show_progress=show_progress, detector=detector, keypoints=keypoints)
     report = summarise_rows(rows)
-    from deixis.direction.hand_geometry import DEFAULT_METHOD
+    from deixis.direction.registry import DEFAULT_METHOD
 
     report["method"] = method or DEFAULT_METHOD
     report["method_params"] = dict(method_params or {})

@@ -1,0 +1,91 @@
+"""The direction methods' shared building blocks: principal axes of a point set (eigenvector
+signs fixed by the third moment, so that everything built on them rotates with the points), the
+sign of an axis (away from the arm, away from the human, toward the thin end) and the plain
+principal axis."""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["orient_direction", "pca_axis", "principal_axes", "thin_end_sign"]
+
+
+def principal_axes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mean, eigenvalues (descending) and eigenvectors (columns v1, v2, v3) of the covariance.
+
+    The covariance is normalised by N (as PCL's ``computeMeanAndCovarianceMatrix``).
+
+    Args:
+        points: (N, 3) float metres.
+
+    Returns:
+        mean (3,), eigenvalues (3,) m^2, eigenvectors (3, 3) with ``vecs[:, i]`` for ``v_{i+1}``.
+    """
+    p = np.asarray(points, dtype=np.float64)
+    n = p.shape[0]
+    # sums as matrix products (BLAS): a column mean of (N, 3) is several times slower
+    ones = np.ones(n)
+    mean = ones @ p / n
+    q = p - mean
+    cov = q.T @ q / n
+    vals, vecs = np.linalg.eigh(cov)
+    order = np.argsort(vals)[::-1]
+    vecs = vecs[:, order]
+    # an eigenvector's sign is arbitrary; fix it by the sign of the third moment along it, so
+    # that everything built on the axes (plane sweeps, ties between planes) rotates with the
+    # points
+    t = q @ vecs
+    skew = ones @ (t * t * t)  # not ``t ** 3``: numpy's float power is ~30x slower
+    vecs = vecs * np.where(skew < 0, -1.0, 1.0)
+    return mean, np.maximum(vals[order], 0.0), vecs
+
+
+def thin_end_sign(points: np.ndarray, axis: np.ndarray, center: np.ndarray) -> float:
+    """+1 when the end of ``points`` along ``axis`` is narrower than the other end, else -1.
+
+    The cross-section is the median distance to the axis of the outer 25% of points at each end.
+    Returns 0 when the ends differ by less than 10% (undecided).
+    """
+    q = points - center
+    t = q @ axis
+    radial2 = np.einsum("ij,ij->i", q, q) - t * t
+    n = len(t)
+    k = max(n // 4, 1)
+    order = np.argpartition(t, (k - 1, n - k))
+    # medians of the squared radial distance at each end (same order as of the distance)
+    r_lo = float(np.sqrt(max(np.median(radial2[order[:k]]), 0.0)))
+    r_hi = float(np.sqrt(max(np.median(radial2[order[n - k:]]), 0.0)))
+    if max(r_hi, r_lo) <= 0 or abs(r_hi - r_lo) < 0.1 * max(r_hi, r_lo):
+        return 0.0
+    return 1.0 if r_hi < r_lo else -1.0
+
+
+def orient_direction(direction: np.ndarray, hand_center: np.ndarray,
+                     human_center: np.ndarray | None, points: np.ndarray,
+                     arm_point: np.ndarray | None = None) -> tuple[np.ndarray, bool, str]:
+    """Fix the sign of an axis.
+
+    In order of preference: away from ``arm_point`` (a point on the arm side of the hand: the
+    wrist, or where the arm leaves the hand box); away from the human centre (the seed's rule);
+    toward the thin end of the hand.
+
+    Returns:
+        (direction, sign_resolved, sign_source) with source ``"arm"``, ``"human"``,
+        ``"thin_end"`` or ``"none"``; resolved is True for the first two.
+    """
+    d = direction / np.linalg.norm(direction)
+    for ref, source in ((arm_point, "arm"), (human_center, "human")):
+        if ref is None:
+            continue
+        h = hand_center - np.asarray(ref, dtype=np.float64)
+        if np.linalg.norm(h) > 1e-6 and abs(float(h @ d)) > 1e-9:
+            return (d if h @ d > 0 else -d), True, source
+    s = thin_end_sign(points, d, hand_center)
+    if s != 0:
+        return d * s, False, "thin_end"
+    return d, False, "none"
+
+
+def pca_axis(points: np.ndarray) -> np.ndarray:
+    """The principal eigenvector of (N, 3) points."""
+    return principal_axes(points)[2][:, 0]
