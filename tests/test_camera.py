@@ -6,8 +6,6 @@ import pytest
 from deixis.camera import (
     Camera,
     Intrinsics,
-    camera_from_camera_info,
-    camera_from_dict,
     points_from_depth,
     project_points,
     range_from_z,
@@ -15,7 +13,7 @@ from deixis.camera import (
     z_from_range,
 )
 from deixis.errors import InputError
-from deixis.io.cameras import load_camera, save_camera
+from deixis.io.cameras import camera_from_camera_info, camera_from_dict, load_camera, save_camera
 
 PLAIN = {"fx": 525.0, "fy": 525.0, "cx": 319.5, "cy": 239.5, "width": 640, "height": 480,
          "depth_scale": 0.001, "depth_encoding": "range"}

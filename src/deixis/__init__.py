@@ -14,14 +14,7 @@ Sub-packages: ``deixis.synth`` (synthetic scenes), ``deixis.io`` (readers and wr
 ``deixis.direction`` (direction methods).
 """
 
-from deixis.camera import (
-    Camera,
-    Intrinsics,
-    camera_from_camera_info,
-    camera_from_dict,
-    points_from_depth,
-    project_points,
-)
+from deixis.camera import Camera, Intrinsics, points_from_depth, project_points
 from deixis.direction.hand_geometry import DirectionEstimate, estimate_direction
 from deixis.direction.registry import DIRECTION_METHODS
 from deixis.errors import (
@@ -34,7 +27,7 @@ from deixis.errors import (
 )
 from deixis.estimate import HandDirection, estimate_hand_direction
 from deixis.frame import Box, RGBDFrame
-from deixis.io.cameras import load_camera, save_camera
+from deixis.io.cameras import camera_from_camera_info, camera_from_dict, load_camera, save_camera
 from deixis.noise import davis_kahan_bound, get_noise_model
 from deixis.segment import Segment, segment_box
 

@@ -38,10 +38,10 @@ from typing import Any
 import cv2
 import numpy as np
 
-from deixis.camera import Camera, Intrinsics, camera_from_dict, range_from_z
+from deixis.camera import Camera, Intrinsics, range_from_z
 from deixis.errors import InputError, OutputExistsError
 from deixis.frame import Box, RGBDFrame
-from deixis.io.cameras import load_camera, save_camera
+from deixis.io.cameras import camera_from_dict, load_camera, save_camera
 from deixis.io.images import read_color, read_depth
 from deixis.io.structured import load_structured
 

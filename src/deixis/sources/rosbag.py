@@ -25,9 +25,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from deixis._deps import require
-from deixis.camera import Camera, camera_from_camera_info
+from deixis.camera import Camera
 from deixis.errors import InputError, SourceError
 from deixis.frame import RGBDFrame
+from deixis.io.cameras import camera_from_camera_info
 from deixis.io.images import depth_to_metres
 from deixis.sources.base import FrameSource, SourceItem
 
