@@ -9,6 +9,8 @@ import json
 from collections.abc import Callable
 from typing import Any
 
+from deixis.outputs.jsonl import finite_json
+
 __all__ = ["COMMANDS", "dumps", "finite_json", "one_line", "register"]
 
 _MESSAGE_LIMIT = 600
@@ -33,23 +35,6 @@ def _json_default(o: Any) -> Any:
     if isinstance(o, np.bool_):
         return bool(o)
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
-
-
-def finite_json(obj: Any) -> Any:
-    """``obj`` with every NaN or infinite float replaced by None (JSON has no NaN)."""
-    import math
-
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: finite_json(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [finite_json(v) for v in obj]
-    if hasattr(obj, "tolist") and not isinstance(obj, str | bytes):
-        return finite_json(obj.tolist())
-    if hasattr(obj, "item") and not isinstance(obj, str | bytes | int):
-        return finite_json(obj.item())
-    return obj
 
 
 def dumps(obj: Any) -> str:

@@ -26,6 +26,7 @@ from __future__ import annotations
 import fcntl
 import json
 import logging
+import math
 import os
 import time
 from pathlib import Path
@@ -34,28 +35,30 @@ from typing import Any
 from deixis.errors import InputError, OutputExistsError, OutputWriteError
 from deixis.outputs.base import Sink
 
-__all__ = ["JsonlEventSink", "event_line"]
+__all__ = ["JsonlEventSink", "event_line", "finite_json"]
 
 log = logging.getLogger(__name__)
 
 
-def _finite(o: Any) -> Any:
-    if isinstance(o, float):
-        return o if o == o and o not in (float("inf"), float("-inf")) else None
-    if isinstance(o, dict):
-        return {k: _finite(v) for k, v in o.items()}
-    if isinstance(o, list | tuple):
-        return [_finite(v) for v in o]
-    if hasattr(o, "tolist") and not isinstance(o, str | bytes):
-        return _finite(o.tolist())
-    if hasattr(o, "item") and not isinstance(o, str | bytes | int):
-        return _finite(o.item())
-    return o
+def finite_json(obj: Any) -> Any:
+    """``obj`` made JSON-ready: numpy values converted, every NaN or infinite float replaced by
+    None (JSON has no NaN)."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: finite_json(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [finite_json(v) for v in obj]
+    if hasattr(obj, "tolist") and not isinstance(obj, str | bytes):
+        return finite_json(obj.tolist())
+    if hasattr(obj, "item") and not isinstance(obj, str | bytes | int):
+        return finite_json(obj.item())
+    return obj
 
 
 def event_line(obj: dict[str, Any]) -> bytes:
     """One JSON Lines record (NaN and infinity as null)."""
-    return (json.dumps(_finite(obj), allow_nan=False, default=str) + "\n").encode("utf-8")
+    return (json.dumps(finite_json(obj), allow_nan=False, default=str) + "\n").encode("utf-8")
 
 
 class JsonlEventSink(Sink):
