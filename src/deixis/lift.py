@@ -28,9 +28,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from deixis.camera import Camera, pixel_rays, transform_points
+from deixis.camera import Camera, backproject, pixel_rays, transform_points
+from deixis.frame import Box
 
-__all__ = ["LIMB_MAX_M", "Skeleton3D", "depth_candidates", "keypoint_depth", "lift_keypoints"]
+__all__ = ["LIMB_MAX_M", "Skeleton3D", "depth_candidates", "keypoint_depth", "lift_keypoints", "person_anchor"]
 
 #: child joint -> (parent joint, typical length m, greatest length m) down each arm
 _CHAIN: dict[str, tuple[str, float, float]] = {}
@@ -166,3 +167,25 @@ def lift_keypoints(keypoints_px: Mapping[str, np.ndarray], depth_z: np.ndarray, 
         world[name] = transform_points(p, camera.cam2world)
         source[name] = how
     return Skeleton3D(world, cam, missing, source)
+
+
+def person_anchor(keypoints_px: Mapping[str, np.ndarray], box: Box, depth_z: np.ndarray, camera: Camera,
+                  k: int = 0) -> np.ndarray:
+    """A stable 3D point of a person (world frame) for tracking: the shoulders' midpoint, else
+    the nearest surface around the box centre; with no depth at all, a far-away placeholder
+    (``1000 + k`` m) that becomes a track of its own."""
+    intr = camera.intrinsics
+    pts = []
+    for name in ("left_shoulder", "right_shoulder"):
+        uv = keypoints_px.get(name)
+        if uv is not None:
+            z = keypoint_depth(depth_z, float(uv[0]), float(uv[1]))
+            if z is not None:
+                pts.append(backproject(np.asarray(uv, float), z, intr))
+    if not pts:
+        u, v = box.center
+        z = keypoint_depth(depth_z, u, v, radius=max(int(min(box.width, box.height) / 6), 2))
+        if z is None:
+            return np.full(3, 1e3 + k)
+        pts.append(backproject(np.array([u, v], float), z, intr))
+    return transform_points(np.mean(np.array(pts, float), axis=0), camera.cam2world)

@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from deixis.camera import backproject, transform_points
+from deixis.camera import transform_points
 from deixis.direction.landmarks import index_finger_ray
 from deixis.direction.skeleton import Ray, assemble_rays, hand_ray, joint_sigma_m
 from deixis.errors import DeixisError, InputError
@@ -141,28 +141,6 @@ class Pipeline:
         prof = self.profiles.get(str(person)) if self.profiles else None
         return resolve(self.scene, ray, prof)
 
-    @staticmethod
-    def _person_position(p: Any, depth_z: np.ndarray, cam: Any, k: int) -> np.ndarray:
-        """A stable 3D point of a person for tracking: the shoulders' midpoint, else the nearest
-        surface around the box centre."""
-        from deixis.lift import keypoint_depth
-
-        intr = cam.intrinsics
-        pts = []
-        for name in ("left_shoulder", "right_shoulder"):
-            uv = p.keypoints_px.get(name)
-            if uv is not None:
-                z = keypoint_depth(depth_z, float(uv[0]), float(uv[1]))
-                if z is not None:
-                    pts.append(backproject(np.asarray(uv, float), z, intr))
-        if not pts:
-            u, v = p.box.center
-            z = keypoint_depth(depth_z, u, v, radius=max(int(min(p.box.width, p.box.height) / 6), 2))
-            if z is None:
-                return np.full(3, 1e3 + k)  # no depth: a far-away placeholder, its own track
-            pts.append(backproject(np.array([u, v], float), z, intr))
-        return transform_points(np.mean(np.array(pts, float), axis=0), cam.cam2world)
-
     # ----------------------------------------------------------------------------------------
     def process(self, frame: RGBDFrame, *, index: int | None = None, detections: Any = None,
                 gestures: Any = None) -> FrameResult:
@@ -219,10 +197,10 @@ class Pipeline:
 
     def _lift(self, frame: RGBDFrame, det: Detections) -> tuple[list[int], dict[int, Skeleton3D]]:
         """Track ids for people and their 3D skeletons (when pose is used)."""
-        from deixis.lift import lift_keypoints
+        from deixis.lift import lift_keypoints, person_anchor
 
         cam, depth_z = frame.camera, frame.depth_z
-        centres = [self._person_position(p, depth_z, cam, k) for k, p in enumerate(det.people)]
+        centres = [person_anchor(p.keypoints_px, p.box, depth_z, cam, k) for k, p in enumerate(det.people)]
         ids = self.persons.update(frame.timestamp, centres)
         skeletons: dict[int, Skeleton3D] = {}
         if self.config.needs_pose:
