@@ -90,7 +90,7 @@ def table_iv(table: dict) -> list[str]:
 
 
 def section_landmarks() -> dict:
-    from deixis.perception.train_landmarks import train_landmark_classifier
+    from deixis.training.landmarks import train_landmark_classifier
 
     t0 = time.perf_counter()
     _, rep = train_landmark_classifier(CSV, seed=0)
@@ -123,7 +123,7 @@ def section_landmarks() -> dict:
 
 
 def section_selection() -> None:
-    from deixis.perception.train_landmarks import train_landmark_classifier
+    from deixis.training.landmarks import train_landmark_classifier
 
     print("## Recipe selection: blocked cross-validation inside the first 85% of each class "
           f"(test folds from {', '.join(f'{x:.2f}' for x in INSIDE_STARTS)} of those rows, 2 MLPs each)\n")
@@ -212,9 +212,9 @@ def section_detection() -> None:
 def section_cnn() -> None:
     from deixis.io.images import read_color
     from deixis.io.isl import read_gesture_set
-    from deixis.perception.crops import write_gesture_set
     from deixis.perception.gesture_cnn import CnnGestureClassifier
-    from deixis.perception.train_cnn import train_gesture_cnn
+    from deixis.training.cnn import train_gesture_cnn
+    from deixis.training.crops import write_gesture_set
 
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()

@@ -16,15 +16,15 @@ from deixis.perception.gesture import (
     hand_features,
     label_of,
 )
-from deixis.perception.hand_edits import SHAPES, close_fingers, make_shape
 from deixis.perception.hand_shape import N_FEATURES, align_hand
-from deixis.perception.train_landmarks import (
+from deixis.perception.types import HandDetection
+from deixis.training.hand_edits import SHAPES, close_fingers, make_shape
+from deixis.training.landmarks import (
     block_split,
     inside,
     load_keypoint_csv,
     train_landmark_classifier,
 )
-from deixis.perception.types import HandDetection
 from tests.conftest import ROOT
 
 # what the shipped recipe reaches on the contiguous test block (per class, the last 15% of the

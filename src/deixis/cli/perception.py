@@ -180,7 +180,7 @@ def _check_two_classes(csv_path: Path) -> None:
     for row in csv.reader(text.splitlines()):
         if row and row[0].strip() and row[0].strip().lower() != "label":
             labels[row[0].strip()] = labels.get(row[0].strip(), 0) + 1
-    from deixis.perception.train_landmarks import POINTING_LABELS
+    from deixis.training.landmarks import POINTING_LABELS
 
     pointing = {str(x) for x in POINTING_LABELS}
     if len(labels) < 2 or not (set(labels) & pointing) or not (set(labels) - pointing):
@@ -226,7 +226,7 @@ def _run_train(args: argparse.Namespace) -> int:
     check_outputs_apart({"--out": out}, {"DATA": args.data})
     if args.kind == "landmarks":
         _check_two_classes(args.data)
-        from deixis.perception.train_landmarks import train_landmark_classifier
+        from deixis.training.landmarks import train_landmark_classifier
 
         model, report = train_landmark_classifier(args.data, seed=args.seed)
         out.write_text(json.dumps(model, separators=(",", ":")))
@@ -237,7 +237,7 @@ def _run_train(args: argparse.Namespace) -> int:
         print(f"wrote {out}")
         return 0
     from deixis._progress import progress
-    from deixis.perception.train_cnn import train_gesture_cnn
+    from deixis.training.cnn import train_gesture_cnn
 
     def show(e: dict[str, float]) -> None:
         print(f"epoch {int(e['epoch']):>3}: train loss {e['train_loss']:.4f}  "

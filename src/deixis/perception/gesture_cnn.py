@@ -3,7 +3,7 @@
 The seed's public implementation feeds 64 x 64 grayscale hand crops scaled to 0..1 and reads
 class 1 as *pointing*. :class:`CnnGestureClassifier` does the same with any ONNX model of input
 (N, 1, 64, 64) and output (N, 2) (logits or probabilities); ``deixis train-gesture`` trains one
-(:mod:`deixis.perception.train_cnn`, PyTorch) and exports it. Inference needs onnxruntime only.
+(:mod:`deixis.training.cnn`, PyTorch) and exports it. Inference needs onnxruntime only.
 
 Example:
     >>> clf = CnnGestureClassifier("gesture.onnx")  # doctest: +SKIP

@@ -6,7 +6,7 @@ and dropout, and a 2-unit output (class 1 = pointing). Input: 64 x 64 grayscale 
 
 Data: the seed's classification layout (``pointing/`` and ``non_pointing/`` folders, optionally
 under ``train/ val/ test/``; without split folders a seeded, shuffled 70/15/15 split is made: give split folders, e.g.
-from :func:`deixis.perception.crops.write_gesture_set`, whose blocks follow the capture). Training
+from :func:`deixis.training.crops.write_gesture_set`, whose blocks follow the capture). Training
 augments with horizontal flips, small rotations and brightness changes, reports the validation
 accuracy each epoch, stops early when the validation balanced accuracy (the mean of the two
 classes' accuracies) stops improving, and exports the best weights.

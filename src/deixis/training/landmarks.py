@@ -11,7 +11,7 @@ never shuffled into splits: per class, the rows in capture order are cut into co
 neighbour of a frame of another side. Early stopping watches the validation block.
 
 **The other shapes.** The common shapes the data lack (victory, rock, L, OK, flat hand, ...)
-are built per split from that split's real rows (:mod:`deixis.perception.hand_edits`), with
+are built per split from that split's real rows (:mod:`deixis.training.hand_edits`), with
 the ``"train"`` edit ranges for training and validation and the ``"test"`` ones for the test
 block. Two unclear shapes (a half-curled index, a half-closed hand) are trained towards a
 probability of 0.5, so that unclear hands fall in the classifier's abstain band. Copies of the
@@ -48,8 +48,8 @@ import numpy as np
 
 from deixis.errors import InputError
 from deixis.perception.gesture import MLP, Ensemble, hand_features
-from deixis.perception.hand_edits import EDIT_PRESETS, SHAPES, close_fingers, make_shape, tilt
 from deixis.perception.hand_shape import align_hand
+from deixis.training.hand_edits import EDIT_PRESETS, SHAPES, close_fingers, make_shape, tilt
 
 __all__ = ["block_split", "close_fingers", "load_keypoint_csv", "train_landmark_classifier",
            "train_mlp"]

@@ -12,8 +12,8 @@ pytest.importorskip("onnxruntime")
 def test_train_export_and_infer(sample_data, tmp_path, capsys):
     from deixis.cli import main
     from deixis.io.isl import read_gesture_set
-    from deixis.perception.crops import write_gesture_set
     from deixis.perception.gesture_cnn import CnnGestureClassifier
+    from deixis.training.crops import write_gesture_set
 
     tf = sample_data / "tfjs-hands-pose"
     counts = write_gesture_set(tmp_path / "set", video=tf / "asl_hand.25fps.mp4",
