@@ -23,13 +23,17 @@ def machine() -> str:
     return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, {platform.system()}"
 
 
-def median_ms(fn: Callable[[], object], repeat: int = 7, number: int = 20) -> tuple[float, list[float]]:
-    """Median over ``repeat`` runs of the mean time of ``number`` calls, in ms (and all runs)."""
+def median_ms(fn: Callable[[], object], repeat: int = 7, number: int = 20,
+              clock: Callable[[], float] = time.perf_counter) -> tuple[float, list[float]]:
+    """Median over ``repeat`` runs of the mean time of ``number`` calls, in ms (and all runs).
+
+    ``clock=time.process_time`` measures the process's own CPU time, which other jobs sharing
+    the machine inflate less than wall time."""
     fn()
     runs = []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = clock()
         for _ in range(number):
             fn()
-        runs.append((time.perf_counter() - t0) / number * 1e3)
+        runs.append((clock() - t0) / number * 1e3)
     return statistics.median(runs), runs

@@ -17,30 +17,16 @@ import os
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import statistics  # noqa: E402
 import time  # noqa: E402
 
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
-from _common import machine  # noqa: E402
+from _common import machine, median_ms  # noqa: E402
 from deixis.direction import estimate_direction  # noqa: E402
 from deixis.evaluation.factors import simulate_detector_keypoints  # noqa: E402
 from deixis.segment import segment_box  # noqa: E402
 from deixis.synth import render_pointing_scene  # noqa: E402
-
-
-def median_ms(fn, repeat: int = 7, number: int = 50) -> tuple[float, list[float]]:
-    """Median over ``repeat`` runs of the mean *CPU* time of ``number`` calls, in ms: the
-    process's own time, so other jobs sharing the machine inflate it less than wall time."""
-    fn()
-    runs = []
-    for _ in range(repeat):
-        t0 = time.process_time()
-        for _ in range(number):
-            fn()
-        runs.append((time.process_time() - t0) / number * 1e3)
-    return statistics.median(runs), runs
 
 
 def main() -> None:
@@ -66,9 +52,9 @@ def main() -> None:
         def direction(sg=seg):
             return estimate_direction(sg.points_cam, method=args.method, pixels_uv=sg.pixels_uv, **ctx)
 
-        t_seg, _ = median_ms(lambda: segment_box(depth, intr, box), args.repeat, 50)
-        t_dir, _ = median_ms(direction, args.repeat, 50)
-        t_all, _ = median_ms(lambda: direction(segment_box(depth, intr, box)), args.repeat, 50)
+        t_seg, _ = median_ms(lambda: segment_box(depth, intr, box), args.repeat, 50, time.process_time)
+        t_dir, _ = median_ms(direction, args.repeat, 50, time.process_time)
+        t_all, _ = median_ms(lambda: direction(segment_box(depth, intr, box)), args.repeat, 50, time.process_time)
         print(f"{dist:>8.1f}m {box.width:>4}x{box.height:<4} {len(seg.points_cam):>7} "
               f"{t_seg:>11.3f} {t_dir:>13.3f} {t_all:>9.3f}")
 

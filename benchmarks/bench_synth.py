@@ -25,20 +25,26 @@ from deixis.synth.dataset import band_plan
 from deixis.synth.variation import FAMILIES
 
 
+def _passes(specs: list, n: int) -> list[float]:
+    """The median render time per frame (s) of each of ``n`` passes over ``specs``."""
+    out = []
+    for _ in range(n):
+        ts = []
+        for s in specs:
+            t0 = time.perf_counter()
+            render(s)
+            ts.append(time.perf_counter() - t0)
+        out.append(statistics.median(ts))
+    return out
+
+
 def main() -> None:
     print(f"machine: {machine()}")
     plan = band_plan(30)
     specs = [sample_scene(np.random.default_rng([7, i]), band=b) for i, b in enumerate(plan)]
     for s in specs[:3]:
         render(s)
-    passes = []
-    for _ in range(5):
-        ts = []
-        for s in specs:
-            t0 = time.perf_counter()
-            render(s)
-            ts.append(time.perf_counter() - t0)
-        passes.append(statistics.median(ts))
+    passes = _passes(specs, 5)
     med = statistics.median(passes)
     print(f"render 640x480 with noise and ground truth: median {1e3 * med:.1f} ms per frame "
           f"= {1 / med:.1f} frames/s (passes: {', '.join(f'{1e3 * p:.1f}' for p in passes)} ms)")
@@ -51,15 +57,7 @@ def main() -> None:
     for fam in FAMILIES:
         fspecs = [sample_scene(np.random.default_rng([8, i]), band=b, variation=fam)
                   for i, b in enumerate(band_plan(12))]
-        passes = []
-        for _ in range(3):
-            ts = []
-            for s in fspecs:
-                t0 = time.perf_counter()
-                render(s)
-                ts.append(time.perf_counter() - t0)
-            passes.append(statistics.median(ts))
-        print(f"family {fam}: median {1e3 * statistics.median(passes):.1f} ms per frame")
+        print(f"family {fam}: median {1e3 * statistics.median(_passes(fspecs, 3)):.1f} ms per frame")
 
 
 if __name__ == "__main__":
