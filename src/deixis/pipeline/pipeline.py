@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from deixis.camera import transform_points
+from deixis.camera import transform_directions, transform_points
 from deixis.direction.landmarks import index_finger_ray
 from deixis.direction.skeleton import Ray, assemble_rays, hand_ray, joint_sigma_m
 from deixis.errors import DeixisError, InputError
@@ -42,18 +42,26 @@ if TYPE_CHECKING:
     from deixis.estimate import HandDirection
     from deixis.lift import Skeleton3D
     from deixis.perception.gesture import GestureResult
-    from deixis.perception.types import Detections
+    from deixis.perception.types import Detections, HandDetection
     from deixis.pointing import HandReport
 
 __all__ = ["Pipeline"]
 
 log = logging.getLogger(__name__)
 
+Key = tuple[int, str]  # (person track id, arm)
+
 _IMAGE_DOWN = np.array([0.0, 1.0, 0.0])  # the camera frame's image-down axis (OpenCV)
 #: the body keypoints the rays and the arm decision use (the rest are not lifted to 3D)
 LIFTED_JOINTS = frozenset(
     {"nose", "left_eye", "right_eye"}
     | {f"{s}_{j}" for s in ("left", "right") for j in ("shoulder", "elbow", "wrist", "index", "hip", "knee")})
+
+
+def _arm_key(hand: HandDetection, ids: list[int]) -> Key:
+    """(person track id or -1, the hand's arm or ``unknown``) of a detected hand."""
+    arm = hand.handedness if hand.handedness in ("left", "right") else "unknown"
+    return (ids[hand.person] if hand.person is not None else -1), arm
 
 
 class Pipeline:
@@ -83,7 +91,6 @@ class Pipeline:
             self.profiles = load_profiles(self.config.calibration)
         self.persons = PersonTracker(gate_m=0.8)
         self.decider = ArmDecider()
-        self._finger_rays: dict[tuple[int, str], Ray] = {}
         self.episode_stage = EpisodeStage(self.config, self._resolve)
         self.frames_seen = 0
         #: source items taken by :meth:`run` (frames, dropped or not)
@@ -157,10 +164,10 @@ class Pipeline:
         arms = self._arms(frame, det, gestures, ids, skeletons)
         t3 = time.perf_counter()
         timing["lift"] = (t3 - t2) * 1e3
-        hand_rays, hand_reports = self._hand_directions(frame, det, gestures, ids, arms)
+        hand_rays, finger_rays, hand_reports = self._hand_directions(frame, det, gestures, ids, arms)
         t4 = time.perf_counter()
         timing["direction"] = (t4 - t3) * 1e3
-        rays, primary = self._rays(frame, skeletons, arms, hand_rays)
+        rays, primary = self._rays(frame, skeletons, arms, hand_rays, finger_rays)
         t5 = time.perf_counter()
         timing["resolve"] = (t5 - t4) * 1e3
         events = self.episode_stage.update(t, idx, primary)
@@ -230,8 +237,7 @@ class Pipeline:
             self.decider.tick()
         decided = {(a.person, a.arm) for a in arms if a.features is not None}
         for h, g in zip(det.hands, gestures, strict=True):
-            pid = ids[h.person] if h.person is not None else -1
-            arm = h.handedness if h.handedness in ("left", "right") else "unknown"
+            pid, arm = _arm_key(h, ids)
             if (pid, arm) in decided:
                 continue
             ok = g.label == "pointing"
@@ -240,8 +246,10 @@ class Pipeline:
         return arms
 
     def _hand_directions(self, frame: RGBDFrame, det: Detections, gestures: list[GestureResult], ids: list[int],
-                         arms: list[ArmState]) -> tuple[dict[tuple[int, str], tuple[Ray, HandDirection]], list[HandReport]]:
-        """The first system's 3D hand direction for the hand of every pointing arm."""
+                         arms: list[ArmState]) -> tuple[dict[Key, tuple[Ray, HandDirection]], dict[Key, Ray],
+                                                        list[HandReport]]:
+        """The first system's 3D hand direction and the index finger's ray (world frame) for the
+        hand of every pointing arm, and a report of every hand."""
         from deixis.pointing import HandReport, hand_direction
 
         cfg = self.config
@@ -249,20 +257,18 @@ class Pipeline:
         want_finger = "index_finger" in cfg.ray_models
         pointing = {(a.person, a.arm) for a in arms if a.pointing}
         cam = frame.camera
-        hand_rays: dict[tuple[int, str], tuple[Ray, HandDirection]] = {}
-        self._finger_rays = {}
+        hand_rays: dict[Key, tuple[Ray, HandDirection]] = {}
+        finger_rays: dict[Key, Ray] = {}
         reports = []
         for h, g in zip(det.hands, gestures, strict=True):
-            pid = ids[h.person] if h.person is not None else -1
-            arm = h.handedness if h.handedness in ("left", "right") else "unknown"
+            pid, arm = _arm_key(h, ids)
             hd = None
             if want_finger and (pid, arm) in pointing:
                 fr = index_finger_ray(h.landmarks_px, h.landmarks_world, frame.depth_z, cam.intrinsics)
                 if fr is not None:
-                    r = hand_ray(fr.direction_cam, fr.origin_cam, cam.cam2world, arm, None, floor_deg=fr.sigma_deg,
-                                 end_on_deg=0.0)
-                    self._finger_rays[(pid, arm)] = Ray(r.origin, r.direction, "index_finger", arm,
-                                                        math.radians(fr.sigma_deg))
+                    finger_rays[(pid, arm)] = Ray(transform_points(fr.origin_cam, cam.cam2world),
+                                                  transform_directions(fr.direction_cam, cam.cam2world),
+                                                  "index_finger", arm, math.radians(fr.sigma_deg))
             if want and (pid, arm) in pointing:
                 person = det.people[h.person] if h.person is not None else None
                 try:
@@ -275,10 +281,11 @@ class Pipeline:
                                  e.bound_deg, sigma_deg=e.sigma_deg)
                     hand_rays[(pid, arm)] = (r, hd)
             reports.append(HandReport(h, g, hd))
-        return hand_rays, reports
+        return hand_rays, finger_rays, reports
 
     def _rays(self, frame: RGBDFrame, skeletons: dict[int, Skeleton3D], arms: list[ArmState],
-              hand_rays: dict[tuple[int, str], tuple[Ray, HandDirection]]) -> tuple[list[PointingRay], dict[tuple[int, str], Ray]]:
+              hand_rays: dict[Key, tuple[Ray, HandDirection]],
+              finger_rays: dict[Key, Ray]) -> tuple[list[PointingRay], dict[Key, Ray]]:
         """Every requested ray model for every pointing arm, resolved against the scene."""
         cfg = self.config
         cam = frame.camera
@@ -293,7 +300,7 @@ class Pipeline:
         for key in sorted({(a.person, a.arm) for a in arms if a.pointing}, key=str):
             pid, arm = key
             per_model = assemble_rays(skeletons.get(pid), arm, hand_rays[key][0] if key in hand_rays else None,
-                                      cfg.ray_models, jsig, finger=self._finger_rays.get(key))
+                                      cfg.ray_models, jsig, finger=finger_rays.get(key))
             hbox = hand_rays[key][1].hand_box.xyxy if key in hand_rays else None
             for m, r in per_model.items():
                 if m not in cfg.ray_models:
