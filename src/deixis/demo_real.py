@@ -90,8 +90,9 @@ def run_real_demo(out_dir: str | Path, data: str | Path | None = None, *, mcap: 
     # part of the room would "hit" panels on a side wall's far extension
     targets = panel_grid(max(walls, key=lambda p: p.inliers), cols=3, rows=2) if walls else []
     scene_file = out / "scene.yaml"
-    scene_file.write_text(yaml.safe_dump(scene_dict(planes, targets), sort_keys=False, default_flow_style=None))
-    scene = scene_from_dict(scene_dict(planes, targets), str(scene_file))
+    scene_data = scene_dict(planes, targets)
+    scene_file.write_text(yaml.safe_dump(scene_data, sort_keys=False, default_flow_style=None))
+    scene = scene_from_dict(scene_data, str(scene_file))
     files: dict[str, Path] = {"scene": scene_file, "frames": out / "frames.jsonl", "events": out / "events.jsonl"}
     sinks: list[Any] = [FramesJsonlSink(files["frames"], overwrite=True),
                         JsonlEventSink(files["events"], overwrite=True)]
@@ -105,7 +106,7 @@ def run_real_demo(out_dir: str | Path, data: str | Path | None = None, *, mcap: 
             log.warning("no MCAP recording: %s", exc)
     lines: list[str] = []
     episodes: list[dict[str, Any]] = []
-    best: list[tuple[int, int, Any]] = []
+    best: list[tuple[tuple[int, int], Any]] = []
     n = pointing = 0
     timings: list[float] = []
     try:
@@ -123,12 +124,13 @@ def run_real_demo(out_dir: str | Path, data: str | Path | None = None, *, mcap: 
                                  f"{(fused[(a.person, a.arm)].target or 'no target') if (a.person, a.arm) in fused else '-'}"
                                  for a in arms) or "nobody points"
                 lines.append(f"frame {res.index:2d}: {len(res.people)} people, {desc}")
-                best.append((len({r.person for r in res.rays}), res.index, draw_result(res, scene)))
+                rank = (-len({r.person for r in res.rays}), res.index)  # most people with a ray, then earliest
+                if len(best) < 3 or rank < best[-1][0]:  # draw only frames that enter the top three
+                    best = sorted([*best, (rank, draw_result(res, scene))], key=lambda x: x[0])[:3]
     finally:
         for s in sinks:
             s.close()
-    best.sort(key=lambda x: (-x[0], x[1]))
-    for k, (_, idx, img) in enumerate(best[:3]):
+    for k, ((_, idx), img) in enumerate(best):
         files[f"overlay_{k + 1}"] = out / f"overlay_{idx:03d}.png"
         cv2.imwrite(str(files[f"overlay_{k + 1}"]), cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
     return {"recording": str(folder), "frames": n, "pointing_frames": pointing, "lines": lines,

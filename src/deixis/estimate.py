@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from deixis.camera import Intrinsics, pixel_rays
 from deixis.direction.hand_geometry import DirectionEstimate, estimate_direction
 from deixis.direction.registry import check_method_params
 from deixis.errors import InputError
@@ -160,6 +161,14 @@ def human_reference(
     return seg, (seg.center if seg.ok else None)
 
 
+def _ideal_pixels(uv: np.ndarray, intr: Intrinsics) -> np.ndarray:
+    """Pixels with the lens distortion removed (unchanged for a distortion-free camera)."""
+    if not intr.distortion:
+        return uv
+    rays = pixel_rays(np.asarray(uv, np.float64), intr)
+    return np.stack([rays[:, 0] * intr.fx + intr.cx, rays[:, 1] * intr.fy + intr.cy], axis=1)
+
+
 def estimate_hand_direction(
     frame: RGBDFrame,
     hand_box: Box | tuple[int, int, int, int],
@@ -239,9 +248,13 @@ def estimate_hand_direction(
     if seg.ok:
         arm = arm_point if arm_point is not None else (box_exit_point(seg) if sign == "auto" else None)
         intr = frame.camera.intrinsics
+        # pixel-space methods work in pinhole terms: give them the pixels the lens would have
+        # made without distortion, as the 3D points were back-projected (camera.pixel_rays)
+        pixels = _ideal_pixels(seg.pixels_uv, intr)
+        kp = {k: _ideal_pixels(v[None], intr)[0] for k, v in kp.items()}
         est = estimate_direction(seg.points_cam, method=method, human_center=center,
                                  arm_point=arm, noise=noise, focal_px=intr.fx,
-                                 pixels_uv=seg.pixels_uv, intrinsics=(intr.fx, intr.fy, intr.cx, intr.cy),
+                                 pixels_uv=pixels, intrinsics=(intr.fx, intr.fy, intr.cx, intr.cy),
                                  **kp, **method_params)
     else:
         est = DirectionEstimate(status="failed", reason=f"segmentation: {seg.reason}",

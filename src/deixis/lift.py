@@ -96,13 +96,9 @@ def depth_candidates(depth_z: np.ndarray, u: float, v: float, *, radius: int = 4
 
 def keypoint_depth(depth_z: np.ndarray, u: float, v: float, *, radius: int = 4,
                    mask: np.ndarray | None = None, max_spread_m: float = 0.15) -> float | None:
-    """Robust z (m) at pixel (u, v): median of the nearest depth cluster in the patch."""
-    vals = _patch(depth_z, u, v, radius, mask)
-    if vals is None or vals.size == 0:
-        return None
-    near = float(np.percentile(vals, 10))
-    cluster = vals[vals <= near + max_spread_m]
-    return float(np.median(cluster))
+    """Robust z (m) at pixel (u, v): the nearest depth layer of the patch (:func:`depth_candidates`)."""
+    layers = depth_candidates(depth_z, u, v, radius=radius, mask=mask, band_m=max_spread_m, min_share=0.0)
+    return layers[0] if layers else None
 
 
 def _on_ray_at(ray: np.ndarray, parent: np.ndarray, length: float) -> float:

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from deixis.errors import InputError, OutputExistsError
+from deixis.outputs.jsonl import event_line, finite_json
 
 __all__ = ["open_source", "process_recording", "run_batch"]
 
@@ -146,7 +147,7 @@ def _jsonl(items: list[dict[str, Any]]) -> Any:
     def write(p: Path) -> None:
         with p.open("w", encoding="utf-8") as fh:
             for r in items:
-                fh.write(json.dumps(r, default=str) + "\n")
+                fh.write(event_line(r).decode("utf-8"))
     return write
 
 
@@ -198,7 +199,7 @@ def run_batch(inputs: list[str], out: str | Path, *, config: dict[str, Any] | No
     summary = {"engine": engine, "complete": complete, "inputs": len(inputs), "failed": len(failures),
                "failures": failures, "recordings": per, "rows": len(rows),
                "seconds": round(time.perf_counter() - t0, 3)}
-    _write_atomic(folder / "summary.json", lambda p: p.write_text(json.dumps(summary, indent=1)))
+    _write_atomic(folder / "summary.json", lambda p: p.write_text(json.dumps(finite_json(summary), indent=1, allow_nan=False, default=str)))
     return summary
 
 

@@ -25,21 +25,9 @@ def register(name: str, run: Command, build: Builder, help_text: str) -> None:
     COMMANDS[name] = (run, build, help_text)
 
 
-def _json_default(o: Any) -> Any:
-    import numpy as np
-
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, np.floating | np.integer):
-        return o.item()
-    if isinstance(o, np.bool_):
-        return bool(o)
-    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
-
-
 def dumps(obj: Any) -> str:
     """JSON text of ``obj`` (numpy values converted; NaN and infinity become null)."""
-    return json.dumps(finite_json(obj), default=_json_default, allow_nan=False)
+    return json.dumps(finite_json(obj), allow_nan=False)
 
 
 def one_line(text: str, limit: int = _MESSAGE_LIMIT) -> str:

@@ -172,6 +172,13 @@ class JsonlEventSink(Sink):
             self.count += len(lines)
         self.last_frame = result.index
 
+    def truncate_to(self, offset: int) -> None:
+        """Cut the file back to ``offset`` bytes (the end of its last complete frame), through the
+        locked descriptor."""
+        if self._fd is not None:
+            os.ftruncate(self._fd, offset)
+            self._good = offset
+
     def write_record(self, obj: dict[str, Any]) -> None:
         """Append one raw record (e.g. an episode ended by ``--resume``)."""
         if self._fd is not None:

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -138,8 +137,7 @@ def check_header(state: ResumeState, spec: str, source: Any, cfg: Any, path: Pat
 def apply_resume(sink: Any, state: ResumeState) -> None:
     """Cut the log after its last complete frame, end its open episodes, continue the numbering."""
     if state.cut < state.size:
-        os.truncate(sink.path, state.cut)
-        sink._good = state.cut
+        sink.truncate_to(state.cut)
     for _ep, e in sorted(state.open_episodes.items()):
         rec = {**e, "event": "episode_ended", "t": round(state.last_t, 6), "frame": state.start - 1,
                "t_end": round(state.last_t, 6), "interrupted": True}

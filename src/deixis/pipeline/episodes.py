@@ -81,7 +81,9 @@ class EpisodeStage:
         return Event(kind, t, index, data)
 
     def _ended(self, key: Key, ep: Episode, t: float, index: int) -> Event:
-        return self._event("episode_ended", key, ep, t, index, episode_ray(ep, self.config.primary))
+        models = [x["model"] for x in ep.extra if "model" in x]
+        model = max(set(models), key=models.count) if models else self.config.primary
+        return self._event("episode_ended", key, ep, t, index, episode_ray(ep, model))
 
     def update(self, t: float, index: int, primary: dict[Key, Ray]) -> list[Event]:
         """One frame: the primary ray of every pointing arm (arms not in it are not pointing)."""
@@ -91,15 +93,15 @@ class EpisodeStage:
             tr = self._tracker(key)
             if r is not None and tr.active is not None and len(tr.active.t) >= self.config.max_episode_frames:
                 r = None  # cap: an endless "episode" is closed and a new one starts
-            extra = {"sigma": r.sigma_rad} if r is not None else None
+            extra = {"sigma": r.sigma_rad, "model": r.model} if r is not None else None
             for ev in tr.update(t, None if r is None else r.direction, None if r is None else r.origin, extra):
                 ep = ev.episode
                 if ev.kind == "ended":
                     events.append(self._ended(key, ep, t, index))
                 else:
                     d = ev.smoothed if ev.smoothed is not None else ep.directions[-1]
-                    run = Ray(ep.origins[-1], d / np.linalg.norm(d), self.config.primary, key[1],
-                              r.sigma_rad if r is not None else 0.1)
+                    run = Ray(ep.origins[-1], d / np.linalg.norm(d), r.model if r is not None else self.config.primary,
+                              key[1], r.sigma_rad if r is not None else 0.1)
                     events.append(self._event(f"episode_{ev.kind}", key, ep, t, index, run))
         for key in [k for k, tr in self.trackers.items() if k not in primary and tr.idle]:
             del self.trackers[key]  # flat memory over long runs

@@ -75,11 +75,12 @@ def resolve(scene: Scene, ray: Ray, profile: CalibrationProfile | None = None, *
     """The ray against the scene, with the user's calibration when given (module docstring).
     ``planes`` limits the planes tried (a calibration task names its plane)."""
     d = ray.direction
-    if profile is not None and profile.direction_offset is not None and not profile.planes:
-        d = profile.direction_offset.apply(d)
+    offset = profile.direction_offset if profile is not None and not profile.planes else None
+    if offset is not None:
+        d = offset.apply(d)
     res = resolve_ray(scene, ray.origin, d, ray.sigma_rad, planes=list(planes) if planes is not None else None)
     hit, target = res.hit, res.target
-    calibrated = profile is not None and profile.direction_offset is not None and not profile.planes
+    calibrated = offset is not None
     if profile is not None and hit is not None and res.plane in profile.planes:
         hit = profile.planes[res.plane].apply_world(hit, scene.plane(res.plane))
         cands = [t for t in scene.targets if t.plane == res.plane]
