@@ -10,7 +10,7 @@ import numpy as np
 from deixis.frame import Box, RGBDFrame
 
 if TYPE_CHECKING:
-    from deixis.synth.scene import SceneSpec
+    from deixis.synth.sampling import SceneSpec
 
 __all__ = ["HandTruth", "PersonTruth", "SynthSample", "SynthTruth"]
 
