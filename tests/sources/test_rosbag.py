@@ -17,7 +17,8 @@ from rosbags.typesys import Stores, get_typestore  # noqa: E402
 
 from deixis.camera import Camera, Intrinsics  # noqa: E402
 from deixis.errors import InputError  # noqa: E402
-from deixis.sources.rosbag import RosbagSource, _header_stamp_ns, _match_nearest  # noqa: E402
+from deixis.sources.ros_messages import header_stamp_ns, match_nearest  # noqa: E402
+from deixis.sources.rosbag import RosbagSource  # noqa: E402
 from deixis.synth import render_pointing_scene  # noqa: E402
 
 COLOR = "/camera/color/image_raw"
@@ -380,16 +381,16 @@ def test_iterate_twice_and_close(tmp_path, scene):
 
 
 def test_helpers():
-    assert _match_nearest(np.array([0, 100, 200]), np.array([95, 160, 900]), 50).tolist() == [1, 2, -1]
-    assert _match_nearest(np.array([], np.int64), np.array([1]), 50).tolist() == [-1]
-    assert _match_nearest(np.array([300, 0]), np.array([10, 290]), 20).tolist() == [1, 0]
+    assert match_nearest(np.array([0, 100, 200]), np.array([95, 160, 900]), 50).tolist() == [1, 2, -1]
+    assert match_nearest(np.array([], np.int64), np.array([1]), 50).tolist() == [-1]
+    assert match_nearest(np.array([300, 0]), np.array([10, 290]), 20).tolist() == [1, 0]
     ts = _store(2)
     raw = ts.serialize_cdr(image(ts, T0, np.zeros((1, 1), np.uint16), "16UC1"), IMAGE)
-    assert _header_stamp_ns(raw, ros2=True) == T0
+    assert header_stamp_ns(raw, ros2=True) == T0
     ts1 = _store(1)
     raw1 = ts1.serialize_ros1(image(ts1, T0, np.zeros((1, 1), np.uint16), "16UC1"), IMAGE)
-    assert _header_stamp_ns(raw1, ros2=False) == T0
-    assert _header_stamp_ns(b"\x00\x01", ros2=True) is None
+    assert header_stamp_ns(raw1, ros2=False) == T0
+    assert header_stamp_ns(b"\x00\x01", ros2=True) is None
 
 
 def test_a_crashed_mcap_bag_without_metadata_is_read_from_its_complete_records(scene, tmp_path):
