@@ -18,7 +18,16 @@ import numpy as np
 
 from deixis.errors import InputError, shown
 
-__all__ = ["finite_number", "non_negative_int", "number", "positive_int", "positive_number", "unit", "vec3"]
+__all__ = [
+    "finite_number",
+    "non_negative_int",
+    "non_negative_number",
+    "number",
+    "positive_int",
+    "positive_number",
+    "unit",
+    "vec3",
+]
 
 
 def _at(where: str) -> str:
@@ -42,6 +51,16 @@ def finite_number(name: str, value: Any, where: str = "", *, limit: float | None
         raise InputError(f"{_at(where)}{name} must be finite, got {shown(value)}")
     if limit is not None and abs(v) > limit:
         raise InputError(f"{_at(where)}{name} must be within +-{limit:g}, got {shown(value)}")
+    return v
+
+
+def non_negative_number(name: str, value: Any, where: str = "", *, unit_name: str = "") -> float:
+    """A finite number >= 0 (``unit_name``, e.g. "seconds", is named in the message)."""
+    ok = not isinstance(value, bool) and isinstance(value, int | float | np.floating | np.integer)
+    v = number(name, value, where) if ok else math.nan
+    if not ok or not math.isfinite(v) or v < 0:
+        what = f" ({unit_name})" if unit_name else ""
+        raise InputError(f"{_at(where)}{name} must be a number >= 0{what}, got {shown(value)}")
     return v
 
 

@@ -23,10 +23,10 @@ from deixis.sources import realsense as rsmod
 from deixis.sources.realsense import (
     RealSenseSource,
     _backoff_delay,
-    _unpaired_reason,
     frame_from_arrays,
     intrinsics_from_realsense,
 )
+from deixis.sources.realsense_frames import unpaired_reason
 
 W, H = 64, 48
 N_FRAMES = 3
@@ -350,8 +350,8 @@ def test_backoff_delay(miss, base, expected):
     (((2, 1066.7), (0, 1000.0)), (None, None), 16.7, r"66\.7 ms apart"),  # depth 0, 1 lost
     (((2, 1066.7), (0, 1000.0)), (None, None), None, ""),  # other clocks: not compared
 ])
-def test_unpaired_reason(keys, last, skew, why):
-    got = _unpaired_reason(keys, last, skew)
+def testunpaired_reason(keys, last, skew, why):
+    got = unpaired_reason(keys, last, skew)
     assert (got == "") if why == "" else re.search(why, got)
 
 
@@ -403,7 +403,7 @@ def test_intrinsics_from_realsense(caplog):
     assert (i.fx, i.fy, i.cx, i.cy, i.width, i.height) == (600.0, 601.0, 319.5, 239.5, 640, 480)
     assert i.distortion == (0.1, -0.2, 0.001, 0.002, 0.05) and i.distortion_model == "plumb_bob"
     assert intrinsics_from_realsense(_rs_intr("distortion.inverse_brown_conrady", [0.0] * 5)).distortion == ()
-    with caplog.at_level(logging.WARNING, logger="deixis.sources.realsense"):
+    with caplog.at_level(logging.WARNING, logger="deixis.sources.realsense_frames"):
         j = intrinsics_from_realsense(_rs_intr("distortion.inverse_brown_conrady", [0.1, 0, 0, 0, 0]))
     assert j.distortion == () and "inverse_brown_conrady" in caplog.text
 

@@ -19,9 +19,11 @@ playback has stopped) ends the iteration. A missing or unreadable file
 is an :class:`~deixis.errors.InputError` naming the path. ``live=False`` and ``length=None``
 (the number of frames is not known before reading them).
 
-Either way each frameset is converted once (:func:`frame_from_arrays`): depth in metres as
-``z16 * depth_scale`` (the device's depth sensor scale; 0 stays 0), colour as (H, W, 3) uint8
-RGB, timestamp the frameset's ``get_timestamp()`` in seconds. A frameset whose depth or colour
+Either way each frameset is converted once (:func:`frame_from_arrays`, in
+:mod:`deixis.sources.realsense_frames`; the device check, stream configuration and profiles are
+in :mod:`deixis.sources.realsense_device`): depth in metres as ``z16 * depth_scale`` (the
+device's depth sensor scale; 0 stays 0), colour as (H, W, 3) uint8 RGB, timestamp the
+frameset's ``get_timestamp()`` in seconds. A frameset whose depth or colour
 frame was already delivered (the pipeline fills a stream that has no new frame with its last
 one), or whose two frames lie more than half a frame period apart, is skipped (and counted in
 ``skipped_framesets``), so every frame pairs new depth with colour of the same instant.
@@ -31,6 +33,7 @@ Example:
     ...     for item in src:
     ...         print(item.index, item.timestamp, item.frame is not None)
 """
+
 
 from __future__ import annotations
 
@@ -44,11 +47,18 @@ from typing import Any
 import numpy as np
 
 from deixis._deps import require
-from deixis.camera import Camera, Intrinsics
+from deixis.camera import Camera
 from deixis.errors import DeixisError, InputError, SourceError
-from deixis.frame import RGBDFrame
 from deixis.sources.base import FrameSource, SourceItem
-from deixis.validation import non_negative_int, positive_int
+from deixis.sources.realsense_device import check_devices, stream_config, stream_setup
+from deixis.sources.realsense_frames import (
+    COLOR_FORMATS,
+    enum_name,
+    frame_from_arrays,
+    intrinsics_from_realsense,
+    unpaired_reason,
+)
+from deixis.validation import non_negative_int, non_negative_number, positive_int
 
 __all__ = [
     "BACKOFF_CAP_S",
@@ -62,8 +72,6 @@ log = logging.getLogger(__name__)
 
 #: the longest wait between two retries, seconds (unless ``backoff_s`` itself is longer)
 BACKOFF_CAP_S = 8.0
-#: colour formats a recording may hold, and how each becomes RGB
-COLOR_FORMATS = ("rgb8", "bgr8", "rgba8", "bgra8")
 
 _sleep = time.sleep  # module attribute, so tests can record the back-off without waiting
 
@@ -71,125 +79,6 @@ _sleep = time.sleep  # module attribute, so tests can record the back-off withou
 def _backoff_delay(miss: int, backoff_s: float) -> float:
     """Seconds to wait after the ``miss``-th failure in a row (1-based)."""
     return min(backoff_s * 2.0 ** (miss - 1), max(backoff_s, BACKOFF_CAP_S))
-
-
-def _enum_name(value: Any) -> str:
-    return str(getattr(value, "name", str(value).rsplit(".", 1)[-1]))
-
-
-def intrinsics_from_realsense(intr: Any) -> Intrinsics:
-    """deixis :class:`Intrinsics` from a ``pyrealsense2.intrinsics``.
-
-    ``brown_conrady`` coefficients are OpenCV's ``plumb_bob`` (k1, k2, p1, p2, k3). RealSense's
-    other models (``inverse_brown_conrady``, ``modified_brown_conrady``, ``ftheta``,
-    ``kannala_brandt4``) have no OpenCV equivalent: with all-zero coefficients (as most
-    RealSense streams report) that loses nothing; otherwise a warning says the image is taken
-    as undistorted.
-
-    Args:
-        intr: any object with ``fx, fy, ppx, ppy, width, height, coeffs, model``.
-
-    Example:
-        >>> from types import SimpleNamespace as NS
-        >>> i = intrinsics_from_realsense(NS(fx=600.0, fy=600.0, ppx=319.5, ppy=239.5,
-        ...     width=640, height=480, coeffs=[0.0] * 5, model="distortion.brown_conrady"))
-        >>> i.fx, i.width, i.distortion
-        (600.0, 640, ())
-    """
-    model = _enum_name(intr.model)
-    coeffs = tuple(float(c) for c in intr.coeffs)
-    dist: tuple[float, ...] = ()
-    if any(coeffs):
-        if model == "brown_conrady":
-            dist = coeffs
-        else:
-            log.warning(
-                "RealSense distortion model %s (coefficients %s) has no OpenCV equivalent; "
-                "the image is taken as undistorted", model, list(coeffs),
-            )
-    return Intrinsics(
-        float(intr.fx), float(intr.fy), float(intr.ppx), float(intr.ppy),
-        int(intr.width), int(intr.height), dist,
-    )
-
-
-def _extrinsics_matrix(ext: Any) -> np.ndarray:
-    """(4, 4) from a ``pyrealsense2.extrinsics`` (rotation stored column-major)."""
-    out = np.eye(4)
-    out[:3, :3] = np.asarray(ext.rotation, dtype=np.float64).reshape(3, 3).T
-    out[:3, 3] = np.asarray(ext.translation, dtype=np.float64)
-    return out
-
-
-def frame_from_arrays(depth_z16: np.ndarray, color: np.ndarray, camera: Camera,
-                      timestamp_s: float = 0.0, *, color_format: str = "rgb8",
-                      frame_id: str = "") -> RGBDFrame:
-    """Convert one RealSense depth and colour image to an :class:`RGBDFrame` (copies both).
-
-    Args:
-        depth_z16: (H, W) uint16 raw depth in units of ``camera.depth_scale`` metres; 0 = no
-            reading (stays 0).
-        color: (H, W, 3) or (H, W, 4) uint8 in ``color_format``.
-        camera: the camera of the images (intrinsics (H, W), ``depth_scale``).
-        timestamp_s: seconds.
-        color_format: one of :data:`COLOR_FORMATS`.
-        frame_id: optional name.
-
-    Raises:
-        InputError: a wrong dtype, shape or colour format (the message says which).
-
-    Example:
-        >>> cam = Camera(Intrinsics(50, 50, 1.5, 1.5, 4, 4), depth_scale=0.001)
-        >>> f = frame_from_arrays(np.full((4, 4), 1000, np.uint16), np.zeros((4, 4, 3), np.uint8), cam)
-        >>> float(f.depth[0, 0])
-        1.0
-    """
-    depth_raw = np.asarray(depth_z16)
-    if depth_raw.dtype != np.uint16 or depth_raw.ndim != 2:
-        raise InputError(
-            f"RealSense depth must be (H, W) uint16 (z16), got {depth_raw.shape} {depth_raw.dtype}"
-        )
-    if color_format not in COLOR_FORMATS:
-        raise InputError(f"colour format must be one of {COLOR_FORMATS}, got {color_format!r}")
-    img = np.asarray(color)
-    channels = 4 if color_format.endswith("a8") else 3
-    if img.dtype != np.uint8 or img.ndim != 3 or img.shape[2] != channels:
-        raise InputError(
-            f"RealSense colour in {color_format} must be (H, W, {channels}) uint8, "
-            f"got {img.shape} {img.dtype}"
-        )
-    rgb = img[..., 2::-1] if color_format.startswith("bgr") else img[..., :3]
-    depth = depth_raw.astype(np.float32) * np.float32(camera.depth_scale)
-    return RGBDFrame(np.array(rgb, dtype=np.uint8, order="C", copy=True), depth, camera,
-                     timestamp_s, frame_id)
-
-
-_FrameKey = tuple[int, float]  # (frame number, timestamp in ms) of one frame
-
-
-def _unpaired_reason(keys: tuple[_FrameKey, _FrameKey], last: tuple[Any, Any],
-                     max_skew_ms: float | None) -> str:
-    """Why a frameset's (depth, colour) frames are not a new pair; empty when they are.
-
-    Args:
-        keys: (depth, colour) keys of the frameset.
-        last: the keys of the last pair delivered ((None, None) before the first).
-        max_skew_ms: the most the two timestamps may differ (None: not checked, e.g. when the
-            frames run on different clocks).
-    """
-    if keys[0] == last[0] or keys[1] == last[1]:
-        return "one of them was delivered already"
-    skew = abs(keys[0][1] - keys[1][1])
-    if max_skew_ms is not None and skew > max_skew_ms:
-        return f"they are {skew:.1f} ms apart, more than half a frame ({max_skew_ms:.1f} ms)"
-    return ""
-
-
-def _non_negative(name: str, value: Any) -> float:
-    ok = isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool)
-    if not ok or not np.isfinite(value) or value < 0:
-        raise InputError(f"{name} must be a number >= 0 (seconds), got {value!r}")
-    return float(value)
 
 
 class _EndOfRecording(Exception):
@@ -245,7 +134,7 @@ class RealSenseSource(FrameSource):
         self.fps = positive_int("fps", fps)
         self.timeout_ms = positive_int("timeout_ms", timeout_ms)
         self.max_retries = non_negative_int("max_retries", max_retries)
-        self.backoff_s = _non_negative("backoff_s", backoff_s)
+        self.backoff_s = non_negative_number("backoff_s", backoff_s, unit_name="seconds")
         self.align_to_color = bool(align_to_color)
         self.realtime = bool(realtime)
         self.live = self.bag is None
@@ -278,43 +167,16 @@ class RealSenseSource(FrameSource):
             return f"RealSense recording {self.bag}"
         return f"RealSense camera {self.serial}" if self.serial else "RealSense camera"
 
-    def _check_devices(self) -> None:
-        rs = self._rs
-        devices = list(rs.context().query_devices())
-        if not devices:
-            raise SourceError(
-                "no RealSense camera found (rs.context().query_devices() is empty); connect one "
-                "or read a recording with bag=PATH"
-            )
-        if self.serial is not None:
-            serials = [d.get_info(rs.camera_info.serial_number) for d in devices
-                       if d.supports(rs.camera_info.serial_number)]
-            if self.serial not in serials:
-                raise SourceError(
-                    f"no RealSense camera with serial {self.serial!r}; connected: {serials}"
-                )
-
-    def _config(self) -> Any:
-        rs = self._rs
-        cfg = rs.config()
-        if self.bag is not None:
-            cfg.enable_device_from_file(str(self.bag), repeat_playback=False)
-            return cfg
-        if self.serial is not None:
-            cfg.enable_device(self.serial)
-        cfg.enable_stream(rs.stream.depth, self.width, self.height, rs.format.z16, self.fps)
-        cfg.enable_stream(rs.stream.color, self.width, self.height, rs.format.rgb8, self.fps)
-        return cfg
-
     def _start_pipeline(self) -> tuple[Any, Any]:
         """A started pipeline and its active profile."""
         rs = self._rs
-        cfg = self._config()
+        cfg = stream_config(rs, bag=self.bag, serial=self.serial, width=self.width,
+                            height=self.height, fps=self.fps)
         if self._factory is not None:
             pipe = self._factory()
             return pipe, pipe.start(cfg)
         if self.bag is None:
-            self._check_devices()
+            check_devices(rs, self.serial)
         pipe = rs.pipeline()
         try:
             # resolving first gives the playback device: its pace is set before start, and it
@@ -358,51 +220,14 @@ class RealSenseSource(FrameSource):
             raise
 
     def _setup(self, profile: Any) -> None:
-        rs = self._rs
-        streams = {_enum_name(s.stream_type()): s for s in profile.get_streams()}
-        if "depth" not in streams or "color" not in streams:
-            raise InputError(
-                f"{self._where()} has streams {sorted(streams)}; expected depth and color"
-            )
-        depth_p = streams["depth"].as_video_stream_profile()
-        color_p = streams["color"].as_video_stream_profile()
-        if _enum_name(depth_p.format()) != "z16":
-            raise InputError(f"{self._where()}: depth format must be z16, got {_enum_name(depth_p.format())}")
-        fmt = _enum_name(color_p.format())
-        if fmt not in COLOR_FORMATS:
-            raise InputError(f"{self._where()}: colour format must be one of {COLOR_FORMATS}, got {fmt}")
-        device = profile.get_device()
-        self._playback = device.as_playback() if device.is_playback() else None
-        try:
-            self._device_scale = float(device.first_depth_sensor().get_depth_scale())
-        except RuntimeError:
-            self._device_scale = None  # taken from the first depth frame's units instead
-        color_intr = intrinsics_from_realsense(color_p.get_intrinsics())
-        if self.align_to_color:
-            self._align = rs.align(rs.stream.color)
-            self._intr_args = {"intrinsics": color_intr}
-        else:
-            self._align = None
-            depth_intr = intrinsics_from_realsense(depth_p.get_intrinsics())
-            if depth_intr.shape != color_intr.shape:
-                raise InputError(
-                    f"{self._where()}: align_to_color=False needs depth and colour of one size, got "
-                    f"depth {depth_intr.width}x{depth_intr.height} and colour "
-                    f"{color_intr.width}x{color_intr.height}; use align_to_color=True"
-                )
-            self._intr_args = {
-                "intrinsics": depth_intr, "color_intrinsics": color_intr,
-                "depth2color": _extrinsics_matrix(depth_p.get_extrinsics_to(color_p)),
-            }
+        setup = stream_setup(self._rs, profile, self.align_to_color, self._where())
+        self._playback, self._align = setup.playback, setup.align
+        self._device_scale, self._intr_args = setup.device_scale, setup.intr_args
         self._camera = None if self._device_scale is None else Camera(
             depth_scale=self._device_scale, **self._intr_args
         )
         self._last_keys = (None, None)
-        slower_fps = min(depth_p.fps(), color_p.fps())
-        self._max_skew_ms = 500.0 / slower_fps if slower_fps > 0 else None
-        log.info("%s: depth %s, colour %s %s, depth scale %s m, %s", self._where(),
-                 depth_p, color_p, fmt, self._device_scale,
-                 "aligned to colour" if self.align_to_color else "not aligned")
+        self._max_skew_ms = setup.max_skew_ms
 
     def _restart(self) -> None:
         """Stop and start the live pipeline again (after a disconnect)."""
@@ -419,7 +244,7 @@ class RealSenseSource(FrameSource):
         if ok:
             return frames
         pb = self._playback
-        if pb is None or _enum_name(pb.current_status()) == "stopped":
+        if pb is None or enum_name(pb.current_status()) == "stopped":
             raise _EndOfRecording
         raise RuntimeError("the playback has not ended")
 
@@ -431,7 +256,7 @@ class RealSenseSource(FrameSource):
         keys = ((depth.get_frame_number(), depth.get_timestamp()),
                 (color.get_frame_number(), color.get_timestamp()))
         same_clock = depth.get_frame_timestamp_domain() == color.get_frame_timestamp_domain()
-        why = _unpaired_reason(keys, self._last_keys, self._max_skew_ms if same_clock else None)
+        why = unpaired_reason(keys, self._last_keys, self._max_skew_ms if same_clock else None)
         if why:
             self.skipped_framesets += 1
             log.debug("%s: frameset of depth #%d and colour #%d skipped: %s", self._where(),
@@ -440,7 +265,7 @@ class RealSenseSource(FrameSource):
         self._last_keys = keys
         ts = float(frames.get_timestamp()) / 1000.0
         meta = {"depth_frame_number": int(keys[0][0]), "color_frame_number": int(keys[1][0]),
-                "timestamp_domain": _enum_name(frames.get_frame_timestamp_domain())}
+                "timestamp_domain": enum_name(frames.get_frame_timestamp_domain())}
         index = self._index
         self._index += 1
         try:
@@ -451,7 +276,7 @@ class RealSenseSource(FrameSource):
                 self._camera = Camera(depth_scale=float(depth.get_units()), **self._intr_args)
             frame = frame_from_arrays(
                 np.asanyarray(depth.get_data()), np.asanyarray(color.get_data()), self._camera, ts,
-                color_format=_enum_name(color.get_profile().format()), frame_id=str(index),
+                color_format=enum_name(color.get_profile().format()), frame_id=str(index),
             )
         except (DeixisError, ValueError, RuntimeError) as exc:
             return SourceItem(index, ts, None, f"{self._where()}: frameset unreadable: {exc}", meta=meta)
