@@ -22,13 +22,8 @@ import pytest
 pytest.importorskip("foxglove", reason="foxglove-sdk (extra 'foxglove') is not installed")
 
 from deixis.errors import InputError, MissingDependencyError, OutputExistsError  # noqa: E402
-from deixis.outputs.foxglove import (  # noqa: E402
-    TOPICS,
-    FoxgloveSink,
-    _heat,
-    _ns,
-    _quat_from_matrix,
-)
+from deixis.outputs.foxglove import TOPICS, FoxgloveSink  # noqa: E402
+from deixis.outputs.foxglove_messages import heat, ns, quat_from_matrix  # noqa: E402
 from deixis.pipeline.types import Event, FrameResult, PointingRay  # noqa: E402
 from deixis.targets import scene_from_dict  # noqa: E402
 
@@ -165,7 +160,7 @@ def test_mcap_message_contents(tmp_path, sample, scene):
     # the panel is coloured by the ray's probability, grey in the frame without rays
     scenes = [d for topic, _, d in msgs if topic == TOPICS["scene"]]
     assert b"W1 0.80" in scenes[0] and b"W1 0.00" in scenes[1]
-    red = lambda p: b"\x09" + struct.pack("<d", _heat(p)[0])  # noqa: E731 - Color.r, field 1
+    red = lambda p: b"\x09" + struct.pack("<d", heat(p)[0])  # noqa: E731 - Color.r, field 1
     assert red(0.8) in scenes[0] and red(0.8) not in scenes[1] and red(0.0) in scenes[1]
 
 
@@ -237,7 +232,7 @@ def test_quaternion_round_trip(seed):
     else:
         q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
         r = q * np.sign(np.linalg.det(q))
-    x, y, z, w = _quat_from_matrix(r)
+    x, y, z, w = quat_from_matrix(r)
     back = np.array([
         [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
         [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
@@ -246,10 +241,10 @@ def test_quaternion_round_trip(seed):
     np.testing.assert_allclose(back, r, atol=1e-12)
 
 
-@pytest.mark.parametrize(("t", "ns"), [(0.0, 0), (1.5, 1_500_000_000), (T0, round(T0 * 1e9)),
+@pytest.mark.parametrize(("t", "t_ns"), [(0.0, 0), (1.5, 1_500_000_000), (T0, round(T0 * 1e9)),
                                        (-1.0, 0), (math.nan, None), ("x", None)])
-def test_seconds_to_nanoseconds(t, ns):
-    assert _ns(t) == ns
+def test_seconds_to_nanoseconds(t, t_ns):
+    assert ns(t) == t_ns
 
 
 # --------------------------------------------------------------------------------------------

@@ -15,6 +15,9 @@
 - ``/tf`` (``foxglove.FrameTransform``): ``world`` -> ``camera`` (``cam2world``) and
   ``/deixis/camera_info`` (``foxglove.CameraCalibration``), so the 3D panel can place the image.
 
+The messages are built in :mod:`deixis.outputs.foxglove_messages`; this module holds the sink:
+the live server, the MCAP writer and its flushing.
+
 The WebSocket server listens on 127.0.0.1 unless ``host`` names another interface; it has no
 authentication, so only bind other interfaces on networks you trust. foxglove-sdk 0.30 speaks
 the ``foxglove.sdk.v1`` subprotocol (clients offering only ``foxglove.websocket.v1`` are
@@ -47,173 +50,31 @@ from __future__ import annotations
 
 import json
 import logging
-import math
 import threading
 import time
 from pathlib import Path
 from typing import Any
 
-import cv2
-import numpy as np
-
 from deixis._deps import require
-from deixis.camera import points_from_depth, transform_points
 from deixis.errors import DeixisError, InputError, InputTypeError, OutputExistsError
 from deixis.frame import RGBDFrame
 from deixis.outputs.base import Sink
+from deixis.outputs.foxglove_messages import (
+    EVENT_SCHEMA,
+    TOPICS,
+    camera_messages,
+    image_message,
+    jsonable,
+    ns,
+    point_cloud,
+    scene_update,
+)
 from deixis.pipeline.types import Event, FrameResult, PointingRay
 from deixis.targets import Scene
-from deixis.viz.overlay import draw_box, draw_direction
 
 __all__ = ["TOPICS", "FoxgloveSink"]
 
 log = logging.getLogger(__name__)
-
-#: Topic of each kind of message the sink publishes.
-TOPICS: dict[str, str] = {
-    "events": "/deixis/events",
-    "image": "/deixis/image",
-    "scene": "/deixis/scene",
-    "points": "/deixis/points",
-    "tf": "/tf",
-    "camera_info": "/deixis/camera_info",
-}
-
-WORLD_FRAME = "world"
-CAMERA_FRAME = "camera"
-RAY_LENGTH_M = 2.0
-PLANE_EXTENT_M = 8.0
-
-_EVENT_SCHEMA: dict[str, Any] = {
-    "title": "deixis.Event",
-    "type": "object",
-    "properties": {
-        "event": {"type": "string",
-                  "description": "episode_started, episode_updated, episode_ended or heartbeat"},
-        "t": {"type": "number", "description": "seconds"},
-        "frame": {"type": "integer"},
-    },
-    "required": ["event", "t", "frame"],
-}
-
-_GREY = (0.55, 0.55, 0.55)
-_HOT = (1.0, 0.35, 0.05)
-_RAY_COLOURS = {"fused": (1.0, 0.15, 0.15), "hand_geometry": (0.2, 0.5, 1.0),
-                "shoulder_wrist": (0.2, 0.85, 0.3), "eye_fingertip": (0.95, 0.8, 0.1)}
-
-
-# --------------------------------------------------------------------------------------------
-# pure helpers (numpy / plain data)
-
-
-def _ns(t: float) -> int | None:
-    """Seconds to integer nanoseconds (None for a non-finite time: the SDK then uses now)."""
-    try:
-        v = float(t)
-    except (TypeError, ValueError):
-        return None
-    return max(round(v * 1e9), 0) if math.isfinite(v) else None
-
-
-def _quat_from_matrix(r: np.ndarray) -> tuple[float, float, float, float]:
-    """(x, y, z, w) unit quaternion of a (3, 3) rotation matrix (``scipy.spatial.transform``)."""
-    from scipy.spatial.transform import Rotation
-
-    q = Rotation.from_matrix(np.asarray(r, dtype=np.float64)).as_quat()
-    return (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
-
-
-def _frame_with_x(d: np.ndarray) -> np.ndarray:
-    """A (3, 3) rotation whose first column is the unit vector ``d`` (arrows point along +x)."""
-    x = np.asarray(d, dtype=np.float64)
-    x = x / np.linalg.norm(x)
-    helper = np.array([0.0, 0.0, 1.0]) if abs(x[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
-    y = np.cross(helper, x)
-    y /= np.linalg.norm(y)
-    return np.stack([x, y, np.cross(x, y)], axis=1)
-
-
-def _heat(p: float) -> tuple[float, float, float, float]:
-    """RGBA for a probability: grey at 0, orange at 1."""
-    p = min(max(float(p), 0.0), 1.0) if math.isfinite(p) else 0.0
-    rgb = tuple(g + (h - g) * p for g, h in zip(_GREY, _HOT, strict=True))
-    return (rgb[0], rgb[1], rgb[2], 0.6 + 0.35 * p)
-
-
-def _max_probabilities(rays: tuple[PointingRay, ...], scene: Scene) -> dict[str, float]:
-    """Per target id, the largest probability any ray gives it (0 when none does)."""
-    out = {t.id: 0.0 for t in scene.targets}
-    for ray in rays:
-        for tid, p in (ray.probabilities or {}).items():
-            if tid in out and math.isfinite(p):
-                out[tid] = max(out[tid], float(p))
-    return out
-
-
-def _jsonable(value: Any) -> Any:
-    """Plain JSON values: numpy to lists/numbers, non-finite floats to None."""
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if isinstance(value, np.generic):
-        return _jsonable(value.item())
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if value is None or isinstance(value, bool | int | float | str):
-        return value
-    return str(value)
-
-
-def _finite3(a: Any) -> np.ndarray | None:
-    if a is None:
-        return None
-    v = np.asarray(a, dtype=np.float64).reshape(-1)
-    return v if v.size == 3 and np.all(np.isfinite(v)) else None
-
-
-def _overlay_jpeg(frame: RGBDFrame, rays: tuple[PointingRay, ...], quality: int = 85) -> bytes:
-    """The colour image with hand boxes and projected rays, JPEG-encoded."""
-    img = frame.color.copy()
-    intr = frame.camera.intrinsics
-    for ray in rays:
-        if ray.hand_box is not None:
-            label = ray.target or ray.arm
-            draw_box(img, ray.hand_box, (40, 255, 40), label)
-        o, d = _finite3(ray.origin_cam), _finite3(ray.direction_cam)
-        if o is not None and d is not None and np.linalg.norm(d) > 0:
-            draw_direction(img, intr, o, d)
-    ok, buf = cv2.imencode(".jpg", cv2.cvtColor(img, cv2.COLOR_RGB2BGR),
-                           [cv2.IMWRITE_JPEG_QUALITY, quality])
-    if not ok:
-        raise DeixisError(f"OpenCV could not JPEG-encode an image of shape {img.shape}")
-    return buf.tobytes()
-
-
-_POINT_DTYPE = np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4"),
-                         ("red", "u1"), ("green", "u1"), ("blue", "u1"), ("alpha", "u1")])
-
-
-def _world_points(frame: RGBDFrame, stride: int) -> np.ndarray:
-    """Every ``stride``-th valid depth pixel as a packed (N,) record array in the world frame."""
-    cam = frame.camera
-    mask = np.zeros(frame.depth.shape, dtype=bool)
-    mask[::stride, ::stride] = True
-    pts_cam, uv = points_from_depth(frame.depth, cam.intrinsics, encoding=cam.depth_encoding,
-                                    mask=mask)
-    pts = transform_points(pts_cam, cam.cam2world)
-    rec = np.empty(len(pts), dtype=_POINT_DTYPE)
-    rec["x"], rec["y"], rec["z"] = pts[:, 0], pts[:, 1], pts[:, 2]
-    rgb = frame.color[uv[:, 1], uv[:, 0]]
-    rec["red"], rec["green"], rec["blue"] = rgb[:, 0], rgb[:, 1], rgb[:, 2]
-    rec["alpha"] = 255
-    return rec
-
-
-# --------------------------------------------------------------------------------------------
-# the sink
 
 
 class FoxgloveSink(Sink):
@@ -285,7 +146,7 @@ class FoxgloveSink(Sink):
                             host, self.port)
             log.info("Foxglove server on ws://%s:%d", host, self.port)
         ctx = self._ctx
-        self._ch_events = fg.Channel(TOPICS["events"], schema=_EVENT_SCHEMA, context=ctx)
+        self._ch_events = fg.Channel(TOPICS["events"], schema=EVENT_SCHEMA, context=ctx)
         self._ch_image = chans.CompressedImageChannel(TOPICS["image"], context=ctx)
         self._ch_scene = chans.SceneUpdateChannel(TOPICS["scene"], context=ctx)
         self._ch_points = chans.PointCloudChannel(TOPICS["points"], context=ctx)
@@ -337,7 +198,7 @@ class FoxgloveSink(Sink):
                 log.warning("FoxgloveSink expected a FrameResult, got %s; ignored",
                             type(result).__name__)
                 return
-            t_ns = _ns(result.timestamp)
+            t_ns = ns(result.timestamp)
             parts = [("events", lambda: self._log_events(result.events, t_ns))]
             if result.frame is not None:
                 frame = result.frame
@@ -354,126 +215,26 @@ class FoxgloveSink(Sink):
                                 result.index, exc_info=True)
             self._maybe_flush()
 
-    def _stamp(self, t_ns: int | None) -> Any:
-        if t_ns is None:
-            return self._m.Timestamp.now()
-        return self._m.Timestamp(t_ns // 1_000_000_000, t_ns % 1_000_000_000)
-
     def _log_events(self, events: tuple[Event, ...], t_ns: int | None) -> None:
         for ev in events:
-            data = json.dumps(_jsonable(ev.to_dict()), allow_nan=False).encode("utf-8")
+            data = json.dumps(jsonable(ev.to_dict()), allow_nan=False).encode("utf-8")
             self._ch_events.log(data, log_time=t_ns)
 
     def _log_camera(self, frame: RGBDFrame, t_ns: int | None) -> None:
-        m, cam, intr = self._m, frame.camera, frame.camera.intrinsics
-        stamp = self._stamp(t_ns)
-        x, y, z, w = _quat_from_matrix(cam.cam2world[:3, :3])
-        tx, ty, tz = (float(v) for v in cam.cam2world[:3, 3])
-        self._ch_tf.log(m.FrameTransform(
-            timestamp=stamp, parent_frame_id=WORLD_FRAME, child_frame_id=CAMERA_FRAME,
-            translation=m.Vector3(x=tx, y=ty, z=tz), rotation=m.Quaternion(x=x, y=y, z=z, w=w),
-        ), log_time=t_ns)
-        dist = list(intr.distortion) or [0.0] * 5
-        model = "rational_polynomial" if len(dist) > 5 else "plumb_bob"
-        k = intr.K
-        p = np.zeros((3, 4))
-        p[:, :3] = k
-        self._ch_info.log(m.CameraCalibration(
-            timestamp=stamp, frame_id=CAMERA_FRAME, width=intr.width, height=intr.height,
-            distortion_model=model, D=[float(v) for v in dist], K=k.reshape(-1).tolist(),
-            R=np.eye(3).reshape(-1).tolist(), P=p.reshape(-1).tolist(),
-        ), log_time=t_ns)
+        tf, info = camera_messages(self._m, frame, t_ns)
+        self._ch_tf.log(tf, log_time=t_ns)
+        self._ch_info.log(info, log_time=t_ns)
 
     def _log_image(self, frame: RGBDFrame, rays: tuple[PointingRay, ...], t_ns: int | None) -> None:
-        if not self._ch_image.has_sinks():
-            return
-        self._ch_image.log(self._m.CompressedImage(
-            timestamp=self._stamp(t_ns), frame_id=CAMERA_FRAME,
-            data=_overlay_jpeg(frame, rays), format="jpeg"), log_time=t_ns)
+        if self._ch_image.has_sinks():
+            self._ch_image.log(image_message(self._m, frame, rays, t_ns), log_time=t_ns)
 
     def _log_points(self, frame: RGBDFrame, t_ns: int | None) -> None:
-        if not self._ch_points.has_sinks():
-            return
-        m = self._m
-        rec = _world_points(frame, self.point_stride)
-        num = m.PackedElementFieldNumericType
-        fields = [m.PackedElementField(name=n, offset=int(_POINT_DTYPE.fields[n][1]),
-                                       type=num.Float32 if n in ("x", "y", "z") else num.Uint8)
-                  for n in _POINT_DTYPE.names]
-        self._ch_points.log(m.PointCloud(
-            timestamp=self._stamp(t_ns), frame_id=WORLD_FRAME, pose=self._pose(np.zeros(3)),
-            point_stride=_POINT_DTYPE.itemsize, fields=fields, data=rec.tobytes()), log_time=t_ns)
-
-    def _pose(self, position: np.ndarray, rotation: np.ndarray | None = None) -> Any:
-        m = self._m
-        x, y, z, w = (0.0, 0.0, 0.0, 1.0) if rotation is None else _quat_from_matrix(rotation)
-        px, py, pz = (float(v) for v in position)
-        return m.Pose(position=m.Vector3(x=px, y=py, z=pz),
-                      orientation=m.Quaternion(x=x, y=y, z=z, w=w))
-
-    def _color(self, rgba: tuple[float, ...]) -> Any:
-        return self._m.Color(r=rgba[0], g=rgba[1], b=rgba[2], a=rgba[3] if len(rgba) > 3 else 1.0)
+        if self._ch_points.has_sinks():
+            self._ch_points.log(point_cloud(self._m, frame, self.point_stride, t_ns), log_time=t_ns)
 
     def _log_scene(self, rays: tuple[PointingRay, ...], t_ns: int | None) -> None:
-        m = self._m
-        stamp = self._stamp(t_ns)
-        arrows, hits = [], []
-        for ray in rays:
-            o, d = _finite3(ray.origin), _finite3(ray.direction)
-            if o is None or d is None or np.linalg.norm(d) == 0:
-                continue
-            colour = _RAY_COLOURS.get(ray.model, (1.0, 0.5, 0.0))
-            head = 0.15
-            arrows.append(m.ArrowPrimitive(
-                pose=self._pose(o, _frame_with_x(d)), shaft_length=RAY_LENGTH_M - head,
-                shaft_diameter=0.02, head_length=head, head_diameter=0.06,
-                color=self._color(colour)))
-            h = _finite3(ray.hit)
-            if h is not None:
-                hits.append(m.SpherePrimitive(pose=self._pose(h),
-                                              size=m.Vector3(x=0.08, y=0.08, z=0.08),
-                                              color=self._color((1.0, 1.0, 0.2, 0.95))))
-        entities = [
-            m.SceneEntity(timestamp=stamp, frame_id=WORLD_FRAME, id="rays", arrows=arrows),
-            m.SceneEntity(timestamp=stamp, frame_id=WORLD_FRAME, id="hits", spheres=hits),
-        ]
-        if self.scene is not None:
-            entities += self._scene_entities(rays, stamp)
-        self._ch_scene.log(m.SceneUpdate(entities=entities), log_time=t_ns)
-
-    def _scene_entities(self, rays: tuple[PointingRay, ...], stamp: Any) -> list[Any]:
-        m, scene = self._m, self.scene
-        if scene is None:
-            return []
-        slabs = []
-        for pl in scene.planes:
-            u, v = pl.axes
-            slabs.append(m.CubePrimitive(
-                pose=self._pose(pl.point, np.stack([u, v, pl.normal], axis=1)),
-                size=m.Vector3(x=PLANE_EXTENT_M, y=PLANE_EXTENT_M, z=0.005),
-                color=self._color((0.7, 0.7, 0.75, 0.15))))
-        probs = _max_probabilities(rays, scene)
-        cubes, spheres, texts = [], [], []
-        for t in scene.targets:
-            colour = self._color(_heat(probs[t.id]))
-            if t.plane is not None and t.size is not None:
-                pl = scene.plane(t.plane)
-                u, v = pl.axes
-                cubes.append(m.CubePrimitive(
-                    pose=self._pose(t.center, np.stack([u, v, pl.normal], axis=1)),
-                    size=m.Vector3(x=t.size[0], y=t.size[1], z=0.01), color=colour))
-            else:
-                spheres.append(m.SpherePrimitive(pose=self._pose(t.center),
-                                                 size=m.Vector3(x=0.1, y=0.1, z=0.1),
-                                                 color=colour))
-            texts.append(m.TextPrimitive(
-                pose=self._pose(t.center), billboard=True, font_size=14.0, scale_invariant=True,
-                color=self._color((1.0, 1.0, 1.0, 1.0)), text=f"{t.id} {probs[t.id]:.2f}"))
-        return [
-            m.SceneEntity(timestamp=stamp, frame_id=WORLD_FRAME, id="planes", cubes=slabs),
-            m.SceneEntity(timestamp=stamp, frame_id=WORLD_FRAME, id="targets", cubes=cubes,
-                          spheres=spheres, texts=texts),
-        ]
+        self._ch_scene.log(scene_update(self._m, rays, self.scene, t_ns), log_time=t_ns)
 
     def _maybe_flush(self) -> None:
         if self._writer is None or self.flush_interval_s is None:
