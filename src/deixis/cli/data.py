@@ -125,13 +125,10 @@ def _run_eval(args: argparse.Namespace) -> int:
     from deixis.evaluation.report import format_direction_report, format_sweep
     from deixis.evaluation.runner import evaluate_isl
     from deixis.evaluation.sweep import sweep_plane_params
-    from deixis.io.paths import check_outputs_apart
+    from deixis.io.paths import check_output_file, check_outputs_apart
 
-    if args.json is not None and args.json.exists() and not args.overwrite:
-        raise OutputExistsError(f"{args.json} exists; pass --overwrite to replace it")
     if args.json is not None:
-        if args.json.is_dir():
-            raise InputError(f"--json {args.json} is a directory; expected a file")
+        check_output_file(args.json, args.overwrite, "--json")
         _check_writable(args.json)  # now, not after the whole evaluation
     if args.limit is not None and args.limit < 1:
         raise InputError(f"--limit must be >= 1, got {args.limit}")

@@ -54,16 +54,14 @@ def _run_estimate(args: argparse.Namespace) -> int:
         )
     frame = RGBDFrame(color, depth, camera)
     if args.overlay is not None:
-        from deixis.errors import OutputExistsError
         from deixis.io.images import IMAGE_SUFFIXES
-        from deixis.io.paths import check_outputs_apart
+        from deixis.io.paths import check_output_file, check_outputs_apart
 
         check_outputs_apart({"--overlay": args.overlay}, {"--color": args.color, "--depth": args.depth,
                                                           "--camera": args.camera})
         if args.overlay.is_dir() or args.overlay.suffix.lower() not in IMAGE_SUFFIXES:
             raise InputError(f"--overlay {args.overlay} must be an image file name ({', '.join(IMAGE_SUFFIXES)})")
-        if args.overlay.exists() and not args.overwrite:
-            raise OutputExistsError(f"{args.overlay} exists; pass --overwrite to replace it")
+        check_output_file(args.overlay, args.overwrite, "--overlay")
     if args.method is not None:
         from deixis.cli.methods import check_method
 

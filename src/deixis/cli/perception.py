@@ -129,9 +129,8 @@ def _run_detect(args: argparse.Namespace) -> int:
 def _overlay_targets(args: argparse.Namespace) -> dict[Path, Path]:
     """Where each image's overlay goes, checked before any image is processed: no two images
     with one name, nothing replaced without --overwrite, no overlay over an input."""
-    from deixis.errors import OutputExistsError
     from deixis.io.images import IMAGE_SUFFIXES
-    from deixis.io.paths import check_outputs_apart
+    from deixis.io.paths import check_output_file, check_outputs_apart
 
     if args.overlay is None:
         return {}
@@ -149,8 +148,7 @@ def _overlay_targets(args: argparse.Namespace) -> dict[Path, Path]:
             raise InputError(f"--overlay: {seen[t]} and {path} would both write {t} (same file name); "
                              f"run them separately")
         seen[t] = path
-        if t.exists() and not args.overwrite:
-            raise OutputExistsError(f"{t} exists; pass --overwrite to replace it")
+        check_output_file(t, args.overwrite, "--overlay")
         targets[path] = t
     check_outputs_apart({f"--overlay ({t.name})": t for t in targets.values()},
                         {f"image {p}": p for p in args.images})
@@ -212,11 +210,10 @@ def _shapes(shapes: dict[str, Any]) -> str:
 
 
 def _run_train(args: argparse.Namespace) -> int:
-    from deixis.errors import OutputExistsError
+    from deixis.io.paths import check_output_file
 
     out = args.out or Path("gesture.onnx" if args.kind == "cnn" else "gesture_landmarks.json")
-    if out.exists() and not args.overwrite:
-        raise OutputExistsError(f"{out} exists; pass --overwrite to replace it")
+    check_output_file(out, args.overwrite, "--out")
     if args.epochs < 1:
         raise InputError(f"--epochs must be >= 1, got {args.epochs}")
     if args.patience < 1:

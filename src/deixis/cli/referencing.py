@@ -7,19 +7,16 @@ import argparse
 from pathlib import Path
 
 from deixis.cli.common import dumps, register
-from deixis.errors import InputError, OutputExistsError
+from deixis.errors import InputError
 
 RAY_CHOICES = ["shoulder_wrist", "elbow_wrist", "head_wrist", "eye_fingertip", "wrist_fingertip"]
 
 
 def _check_out(path: Path, overwrite: bool, inputs: dict[str, Path | None] | None = None) -> None:
-    from deixis.io.paths import check_outputs_apart
+    from deixis.io.paths import check_output_file, check_outputs_apart
 
     check_outputs_apart({"--out": path}, inputs or {})
-    if path.is_dir():
-        raise InputError(f"--out {path} is a directory; expected a file")
-    if path.exists() and not overwrite:
-        raise OutputExistsError(f"{path} exists; pass --overwrite to replace it")
+    check_output_file(path, overwrite, "--out")
 
 
 def _check_writable(path: Path) -> None:

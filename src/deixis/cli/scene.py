@@ -7,7 +7,8 @@ from pathlib import Path
 from typing import Any
 
 from deixis.cli.common import register
-from deixis.errors import InputError, OutputExistsError
+from deixis.errors import InputError
+from deixis.io.paths import check_output_file
 
 
 def _build(p: argparse.ArgumentParser) -> None:
@@ -48,8 +49,7 @@ def _run(args: argparse.Namespace) -> int:
     if not 0 < args.tol < 1:
         raise InputError(f"--tol must be in (0, 1) metres, got {args.tol}")
     panels = _grid(args.panels) if args.panels else None
-    if args.out.exists() and not args.overwrite:
-        raise OutputExistsError(f"{args.out} exists; pass --overwrite to replace it")
+    check_output_file(args.out, args.overwrite, "--out")
     src = open_source(args.source, args.camera, start=0, frames=args.frames, scene=None, topics={})
     depths: list[Any] = []
     camera = None

@@ -12,6 +12,23 @@ from deixis._deps import require
 __all__ = ["plot_direction_report"]
 
 
+def _labelled(ax: Any, xlabel: str, ylabel: str, title: str) -> None:
+    """Axis labels, title, legend and a light grid of a line or scatter panel."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.legend()
+    ax.grid(alpha=0.3)
+
+
+def _save(plt: Any, fig: Any, path: Path) -> Path:
+    """Write ``fig`` as a PNG at ``path`` and free it."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def plot_direction_report(rep: dict[str, Any], out_dir: str | Path) -> dict[str, Path]:
     """Write three PNGs for a direction report; returns their paths by name."""
     mpl = require("matplotlib", "plots")
@@ -28,15 +45,8 @@ def plot_direction_report(rep: dict[str, Any], out_dir: str | Path) -> dict[str,
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.scatter(dist, axis, s=12, alpha=0.7, label="axis-only")
     ax.scatter(dist, signed, s=8, alpha=0.4, marker="x", label="sign-aware")
-    ax.set_xlabel("hand distance (m)")
-    ax.set_ylabel("angular error (deg)")
-    ax.set_title(f"error vs distance ({rep.get('method', '')})")
-    ax.legend()
-    ax.grid(alpha=0.3)
-    files["error_vs_distance"] = out / "error_vs_distance.png"
-    fig.tight_layout()
-    fig.savefig(files["error_vs_distance"], dpi=110)
-    plt.close(fig)
+    _labelled(ax, "hand distance (m)", "angular error (deg)", f"error vs distance ({rep.get('method', '')})")
+    files["error_vs_distance"] = _save(plt, fig, out / "error_vs_distance.png")
 
     fig, ax = plt.subplots(figsize=(6, 4))
     taus = np.linspace(0, 45, 181)
@@ -45,16 +55,9 @@ def plot_direction_report(rep: dict[str, Any], out_dir: str | Path) -> dict[str,
     ax.plot(taus, [(signed <= t).sum() / n for t in taus], label="sign-aware")
     for t in (10, 15, 20):
         ax.axvline(t, color="grey", lw=0.5, ls="--")
-    ax.set_xlabel("threshold tau (deg)")
-    ax.set_ylabel("accuracy")
     ax.set_ylim(0, 1)
-    ax.set_title("cumulative accuracy")
-    ax.legend()
-    ax.grid(alpha=0.3)
-    files["cumulative_accuracy"] = out / "cumulative_accuracy.png"
-    fig.tight_layout()
-    fig.savefig(files["cumulative_accuracy"], dpi=110)
-    plt.close(fig)
+    _labelled(ax, "threshold tau (deg)", "accuracy", "cumulative accuracy")
+    files["cumulative_accuracy"] = _save(plt, fig, out / "cumulative_accuracy.png")
 
     bands = [b for b, v in rep["per_band"].items() if v["count"]]
     means = [rep["per_band"][b]["mean_axis_error_deg"] or 0 for b in bands]
@@ -73,8 +76,5 @@ def plot_direction_report(rep: dict[str, Any], out_dir: str | Path) -> dict[str,
     ax2.set_ylim(0, 100)
     ax2.set_title("accuracy at 20 deg")
     fig.suptitle("per distance band")
-    files["per_band"] = out / "per_band.png"
-    fig.tight_layout()
-    fig.savefig(files["per_band"], dpi=110)
-    plt.close(fig)
+    files["per_band"] = _save(plt, fig, out / "per_band.png")
     return files

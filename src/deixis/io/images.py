@@ -14,6 +14,7 @@ import numpy as np
 
 from deixis.errors import InputError
 from deixis.io.image_header import check_image_size, max_pixels
+from deixis.io.paths import check_input_file
 
 __all__ = ["IMAGE_SUFFIXES", "depth_to_metres", "read_color", "read_depth", "write_color", "write_depth_png"]
 
@@ -22,12 +23,7 @@ IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
 
 
 def _check_file(path: Path, what: str) -> None:
-    if path.is_dir():
-        raise InputError(f"{what} {path} is a directory; expected an image file")
-    if not path.exists():
-        raise InputError(f"{what} {path} does not exist")
-    if not path.is_file():
-        raise InputError(f"{what} {path} is not a regular file")
+    check_input_file(path, what, "an image file")
     if path.stat().st_size == 0:
         raise InputError(f"{what} {path} is empty (0 bytes)")
     check_image_size(path, what)

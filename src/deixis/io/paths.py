@@ -10,9 +10,16 @@ from __future__ import annotations
 from collections.abc import Mapping
 from pathlib import Path
 
-from deixis.errors import InputError
+from deixis.errors import InputError, OutputExistsError
 
-__all__ = ["EXAMPLE_SCENE", "check_inside", "check_outputs_apart", "scene_argument"]
+__all__ = [
+    "EXAMPLE_SCENE",
+    "check_input_file",
+    "check_inside",
+    "check_output_file",
+    "check_outputs_apart",
+    "scene_argument",
+]
 
 #: the example scene shipped with deixis (``--scene example``): a wall, a ceiling, five panels and a cup
 EXAMPLE_SCENE = Path(__file__).resolve().parents[1] / "data" / "scenes" / "room.yaml"
@@ -73,3 +80,37 @@ def check_inside(path: Path, folder: Path, what: str, follow_symlinks: bool = Fa
     if root != target and root not in target.parents:
         raise InputError(f"{what} {path} is a symbolic link to {target}, outside {folder}; "
                          f"pass --follow-symlinks to read it")
+
+
+def check_input_file(path: Path, what: str, expected: str = "a file") -> None:
+    """Refuse an input ``path`` that is a folder, is missing or is not a regular file.
+
+    Args:
+        path: the file.
+        what: names it in errors ("camera file", "colour image").
+        expected: what it should be, for the folder case ("an image file").
+    """
+    if path.is_dir():
+        raise InputError(f"{what} {path} is a directory; expected {expected}")
+    if not path.exists():
+        raise InputError(f"{what} {path} does not exist")
+    if not path.is_file():
+        raise InputError(f"{what} {path} is not a regular file")
+
+
+def check_output_file(path: Path, overwrite: bool, option: str = "") -> None:
+    """Refuse an output file ``path`` that is a folder, or that exists unless ``overwrite``.
+
+    Args:
+        path: the file to write.
+        overwrite: ``--overwrite`` was given.
+        option: the command-line option naming it ("--out"), for the folder case.
+
+    Raises:
+        InputError: ``path`` is a directory.
+        OutputExistsError: ``path`` exists and ``overwrite`` is False.
+    """
+    if path.is_dir():
+        raise InputError(f"{option + ' ' if option else ''}{path} is a directory; expected a file")
+    if path.exists() and not overwrite:
+        raise OutputExistsError(f"{path} exists; pass --overwrite to replace it")

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from deixis.errors import InputError
+from deixis.io.paths import check_input_file
 
 __all__ = ["MAX_DEPTH", "MAX_EXPANSION", "json_loads", "load_structured", "parse_structured", "read_text",
            "yaml_document"]
@@ -140,12 +141,7 @@ def yaml_document(text: str, where: str) -> tuple[Any, Any]:
 def read_text(path: str | Path, what: str, *, allow_empty: bool = False) -> str:
     """The UTF-8 text of ``path``; ``what`` names the file in errors ("camera file")."""
     p = Path(path)
-    if p.is_dir():
-        raise InputError(f"{what} {p} is a directory; expected a file")
-    if not p.exists():
-        raise InputError(f"{what} {p} does not exist")
-    if not p.is_file():
-        raise InputError(f"{what} {p} is not a regular file")
+    check_input_file(p, what)
     try:
         text = p.read_bytes().decode("utf-8")
     except UnicodeDecodeError as exc:

@@ -18,9 +18,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from deixis._deps import require
 from deixis.errors import InputError
 from deixis.perception.gesture import GestureResult, label_of
+from deixis.perception.onnx_session import onnx_session
 from deixis.perception.types import HandDetection
 
 __all__ = ["CROP_SIZE", "CnnGestureClassifier", "crop_hand", "preprocess_crops"]
@@ -67,17 +67,8 @@ class CnnGestureClassifier:
     name = "cnn"
 
     def __init__(self, model_path: str | Path, threshold: float = 0.5) -> None:
-        ort = require("onnxruntime", "onnx")
         p = Path(model_path)
-        if not p.is_file():
-            raise InputError(f"gesture model {p} does not exist")
-        try:
-            self.session = ort.InferenceSession(str(p), providers=["CPUExecutionProvider"])
-        except Exception as exc:  # onnxruntime raises its own exception types
-            raise InputError(f"gesture model {p} is not a loadable ONNX model: {exc}") from None
-        inp = self.session.get_inputs()[0]
-        self.input_name = inp.name
-        shape = list(inp.shape)
+        self.session, self.input_name, shape = onnx_session(p, "gesture model")
         if len(shape) != 4 or shape[1] not in (1, "1") or any(
             isinstance(s, int) and s != CROP_SIZE for s in shape[2:]
         ):

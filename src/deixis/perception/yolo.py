@@ -30,10 +30,10 @@ from typing import Any
 import cv2
 import numpy as np
 
-from deixis._deps import require
 from deixis.errors import InputError
 from deixis.frame import Box, check_color
 from deixis.io.structured import load_structured
+from deixis.perception.onnx_session import onnx_session
 from deixis.perception.types import Detections, HandDetection, PersonDetection
 
 __all__ = ["DarknetDetector", "YoloConfig", "YoloOnnxDetector", "decode_yolo", "letterbox", "nms", "load_yolo_config"]
@@ -216,20 +216,9 @@ class YoloOnnxDetector(_YoloBase):
     name = "onnx"
 
     def __init__(self, model_path: str | Path, config: str | Path | dict[str, Any] | YoloConfig | None = None) -> None:
-        ort = require("onnxruntime", "onnx")
         p = Path(model_path)
-        if not p.is_file():
-            raise InputError(f"detector model {p} does not exist")
-        if p.suffix.lower() != ".onnx":
-            raise InputError(f"detector model {p} must be an .onnx file")
+        self.session, self.input_name, shape = onnx_session(p, "detector model", onnx_suffix=True)
         self.cfg = load_yolo_config(config)
-        try:
-            self.session = ort.InferenceSession(str(p), providers=["CPUExecutionProvider"])
-        except Exception as exc:  # onnxruntime has its own exception types
-            raise InputError(f"detector model {p} is not a loadable ONNX model: {exc}") from None
-        inp = self.session.get_inputs()[0]
-        self.input_name = inp.name
-        shape = list(inp.shape)
         w, h = self.cfg.input_size
         if len(shape) != 4 or shape[1] not in (3, "3") or any(
             isinstance(a, int) and a != b for a, b in zip(shape[2:], (h, w), strict=True)
