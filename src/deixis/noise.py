@@ -122,15 +122,18 @@ class RealSenseD4xxNoise(NoiseModel):
     focal_px: float = 424.0
     subpixel: float = 0.08
 
+    def _depth_per_disparity(self, z_m: np.ndarray | float, disparity_px: float) -> np.ndarray:
+        """The depth change (m) of a disparity change: ``z^2 * d / (focal_px * baseline_m)``."""
+        z = np.asarray(z_m, dtype=np.float64)
+        return z * z * (disparity_px / (self.focal_px * self.baseline_m))
+
     def sigma(self, z_m: np.ndarray, theta_rad: np.ndarray | float = 0.0) -> np.ndarray:
         # The white paper's formula has no incidence-angle term, so theta is not used.
-        z = np.asarray(z_m, dtype=np.float64)
-        return z * z * self.subpixel / (self.focal_px * self.baseline_m)
+        return self._depth_per_disparity(z_m, self.subpixel)
 
     def quantisation_step_m(self, z_m: np.ndarray | float) -> np.ndarray:
         # the D4xx reports disparity in 1/32 px steps
-        z = np.asarray(z_m, dtype=np.float64)
-        return z * z / (32.0 * self.focal_px * self.baseline_m)
+        return self._depth_per_disparity(z_m, 1.0 / 32.0)
 
 
 @dataclass(frozen=True)

@@ -5,10 +5,12 @@ from __future__ import annotations
 
 from typing import Any
 
+from deixis.closing import Closing
+
 __all__ = ["Sink"]
 
 
-class Sink:
+class Sink(Closing):
     """Base class of outputs: ``write(result)`` per frame, ``close()`` once (idempotent)."""
 
     name: str = "sink"
@@ -18,9 +20,3 @@ class Sink:
 
     def close(self) -> None:
         """Flush and close files, stop servers."""
-
-    def __enter__(self) -> Sink:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()

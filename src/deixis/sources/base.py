@@ -16,6 +16,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
+from deixis.closing import Closing
 from deixis.frame import RGBDFrame
 
 __all__ = ["FrameSource", "SourceItem", "prefetch"]
@@ -44,7 +45,7 @@ class SourceItem:
     meta: dict[str, Any] = field(default_factory=dict)
 
 
-class FrameSource:
+class FrameSource(Closing):
     """Base class of sources: iterate, ``length`` (None when live), ``close()``."""
 
     live: bool = False
@@ -59,12 +60,6 @@ class FrameSource:
 
     def close(self) -> None:
         """Release files or devices (idempotent)."""
-
-    def __enter__(self) -> FrameSource:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
 
 def prefetch(items: Iterator[SourceItem] | Any, depth: int = 4) -> Iterator[SourceItem]:

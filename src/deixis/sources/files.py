@@ -43,9 +43,42 @@ log = logging.getLogger(__name__)
 _COLOR_EXT = {".png", ".jpg", ".jpeg", ".bmp"}
 _DEPTH_EXT = {".png", ".npy", ".tif", ".tiff"}
 _TS_RE = re.compile(r"(\d+\.\d+)")
+#: what reading one frame may raise: the frame becomes an error item and the run goes on
+_READ_ERRORS = (DeixisError, ValueError, OSError, MemoryError, OverflowError, cv2.error)
 
 
-class ImageFolderSource(FrameSource):
+class _FolderSource(FrameSource):
+    """A finite folder read item by item from ``start``; one unreadable item is counted, skipped.
+
+    Subclasses give ``_keys`` (one per item, in order), ``_read(k)`` (the item at position k,
+    raising one of ``_READ_ERRORS`` when it cannot be read) and ``_unreadable(k, exc)``.
+    """
+
+    start: int = 0
+
+    def _keys(self) -> list[object]:
+        raise NotImplementedError
+
+    def _read(self, k: int) -> SourceItem:
+        raise NotImplementedError
+
+    def _unreadable(self, k: int, exc: Exception) -> SourceItem:
+        raise NotImplementedError
+
+    @property
+    def length(self) -> int:
+        return len(self._keys()) - self.start
+
+    def __iter__(self) -> Iterator[SourceItem]:
+        for k in range(self.start, len(self._keys())):
+            try:
+                item = self._read(k)
+            except _READ_ERRORS as exc:
+                item = self._unreadable(k, exc)
+            yield item
+
+
+class ImageFolderSource(_FolderSource):
     """A recorded sequence of colour and depth images (see the module docstring)."""
 
     name = "folder"
@@ -116,27 +149,25 @@ class ImageFolderSource(FrameSource):
                 raise InputError(f"image folder {self.folder}: timestamps out of order ({b} after {a})")
         return ts
 
-    @property
-    def length(self) -> int:
-        return len(self.names) - self.start
+    def _keys(self) -> list[object]:
+        return list(self.names)
 
-    def __iter__(self) -> Iterator[SourceItem]:
-        for i in range(self.start, len(self.names)):
-            name = self.names[i]
-            try:
-                check_inside(self.colors[name], self.folder, "colour image", self.follow_symlinks)
-                check_inside(self.depths[name], self.folder, "depth image", self.follow_symlinks)
-                color = read_color(self.colors[name])
-                depth = read_depth(self.depths[name], self.camera.depth_scale)
-                frame = RGBDFrame(color, depth, self.camera, self.timestamps[i], name)
-            except (DeixisError, ValueError, OSError, MemoryError, OverflowError, cv2.error) as exc:
-                # one bad frame (unreadable, a header bomb, a symlink out) is counted and skipped
-                yield SourceItem(i, self.timestamps[i], None, f"{name}: {exc}", meta={"name": name})
-                continue
-            yield SourceItem(i, self.timestamps[i], frame, meta={"name": name})
+    def _read(self, i: int) -> SourceItem:
+        name = self.names[i]
+        check_inside(self.colors[name], self.folder, "colour image", self.follow_symlinks)
+        check_inside(self.depths[name], self.folder, "depth image", self.follow_symlinks)
+        color = read_color(self.colors[name])
+        depth = read_depth(self.depths[name], self.camera.depth_scale)
+        frame = RGBDFrame(color, depth, self.camera, self.timestamps[i], name)
+        return SourceItem(i, self.timestamps[i], frame, meta={"name": name})
+
+    def _unreadable(self, i: int, exc: Exception) -> SourceItem:
+        # one bad frame (unreadable, a header bomb, a symlink out) is counted and skipped
+        name = self.names[i]
+        return SourceItem(i, self.timestamps[i], None, f"{name}: {exc}", meta={"name": name})
 
 
-class IslSource(FrameSource):
+class IslSource(_FolderSource):
     """The seed's data-set layout as a sequence (one item per sample, annotated hand boxes).
 
     Its samples are unrelated stills, not video: ``stills`` is True, and consumers that track
@@ -158,29 +189,24 @@ class IslSource(FrameSource):
         self.fps = fps
         self.start = start
 
-    @property
-    def length(self) -> int:
-        return len(self.ids) - self.start
+    def _keys(self) -> list[object]:
+        return list(self.ids)
 
-    def __iter__(self) -> Iterator[SourceItem]:
+    def _read(self, k: int) -> SourceItem:
         from deixis.io.isl import read_isl_sample
+        from deixis.perception.gesture import GestureResult
+        from deixis.perception.types import Detections, HandDetection, PersonDetection
 
-        for k in range(self.start, len(self.ids)):
-            i = self.ids[k]
-            t = k / self.fps
-            try:
-                s = read_isl_sample(self.folder, i, self.camera)
-            except (DeixisError, ValueError, OSError, MemoryError, OverflowError, cv2.error) as exc:
-                yield SourceItem(k, t, None, f"sample {i}: {exc}")
-                continue
-            frame = RGBDFrame(s.frame.color, s.frame.depth, s.frame.camera, t, str(i))
-            # the annotated pointing hand (and person) as detections, as the seed's evaluation uses
-            from deixis.perception.gesture import GestureResult
-            from deixis.perception.types import Detections, HandDetection, PersonDetection
+        i, t = self.ids[k], k / self.fps
+        s = read_isl_sample(self.folder, i, self.camera)
+        frame = RGBDFrame(s.frame.color, s.frame.depth, s.frame.camera, t, str(i))
+        # the annotated pointing hand (and person) as detections, as the seed's evaluation uses
+        people = (PersonDetection(s.person_box, 1.0),) if s.person_box is not None else ()
+        arm = s.meta.get("arm", "unknown")
+        det = Detections((HandDetection(s.hand_box, 1.0, arm, person=0 if people else None),), people)
+        return SourceItem(k, t, frame, detections=det, gestures=(GestureResult("pointing", 1.0),),
+                          meta={"sample": i, "hand_box": s.hand_box, "direction": s.direction.tolist(),
+                                "person_box": s.person_box})
 
-            people = (PersonDetection(s.person_box, 1.0),) if s.person_box is not None else ()
-            arm = s.meta.get("arm", "unknown")
-            det = Detections((HandDetection(s.hand_box, 1.0, arm, person=0 if people else None),), people)
-            yield SourceItem(k, t, frame, detections=det, gestures=(GestureResult("pointing", 1.0),),
-                             meta={"sample": i, "hand_box": s.hand_box, "direction": s.direction.tolist(),
-                                   "person_box": s.person_box})
+    def _unreadable(self, k: int, exc: Exception) -> SourceItem:
+        return SourceItem(k, k / self.fps, None, f"sample {self.ids[k]}: {exc}")
