@@ -167,3 +167,18 @@ def test_custom_method_callable_and_registry():
         assert estimate_direction(pts, method="finger_only_test").ok
     finally:
         DIRECTION_METHODS.pop("finger_only_test")
+
+
+def test_a_non_finite_line_is_a_failure_not_nan():
+    """A method whose line is not finite gives a failed estimate with a reason (no NaN out)."""
+    pts = make_hand_cloud(np.random.default_rng(9))
+
+    def broken_line(points, axes, **_):
+        return np.ones(len(points), bool), [], np.array([np.nan, 0.0, 1.0])
+
+    with np.errstate(invalid="ignore"):
+        est = estimate_direction(pts, method=broken_line)
+    assert est.status == "failed" and est.direction is None and est.origin is None
+    assert est.reason.startswith("the estimate's direction is not finite")
+    d = est.to_dict()
+    assert d["direction"] is None and d["origin"] is None and d["segment_points"] == len(pts)

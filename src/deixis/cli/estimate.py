@@ -72,7 +72,7 @@ def _run_estimate(args: argparse.Namespace) -> int:
     human_box = Box.parse(args.human_box) if args.human_box else None
     res = estimate_hand_direction(frame, hand_box, human_box=human_box, method=args.method,
                                   noise=args.noise)
-    out = _finite_result(res.to_dict())
+    out = res.to_dict()
     if args.overlay is not None:
         _write_overlay(args.overlay, frame, [(hand_box, res, "hand")], quiet_stdout=args.json)
     if args.json:
@@ -82,20 +82,6 @@ def _run_estimate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _finite_result(out: dict[str, Any]) -> dict[str, Any]:
-    """A result whose direction or origin is not finite is a failure with a reason, never NaN."""
-    import math
-
-    if out.get("status") == "ok":
-        bad = [k for k in ("direction", "origin") if out.get(k) is None
-               or not all(isinstance(x, int | float) and math.isfinite(x) for x in out[k])]
-        if bad:
-            out = {**out, "status": "failed", "direction": None, "origin": None,
-                   "reason": f"the estimate's {' and '.join(bad)} is not finite (check the camera's focal length "
-                             f"and the depth units)"}
-    return out
-
-
 def _write_overlay(path: Path, frame: Any, items: list[tuple[Any, Any, str]], draw: Any = None,
                    quiet_stdout: bool = False) -> None:
     from deixis.viz.overlay import draw_box, draw_direction
@@ -103,7 +89,7 @@ def _write_overlay(path: Path, frame: Any, items: list[tuple[Any, Any, str]], dr
     img = frame.color.copy() if draw is None else draw
     for box, res, label in items:
         draw_box(img, box, (0, 255, 0), label)
-        if res is not None and res.estimate.ok and _finite_result(res.to_dict())["status"] == "ok":
+        if res is not None and res.estimate.ok:
             draw_direction(img, frame.camera.intrinsics, res.estimate.origin, res.estimate.direction,
                            0.3, (255, 40, 40), 3)
     from deixis.io.images import write_color
@@ -127,7 +113,7 @@ def _run_detected(args: argparse.Namespace, frame: Any) -> int:
                                   noise=args.noise)
     finally:
         detector.close()
-    out = {"hands": [{**h.to_dict(), **({"direction": _finite_result(h.direction.to_dict())}
+    out = {"hands": [{**h.to_dict(), **({"direction": h.direction.to_dict()}
                                         if h.direction is not None else {})} for h in rep.hands],
            "people": [p.to_dict() for p in rep.detections.people],
            "timing_ms": {k: round(v, 3) for k, v in rep.timing_ms.items()}}
@@ -143,7 +129,7 @@ def _run_detected(args: argparse.Namespace, frame: Any) -> int:
         d = h.detection
         print(f"hand {i}: box {list(d.box.xyxy)} {d.handedness} {h.gesture.label} ({h.gesture.score:.2f})")
         if h.direction is not None:
-            _print_estimate(_finite_result(h.direction.to_dict()), indent="  ")
+            _print_estimate(h.direction.to_dict(), indent="  ")
     t = rep.timing_ms
     print(f"time: {t['total']:.1f} ms (detect {t['detect']:.1f}, classify {t['classify']:.1f}, "
           f"direction {t['direction']:.1f})")

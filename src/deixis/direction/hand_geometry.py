@@ -186,6 +186,10 @@ def estimate_direction(
         direction = np.asarray(method_direction, dtype=np.float64)
         direction = direction / np.linalg.norm(direction)
         _, resolved, source = orient_direction(axes[:, 0], mean, human_center, p, arm_point)
+    bad = [k for k, v in (("direction", direction), ("origin", pmean)) if not np.all(np.isfinite(v))]
+    if bad:  # no output holds NaN: a method's non-finite line is a failure with a reason
+        return failed(f"the estimate's {' and '.join(bad)} is not finite (check the camera's focal "
+                      f"length and the depth units)", eigenvalues_segment=lam)
     tip_t = (part - pmean) @ direction
     tip = part[int(np.argmax(tip_t))]
     s_star = sigma_star_m if sigma_star_m is not None else sigma_star(part, noise, axes[:, 2])
