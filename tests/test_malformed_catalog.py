@@ -193,7 +193,7 @@ CATALOG = [
     ("skeletons: wrong type", _keypoints('{"t": "soon", "people": []}\n'), "'t' must be a finite number"),
     ("skeletons: missing people", _keypoints('{"t": 0}\n'), "expected an object with 't'"),
     ("skeletons: non-UTF-8", _keypoints(b'{"t": 0, "people": []}\n\xff\n'), "line 2: not UTF-8"),
-    ("skeletons: huge value", _keypoints('{"t": 0, "people": [{"joints": {"nose": [1e9, 0, 1]}}]}\n'), "finite metres"),
+    ("skeletons: huge value", _keypoints('{"t": 0, "people": [{"joints": {"nose": [1e9, 0, 1]}}]}\n'), "within +-10000 m"),
     # the seed's data-set folders
     ("isl: no annot folder", _isl(lambda ds: __import__("shutil").rmtree(ds / "annot")), "missing the annot/ folder"),
     ("isl: directory instead of folder", lambda d: ["eval", str(d / "nowhere")], "does not exist"),

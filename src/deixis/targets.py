@@ -143,7 +143,7 @@ def scene_from_dict(data: Any, source: str = "<scene>", lines: dict[tuple[str, i
                 raise InputError(f"{w}: missing key {k!r}")
         if not isinstance(p["name"], str) or not p["name"]:
             raise InputError(f"{w}: name must be a non-empty string, got {shown(p['name'])}")
-        n = vec3(p["normal"], w, "normal", bound_m=None)
+        n = vec3(p["normal"], w, "normal", bound_m=None, unit_name="numbers")
         if np.max(np.abs(n)) < 1e-9:
             raise InputError(f"{w}: normal must not be zero")
         if p["name"] in plane_names:

@@ -46,6 +46,8 @@ def number(name: str, value: Any, where: str = "") -> float:
 
 def finite_number(name: str, value: Any, where: str = "", *, limit: float | None = None) -> float:
     """A finite number, within +-``limit`` when given."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
+        raise InputError(f"{_at(where)}{name} must be a finite number, got {type(value).__name__} {shown(value)}")
     v = number(name, value, where)
     if not math.isfinite(v):
         raise InputError(f"{_at(where)}{name} must be finite, got {shown(value)}")
@@ -105,8 +107,9 @@ def unit(v: np.ndarray) -> np.ndarray:
     return np.asarray(a / np.linalg.norm(a), dtype=np.float64)
 
 
-def vec3(value: Any, where: str, what: str, bound_m: float | None = 1e6) -> np.ndarray:
-    """Three finite numbers ``[x, y, z]`` (metres; within +-``bound_m`` when given)."""
+def vec3(value: Any, where: str, what: str, bound_m: float | None = 1e6, *,
+         unit_name: str = "metres") -> np.ndarray:
+    """Three finite numbers ``[x, y, z]`` (in ``unit_name``; within +-``bound_m`` when given)."""
     if not isinstance(value, list | tuple) or len(value) != 3:
         raise InputError(f"{where}: {what} must be 3 numbers [x, y, z], got {shown(value)}")
     if any(isinstance(x, bool) or not isinstance(x, int | float) for x in value):
@@ -114,9 +117,9 @@ def vec3(value: Any, where: str, what: str, bound_m: float | None = 1e6) -> np.n
     try:
         v = np.array([float(x) for x in value])
     except (TypeError, ValueError, OverflowError):
-        raise InputError(f"{where}: {what} must be 3 finite numbers [x, y, z], got {shown(value)}") from None
+        v = np.full(3, np.nan)  # a 400-digit integer: not a finite float
     if not np.all(np.isfinite(v)):
-        raise InputError(f"{where}: {what} must be finite, got {shown(value)}")
+        raise InputError(f"{where}: {what} must be finite {unit_name}, got {shown(value)}")
     if bound_m is not None and np.any(np.abs(v) > bound_m):
         raise InputError(f"{where}: {what} must be within +-{bound_m:g} m, got {shown(value)}")
     return v

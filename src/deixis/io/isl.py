@@ -44,6 +44,7 @@ from deixis.frame import Box, RGBDFrame
 from deixis.io.cameras import camera_from_dict, load_camera, save_camera
 from deixis.io.images import read_color, read_depth
 from deixis.io.structured import load_structured
+from deixis.validation import finite_number, vec3
 
 __all__ = [
     "ISL_CAMERA",
@@ -143,12 +144,9 @@ def _check_meta(meta: dict[str, Any], where: Path, shape: tuple[int, ...]) -> No
             raise InputError(f"meta file {where}: person_box {shown(b)} is outside the "
                              f"{shape[1]}x{shape[0]} image")
     c = meta.get("human_center")
-    if c is not None and not (isinstance(c, list) and len(c) == 3 and all(
-            isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in c)):
-        raise InputError(f"meta file {where}: human_center must be 3 finite numbers, got {shown(c)}")
-    t = meta.get("t", 0.0)
-    if isinstance(t, bool) or not isinstance(t, int | float) or not math.isfinite(t):
-        raise InputError(f"meta file {where}: t must be a finite number of seconds, got {shown(t)}")
+    if c is not None:
+        vec3(c, f"meta file {where}", "human_center", bound_m=None)
+    finite_number("t (seconds)", meta.get("t", 0.0), f"meta file {where}")
 
 
 def list_isl_ids(folder: str | Path) -> list[int]:

@@ -28,6 +28,7 @@ import numpy as np
 
 from deixis.errors import InputError, shown
 from deixis.io.structured import json_loads
+from deixis.validation import finite_number, vec3
 
 __all__ = ["SKELETON_JOINTS", "SkeletonFrame", "SkeletonPerson", "read_skeleton_jsonl", "write_skeleton_jsonl"]
 
@@ -76,9 +77,7 @@ def read_skeleton_jsonl(path: str | Path, *, strict_joints: bool = True) -> Iter
             obj = json_loads(line, where)
             if not isinstance(obj, dict) or "t" not in obj or "people" not in obj:
                 raise InputError(f"{where}: expected an object with 't' (seconds) and 'people'")
-            t = obj["t"]
-            if isinstance(t, bool) or not isinstance(t, int | float) or not _finite(t) or abs(t) > 1e12:
-                raise InputError(f"{where}: 't' must be a finite number of seconds, got {shown(t)}")
+            t = finite_number("'t'", obj["t"], where, limit=1e12)  # seconds
             if t < last_t:
                 raise InputError(f"{where}: timestamps out of order ({t} after {last_t})")
             last_t = float(t)
@@ -100,15 +99,7 @@ def read_skeleton_jsonl(path: str | Path, *, strict_joints: bool = True) -> Iter
                         continue
                     if xyz is None:
                         continue
-                    if (not isinstance(xyz, list) or len(xyz) != 3
-                            or not all(isinstance(c, int | float) and not isinstance(c, bool) for c in xyz)):
-                        raise InputError(f"{pw}: joint {shown(name)} must be [x, y, z] numbers, got {shown(xyz)}")
-                    if not all(_finite(c) for c in xyz):
-                        raise InputError(f"{pw}: joint {shown(name)} must be finite metres, got {shown(xyz)}")
-                    v = np.array(xyz, dtype=np.float64)
-                    if not np.all(np.isfinite(v)) or np.any(np.abs(v) > 1e4):
-                        raise InputError(f"{pw}: joint {shown(name)} must be finite metres, got {shown(xyz)}")
-                    out[name] = v
+                    out[name] = vec3(xyz, pw, f"joint {shown(name)}", bound_m=1e4)
                 target = person.get("target")
                 for key in ("id", "target", "user"):
                     v = person.get(key)
@@ -117,14 +108,6 @@ def read_skeleton_jsonl(path: str | Path, *, strict_joints: bool = True) -> Iter
                 people.append(SkeletonPerson(person.get("id", k), out,
                                              None if target is None else str(target), person.get("user")))
             yield SkeletonFrame(float(t), tuple(people))
-
-
-def _finite(x: Any) -> bool:
-    """Finite as a float (a 400-digit integer is not: it overflows)."""
-    try:
-        return math.isfinite(float(x))
-    except OverflowError:
-        return False
 
 
 def write_skeleton_jsonl(path: str | Path, frames: list[SkeletonFrame]) -> Path:
