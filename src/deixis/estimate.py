@@ -254,7 +254,7 @@ def estimate_hand_direction(
         kp = {k: _ideal_pixels(v[None], intr)[0] for k, v in kp.items()}
         est = estimate_direction(seg.points_cam, method=method, human_center=center,
                                  arm_point=arm, noise=noise, focal_px=intr.fx,
-                                 pixels_uv=pixels, intrinsics=(intr.fx, intr.fy, intr.cx, intr.cy),
+                                 pixels_uv=pixels, intrinsics=intr,
                                  **kp, **method_params)
     else:
         est = DirectionEstimate(status="failed", reason=f"segmentation: {seg.reason}",

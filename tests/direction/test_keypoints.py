@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from deixis.camera import Intrinsics
 from deixis.direction import (
     DIRECTION_METHODS,
     check_method_params,
@@ -15,7 +16,7 @@ from deixis.errors import InputError
 
 FX = FY = 525.0
 CX, CY = 319.5, 239.5
-INTR = (FX, FY, CX, CY)
+INTR = Intrinsics(FX, FY, CX, CY, 640, 480)
 
 
 def _project(p):

@@ -41,6 +41,7 @@ from typing import Any
 
 import numpy as np
 
+from deixis.camera import Intrinsics
 from deixis.direction.axes import orient_direction, pca_axis, principal_axes, thin_end_sign
 from deixis.direction.plane_sweep import plane_sweep_paper, plane_sweep_reference
 from deixis.direction.registry import (
@@ -90,7 +91,7 @@ def estimate_direction(
     pixels_uv: np.ndarray | None = None,
     index_mcp_px: np.ndarray | tuple[float, float] | None = None,
     index_tip_px: np.ndarray | tuple[float, float] | None = None,
-    intrinsics: tuple[float, float, float, float] | None = None,
+    intrinsics: Intrinsics | None = None,
     **params: Any,
 ) -> DirectionEstimate:
     """Estimate the 3D pointing direction of a hand segment.
@@ -112,7 +113,7 @@ def estimate_direction(
         pixels_uv: (N, 2) int pixel (u, v) of each point (``keypoint_line``).
         index_mcp_px, index_tip_px: (2,) pixel (u, v) of the index knuckle and fingertip from a
             hand-landmark detector (MediaPipe landmarks 5 and 8); ``keypoint_line`` uses them.
-        intrinsics: ``(fx, fy, cx, cy)`` of the depth image (``keypoint_line``).
+        intrinsics: of the depth image, whose ideal pixels ``pixels_uv`` are (``keypoint_line``).
         **params: method parameters (``n2, eps2, n3, eps3`` for ``plane_sweep``; ``n_first,
             div_first, n_second, div_second`` for ``plane_sweep_ref``; see
             :func:`deixis.direction.registry.method_parameters`). An unknown one raises.

@@ -30,20 +30,15 @@ from typing import Any
 
 import numpy as np
 
+from deixis.camera import Intrinsics, pixel_rays
 from deixis.direction.axes import principal_axes
 from deixis.direction.distal import distal_line
 from deixis.noise import NoiseModel
 
-__all__ = ["KEYPOINT_CONTEXT", "keypoint_line", "pixel_rays"]
+__all__ = ["KEYPOINT_CONTEXT", "keypoint_line"]
 
 #: Context arguments this method reads (set by :func:`deixis.direction.estimate_direction`).
 KEYPOINT_CONTEXT = ("pixels_uv", "index_mcp_px", "index_tip_px", "intrinsics")
-
-
-def pixel_rays(uv: np.ndarray, fx: float, fy: float, cx: float, cy: float) -> np.ndarray:
-    """(N, 3) unnormalised viewing rays ``((u - cx) / fx, (v - cy) / fy, 1)`` of (N, 2) pixels."""
-    uv = np.asarray(uv, dtype=np.float64).reshape(-1, 2)
-    return np.stack([(uv[:, 0] - cx) / fx, (uv[:, 1] - cy) / fy, np.ones(len(uv))], axis=1)
 
 
 def _pct(x: np.ndarray, q: float) -> float:
@@ -68,9 +63,10 @@ def _line(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return c, vt[0], sv
 
 
-def _depth_regression(uv: np.ndarray, z: np.ndarray, e0: np.ndarray, fx: float, fy: float, cx: float,
-                      cy: float, refine_2d: bool = True) -> tuple[np.ndarray | None, np.ndarray, float]:
-    """3D direction (toward +``e0``), centre and angular sigma of a finger from its pixels and depths."""
+def _depth_regression(uv: np.ndarray, z: np.ndarray, e0: np.ndarray, intr: Intrinsics,
+                      refine_2d: bool = True) -> tuple[np.ndarray | None, np.ndarray, float]:
+    """3D direction (toward +``e0``), centre and angular sigma of a finger from its (ideal)
+    pixels and depths."""
     c2 = uv.mean(axis=0)
     q2 = uv - c2
     _, _, vt = np.linalg.svd(q2, full_matrices=False)
@@ -92,8 +88,8 @@ def _depth_regression(uv: np.ndarray, z: np.ndarray, e0: np.ndarray, fx: float, 
             break
         keep = new
     z0, b = float(coef[0]), float(coef[1])
-    ray0 = np.array([(c2[0] - cx) / fx, (c2[1] - cy) / fy, 1.0])
-    ray_e = np.array([e[0] / fx, e[1] / fy, 0.0])
+    ray0 = pixel_rays(c2, intr, undistort=False)
+    ray_e = np.array([e[0] / intr.fx, e[1] / intr.fy, 0.0])  # d ray / d pixel along e
     dp = ray_e * z0 + ray0 * b
     nd = float(np.linalg.norm(dp))
     if nd < 1e-12:
@@ -111,7 +107,7 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
                   min_refined_points: int = 10,
                   pixels_uv: np.ndarray | None = None, index_mcp_px: np.ndarray | None = None,
                   index_tip_px: np.ndarray | None = None,
-                  intrinsics: tuple[float, float, float, float] | None = None,
+                  intrinsics: Intrinsics | None = None,
                   finger_radius_m: float = 0.011, margin_px: float = 1.5,
                   keypoint_sigma_px: float = 3.0, min_finger_points: int = 6,
                   finger_length_m: float = 0.09, line_floor_deg: float = 3.0, distal_from: float = 0.2,
@@ -129,7 +125,9 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
         axes: (3, 3) the segment's principal axes (columns), for the fallback.
         pixels_uv: (N, 2) int pixel (u, v) of each point.
         index_mcp_px, index_tip_px: (2,) pixel (u, v) of the index knuckle and fingertip.
-        intrinsics: ``(fx, fy, cx, cy)`` of the depth image the points came from.
+        intrinsics: of the depth image the points came from; ``pixels_uv`` and the keypoints
+            are its ideal (distortion-free) pixels, as :func:`deixis.estimate_hand_direction`
+            gives them, so their rays are :func:`deixis.camera.pixel_rays` without undistortion.
         finger_radius_m: finger radius used to pick the finger's pixels.
         finger_length_m: the knuckle-tip length of the length prior.
         line_floor_deg: model-error floor of the depth line's sigma.
@@ -159,7 +157,7 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
     step = -(-n_all // max_points) if n_all > max_points else 1
     if step > 1:
         points, pixels_uv = points[::step], np.asarray(pixels_uv)[::step]
-    fx, fy, cx, cy = (float(x) for x in intrinsics)
+    fx = intrinsics.fx
     m = np.asarray(index_mcp_px, dtype=np.float64).reshape(2)
     t = np.asarray(index_tip_px, dtype=np.float64).reshape(2)
     if not (np.all(np.isfinite(m)) and np.all(np.isfinite(t))):
@@ -242,7 +240,7 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
         # depth is the noisy coordinate, the pixels are not: the finger's image line from
         # its pixels, its depth as a straight function of the position along it (robust least
         # squares); PCA would tilt toward the viewing ray as depth noise grows
-        d_reg, c, line_sigma = _depth_regression(uv[idx], p[:, 2], seg2 / length, fx, fy, cx, cy,
+        d_reg, c, line_sigma = _depth_regression(uv[idx], p[:, 2], seg2 / length, intrinsics,
                                                  refine_2d=True)
         if d_reg is None:
             return fallback("finger depth regression failed: distal_line")
@@ -256,7 +254,7 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
     line_sigma = float(np.hypot(line_sigma, np.radians(line_floor_deg)))
     line_sigma /= max(np.sin(np.radians(los)), 0.25)
     notes: list[str] = []
-    rays = pixel_rays(np.stack([m, t]), fx, fy, cx, cy)
+    rays = pixel_rays(np.stack([m, t]), intrinsics, undistort=False)  # the pixels are ideal already
     # 3. the finger lifted with a length prior: the tip where depth sees it, the knuckle on its
     # viewing ray one finger length away (behind the tip when depth says it points at us)
     near_tip = np.flatnonzero(np.hypot(uv[idx, 0] - t[0], uv[idx, 1] - t[1]) <= r_px + 1.0)
