@@ -59,6 +59,12 @@ __all__ = [
 ]
 
 
+def _float(z_m: np.ndarray | float) -> np.ndarray:
+    """``z_m`` as float32 when it is float32 (a rendered depth image), else as float64."""
+    z = np.asarray(z_m)
+    return z if z.dtype == np.float32 else z.astype(np.float64)
+
+
 class NoiseModel:
     """Axial depth noise: ``sigma(z_m, theta_rad) -> metres`` (vectorised).
 
@@ -73,7 +79,8 @@ class NoiseModel:
         raise NotImplementedError
 
     def quantisation_step_m(self, z_m: np.ndarray | float) -> np.ndarray:
-        """Depth step (m) of the sensor's disparity resolution at depth ``z_m`` (0: none)."""
+        """Depth step (m) of the sensor's disparity resolution at depth ``z_m`` (0: none); float32
+        for float32 depths, float64 otherwise."""
         return np.zeros(np.shape(np.asarray(z_m)))
 
     def effective_sigma(self, z_m: np.ndarray | float, theta_rad: np.ndarray | float = 0.0) -> np.ndarray:
@@ -108,7 +115,7 @@ class KinectNoise(NoiseModel):
 
     def quantisation_step_m(self, z_m: np.ndarray | float) -> np.ndarray:
         # 1/8 px disparity at f = 580 px, baseline 7.5 cm (Khoshelham and Elberink 2012)
-        z = np.asarray(z_m, dtype=np.float64)
+        z = _float(z_m)
         return 2.85e-3 * z * z
 
 
@@ -122,18 +129,15 @@ class RealSenseD4xxNoise(NoiseModel):
     focal_px: float = 424.0
     subpixel: float = 0.08
 
-    def _depth_per_disparity(self, z_m: np.ndarray | float, disparity_px: float) -> np.ndarray:
-        """The depth change (m) of a disparity change: ``z^2 * d / (focal_px * baseline_m)``."""
-        z = np.asarray(z_m, dtype=np.float64)
-        return z * z * (disparity_px / (self.focal_px * self.baseline_m))
-
     def sigma(self, z_m: np.ndarray, theta_rad: np.ndarray | float = 0.0) -> np.ndarray:
         # The white paper's formula has no incidence-angle term, so theta is not used.
-        return self._depth_per_disparity(z_m, self.subpixel)
+        z = np.asarray(z_m, dtype=np.float64)
+        return z * z * self.subpixel / (self.focal_px * self.baseline_m)
 
     def quantisation_step_m(self, z_m: np.ndarray | float) -> np.ndarray:
         # the D4xx reports disparity in 1/32 px steps
-        return self._depth_per_disparity(z_m, 1.0 / 32.0)
+        z = _float(z_m)
+        return (1.0 / (32.0 * self.focal_px * self.baseline_m)) * z * z
 
 
 @dataclass(frozen=True)

@@ -90,7 +90,7 @@ def test_multipath_reads_farther_in_front_of_a_surface():
     h, w = 60, 60
     z = np.full((h, w), 1.10, np.float32)
     z[20:40, 20:40] = 1.0  # 10 cm in front of a wall: inside the multipath range
-    art = SensorArtefacts(noise="constant", lateral_jitter_px=0, quantisation=0, noise_scale=1e-6,
+    art = SensorArtefacts(noise="constant", lateral_jitter_px=0, quantise=False, noise_scale=1e-6,
                           flying_pixel_fraction=0, multipath=0.3)
     out = apply_depth_noise(z, np.ones((h, w), np.float32), np.random.default_rng(0), art)
     assert 0.001 < float(np.median(out[25:35, 25:35] - 1.0)) < 0.03
@@ -101,7 +101,7 @@ def test_stereo_loses_depth_on_thin_structures():
     z = np.full((h, w), 2.5, np.float32)  # the wall
     z[20:40, 10:30] = 2.0  # a palm, 20 px wide
     z[28:31, 30:60] = 2.0  # a finger, 3 px wide, 30 px long
-    art = SensorArtefacts(noise="constant", lateral_jitter_px=0, quantisation=0, noise_scale=1e-6,
+    art = SensorArtefacts(noise="constant", lateral_jitter_px=0, quantise=False, noise_scale=1e-6,
                           flying_pixel_fraction=0, thin_structure_px=5)
     out = apply_depth_noise(z, np.ones((h, w), np.float32), np.random.default_rng(0), art)
     assert np.allclose(out[22:38, 12:28], 2.0, atol=1e-3)  # the palm keeps its depth

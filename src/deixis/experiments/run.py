@@ -84,7 +84,7 @@ def _hand_geometry_ray(trial: Trial, seed: int) -> tuple[Ray | None, str]:
     info = trial.person_spec
     cam = Camera(Intrinsics(615.0, 615.0, 319.5, 239.5, 640, 480), cam2world=trial.cam2world)
     spec = SceneSpec(camera=cam, people=(PersonSpec(0, np.zeros(2), 0.0, {info["arm"]: info["spec"]}, info["scale"]),),
-                     wall_x_m=6.0, artefacts=SensorArtefacts(noise="realsense_d4xx", quantisation=0.0),
+                     wall_x_m=6.0, artefacts=SensorArtefacts(noise="realsense_d4xx", quantise=False),
                      noise_seed=seed)
     s = render(spec)
     if not s.truth.hands or s.truth.hand_box is None or s.truth.hands[0].visible_pixels < 20:

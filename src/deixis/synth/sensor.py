@@ -6,7 +6,8 @@
   incidence angle;
 - lateral jitter (each reading is taken from a neighbour displaced by ~N(0, 0.5 px), Kinect's
   lateral noise is 0.5-1 px);
-- disparity quantisation (Kinect v1: depth steps of ``2.85e-3 * z^2`` m, 1/8 px disparity);
+- disparity quantisation: the noise model's ``quantisation_step_m`` (Kinect v1: depth steps of
+  ``2.85e-3 * z^2`` m, 1/8 px disparity; ``quantise=False`` turns it off);
 - missing readings at grazing angles (probability rising from 0 at 70 deg to 1 at 85 deg) and
   beyond the range limit;
 - flying pixels: at depth edges a fraction of pixels take a depth between the two sides.
@@ -54,7 +55,8 @@ class SensorArtefacts:
 
     noise: str | NoiseModel = "kinect"
     lateral_jitter_px: float = 0.5
-    quantisation: float = 2.85e-3
+    #: round depth to the noise model's quantisation step (``NoiseModel.quantisation_step_m``)
+    quantise: bool = True
     grazing_start_deg: float = 70.0
     grazing_end_deg: float = 85.0
     flying_pixel_fraction: float = 0.3
@@ -82,13 +84,12 @@ class SensorArtefacts:
 SENSORS: dict[str, SensorArtefacts] = {
     "kinect_v1": SensorArtefacts(),
     "realsense_d435": SensorArtefacts(noise="realsense_d4xx", lateral_jitter_px=0.3,
-                                      quantisation=1.0 / (32 * 424.0 * 0.050),
                                       grazing_start_deg=75.0, grazing_end_deg=88.0,
                                       flying_pixel_fraction=0.1, edge_fattening_px=2,
                                       shadow_baseline_m=0.050, hole_fraction=0.02, thin_structure_px=5,
                                       min_range_m=0.3, max_range_m=8.0),
     "azure_kinect": SensorArtefacts(noise="azure_kinect", lateral_jitter_px=0.2,
-                                    quantisation=0.0, grazing_start_deg=72.0, grazing_end_deg=86.0,
+                                    grazing_start_deg=72.0, grazing_end_deg=86.0,
                                     flying_pixel_fraction=0.6, flying_width_px=2, multipath=0.3,
                                     min_range_m=0.5, max_range_m=5.5),
 }
@@ -211,8 +212,9 @@ def apply_depth_noise(depth_m: np.ndarray, cos_view: np.ndarray,
         model = get_noise_model(a.noise)
         sigma = model.sigma(np.where(valid, out, 1.0), theta).astype(np.float32)
         out = out + rng.standard_normal((h, w), dtype=np.float32) * (sigma * a.noise_scale)
-        if a.quantisation > 0:
-            step = np.maximum(np.float32(a.quantisation) * out * out, np.float32(1e-6))
+        step = model.quantisation_step_m(out).astype(np.float32) if a.quantise else None
+        if step is not None and np.any(step > 0):  # time of flight has no disparity steps
+            step = np.maximum(step, np.float32(1e-6))
             out = np.where(valid, np.round(out / step) * step, np.float32(0.0))
         # grazing angles: readings drop out
         lo, hi = np.radians(a.grazing_start_deg), np.radians(a.grazing_end_deg)
