@@ -45,7 +45,7 @@ def box_exit_point(seg: Segment, min_pixels: int = 3) -> np.ndarray | None:
     edge = sides[0] | sides[1] | sides[2] | sides[3]
     if edge.sum() < min_pixels or sum(bool(s.any()) for s in sides) > 2:
         return None
-    return seg.points_cam[edge].mean(axis=0)
+    return np.asarray(seg.points_cam[edge].mean(axis=0), dtype=np.float64)
 
 
 def _near_finger(seg: Segment, mcp: np.ndarray, tip: np.ndarray, radius_px: float) -> int:
@@ -255,7 +255,8 @@ def estimate_hand_direction(
         est = estimate_direction(seg.points_cam, method=method, human_center=center,
                                  arm_point=arm, noise=noise, focal_px=intr.fx,
                                  pixels_uv=pixels, intrinsics=intr,
-                                 **kp, **method_params)
+                                 index_mcp_px=kp.get("index_mcp_px"), index_tip_px=kp.get("index_tip_px"),
+                                 **method_params)
     else:
         est = DirectionEstimate(status="failed", reason=f"segmentation: {seg.reason}",
                                 method=method or "")

@@ -116,7 +116,7 @@ class KinectNoise(NoiseModel):
     def quantisation_step_m(self, z_m: np.ndarray | float) -> np.ndarray:
         # 1/8 px disparity at f = 580 px, baseline 7.5 cm (Khoshelham and Elberink 2012)
         z = _float(z_m)
-        return 2.85e-3 * z * z
+        return np.asarray(2.85e-3 * z * z)
 
 
 @dataclass(frozen=True)
@@ -137,7 +137,7 @@ class RealSenseD4xxNoise(NoiseModel):
     def quantisation_step_m(self, z_m: np.ndarray | float) -> np.ndarray:
         # the D4xx reports disparity in 1/32 px steps
         z = _float(z_m)
-        return (1.0 / (32.0 * self.focal_px * self.baseline_m)) * z * z
+        return np.asarray((1.0 / (32.0 * self.focal_px * self.baseline_m)) * z * z)
 
 
 @dataclass(frozen=True)

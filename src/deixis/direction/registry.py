@@ -53,7 +53,7 @@ def _signature(fn: Callable[..., Any]) -> tuple[dict[str, Any] | None, tuple[str
     return (None if var_kw else params), (None if var_kw else context)
 
 
-def _resolve(method: str | Callable[..., Any]) -> tuple[str, Callable[..., Any]]:
+def _resolve(method: str | Callable[..., Any] | None) -> tuple[str, Callable[..., Any]]:
     if callable(method):
         return getattr(method, "__name__", "custom"), method
     name = method or DEFAULT_METHOD
@@ -73,8 +73,9 @@ def list_methods() -> dict[str, dict[str, Any] | None]:
     return {name: method_parameters(fn) for name, fn in DIRECTION_METHODS.items()}
 
 
-def check_method_params(method: str | Callable[..., Any], params: Mapping[str, Any]) -> None:
-    """Raise :class:`~deixis.errors.InputError` when ``params`` holds a name the method lacks."""
+def check_method_params(method: str | Callable[..., Any] | None, params: Mapping[str, Any]) -> None:
+    """Raise :class:`~deixis.errors.InputError` when ``params`` holds a name the method lacks
+    (``method`` None: the default method)."""
     name, fn = _resolve(method)
     allowed, _ = _signature(fn)
     if allowed is None:
