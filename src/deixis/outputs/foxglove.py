@@ -64,11 +64,11 @@ from deixis.outputs.foxglove_messages import (
     TOPICS,
     camera_messages,
     image_message,
-    jsonable,
     ns,
     point_cloud,
     scene_update,
 )
+from deixis.outputs.jsonl import finite_json
 from deixis.pipeline.types import Event, FrameResult, PointingRay
 from deixis.targets import Scene
 
@@ -217,7 +217,7 @@ class FoxgloveSink(Sink):
 
     def _log_events(self, events: tuple[Event, ...], t_ns: int | None) -> None:
         for ev in events:
-            data = json.dumps(jsonable(ev.to_dict()), allow_nan=False).encode("utf-8")
+            data = json.dumps(finite_json(ev.to_dict()), allow_nan=False, default=str).encode("utf-8")
             self._ch_events.log(data, log_time=t_ns)
 
     def _log_camera(self, frame: RGBDFrame, t_ns: int | None) -> None:

@@ -34,7 +34,6 @@ __all__ = [
     "camera_messages",
     "heat",
     "image_message",
-    "jsonable",
     "ns",
     "point_cloud",
     "quat_from_matrix",
@@ -116,23 +115,6 @@ def _max_probabilities(rays: tuple[PointingRay, ...], scene: Scene) -> dict[str,
             if tid in out and math.isfinite(p):
                 out[tid] = max(out[tid], float(p))
     return out
-
-
-def jsonable(value: Any) -> Any:
-    """Plain JSON values: numpy to lists/numbers, non-finite floats to None."""
-    if isinstance(value, dict):
-        return {str(k): jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return jsonable(value.tolist())
-    if isinstance(value, np.generic):
-        return jsonable(value.item())
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if value is None or isinstance(value, bool | int | float | str):
-        return value
-    return str(value)
 
 
 def _finite3(a: Any) -> np.ndarray | None:
