@@ -1,7 +1,7 @@
 """Synthetic data sets with the seed's mix of distances, written in the isl format.
 
-Example:
-    >>> write_synth_dataset("synth184", seed=7)  # doctest: +SKIP  (the seed's 184-frame mix)
+Example (the seed's 184-frame mix):
+    >>> write_synth_dataset("synth184", seed=7)  # doctest: +SKIP
 """
 
 from __future__ import annotations
