@@ -83,14 +83,23 @@ def depth_candidates(depth_z: np.ndarray, u: float, v: float, *, radius: int = 4
     vals = _patch(depth_z, u, v, radius, mask)
     if vals is None or vals.size == 0:
         return []
-    rest = np.sort(vals.astype(np.float64))
-    least = max(3, int(np.ceil(min_share * rest.size))) if rest.size >= 3 else 1
+    srt = np.sort(vals.astype(np.float64))
+    n = srt.size
+    least = max(3, int(np.ceil(min_share * n))) if n >= 3 else 1
     out: list[float] = []
-    while rest.size >= least:
-        lo = float(np.percentile(rest, 10))
-        layer = rest[rest <= lo + band_m]
-        out.append(float(np.median(layer)))
-        rest = rest[rest > lo + band_m]
+    start = 0
+    while n - start >= least:
+        # the layers are runs of the sorted values: percentile and median read by index
+        # (numpy's linear interpolation), with no re-sorting or copying per layer
+        pos = 0.1 * (n - start - 1)
+        k = start + int(pos)
+        frac = pos - int(pos)
+        lo = float(srt[k]) if frac == 0.0 else float(srt[k] + (srt[k + 1] - srt[k]) * frac)
+        end = int(np.searchsorted(srt, lo + band_m, side="right"))
+        m = end - start
+        mid = start + m // 2
+        out.append(float(srt[mid]) if m % 2 else float((srt[mid - 1] + srt[mid]) / 2.0))
+        start = end
     return out
 
 
