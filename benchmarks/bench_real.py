@@ -86,34 +86,37 @@ def pipeline(data: Path, names: list[str], config: object = None) -> tuple[dict[
     src = prefetch(iter(ImageFolderSource(data)))  # as `deixis run` reads files: decoded ahead in a thread
     out: dict[str, list[dict]] = {}
     timing: dict[str, list[float]] = {}
+    stamps: list[float] = []  # when each frame's result came out
     t0 = time.perf_counter()
-    n = 0
+    results = []
     with Pipeline(config or PipelineConfig()) as pipe:
-        for res in pipe.run(src):
-            if res.meta.get("final") or res.frame is None:
-                continue
-            name = names[n]
-            n += 1
-            ids = list(res.person_ids)
-            people = []
-            for k, p in enumerate(res.people):
-                pid = ids[k]
-                arms = []
-                for a in res.arms:
-                    if a.person == pid and a.pointing:
-                        rays = {r.model: r.direction_cam for r in res.rays if r.person == pid and r.arm == a.arm}
-                        arms.append({"arm": a.arm, "rays": rays, "why": a.why})
-                sk = res.skeletons.get(pid)
-                chain = sk.joints_cam if sk is not None else {}
-                flat = lift_keypoints({k: v for k, v in p.keypoints_px.items() if k in chain}, res.frame.depth_z,
-                                      res.frame.camera, limbs=False).joints_cam
-                people.append({"box": p.box, "arms": arms, "joints": {"limb chain": chain, "each on its own": flat},
-                               "why": {a.arm: a.why for a in res.arms if a.person == pid}})
-            out[name] = people
-            for k, v in res.timing_ms.items():
-                timing.setdefault(k, []).append(v)
+        for res in pipe.run(src):  # only the pipeline is timed: the scoring's own work comes after
+            if not res.meta.get("final") and res.frame is not None:
+                results.append(res)
+                stamps.append(time.perf_counter())
     wall = time.perf_counter() - t0
-    return out, {"frames": n, "wall_s": wall, "timing": timing}
+    n = len(results)
+    for name, res in zip(names, results, strict=False):
+        ids = list(res.person_ids)
+        people = []
+        for k, p in enumerate(res.people):
+            pid = ids[k]
+            arms = []
+            for a in res.arms:
+                if a.person == pid and a.pointing:
+                    rays = {r.model: r.direction_cam for r in res.rays if r.person == pid and r.arm == a.arm}
+                    arms.append({"arm": a.arm, "rays": rays, "why": a.why})
+            sk = res.skeletons.get(pid)
+            chain = sk.joints_cam if sk is not None else {}
+            flat = lift_keypoints({k: v for k, v in p.keypoints_px.items() if k in chain}, res.frame.depth_z,
+                                  res.frame.camera, limbs=False).joints_cam
+            people.append({"box": p.box, "arms": arms, "joints": {"limb chain": chain, "each on its own": flat},
+                           "why": {a.arm: a.why for a in res.arms if a.person == pid}})
+        out[name] = people
+        for k, v in res.timing_ms.items():
+            timing.setdefault(k, []).append(v)
+    steady = (len(stamps) - 6) / (stamps[-1] - stamps[5]) if len(stamps) > 6 else math.nan
+    return out, {"frames": n, "wall_s": wall, "timing": timing, "steady_fps": steady}
 
 
 # --------------------------------------------------------------------------------------------
@@ -228,7 +231,8 @@ def main(argv: list[str] | None = None) -> dict:
     fps = [r[1]["frames"] / r[1]["wall_s"] for r in runs]
     steady = [float(np.median(r[1]["timing"]["total"][5:])) for r in runs]  # after the graphs' start-up
     report["speed"] = {"fps_median": float(np.median(fps)), "runs": len(runs), "frames": speed["frames"],
-                       "steady_ms": float(np.median(steady)), "steady_fps": 1000.0 / float(np.median(steady)),
+                       "steady_ms": float(np.median(steady)),
+                       "steady_fps": float(np.median([r[1]["steady_fps"] for r in runs])),
                        "stages_ms": {k: {"median": float(np.median(v)), "p99": float(np.percentile(v, 99))}
                                      for k, v in speed["timing"].items()}}
     _print(report)
@@ -276,8 +280,9 @@ def lift_table(rep: dict) -> list[str]:
 
 def speed_table(rep: dict) -> list[str]:
     sp = rep["speed"]
-    out = [f"{sp['steady_fps']:.1f} frames per second once running (median frame {sp['steady_ms']:.1f} ms, "
-           f"frames 6-{sp['frames']}); {sp['fps_median']:.1f} frames per second over the whole run including "
+    out = [f"{sp['steady_fps']:.1f} frames per second once running (results per second of wall time over "
+           f"frames 6-{sp['frames']}; a frame's latency, detect and the later stages: median "
+           f"{sp['steady_ms']:.1f} ms); {sp['fps_median']:.1f} frames per second over the whole run including "
            f"MediaPipe's start-up (median of {sp['runs']} run(s) of {sp['frames']} frames; {rep['machine']})", "",
            "| stage | median ms | p99 ms |", "|---|---|---|"]
     out += [f"| {k} | {v['median']:.2f} | {v['p99']:.2f} |" for k, v in sp["stages_ms"].items()]

@@ -30,6 +30,7 @@ from deixis.direction.landmarks import index_finger_ray
 from deixis.direction.skeleton import Ray, assemble_rays, hand_ray, joint_sigma_m
 from deixis.errors import DeixisError, InputError
 from deixis.frame import RGBDFrame
+from deixis.pipeline.ahead import detect_ahead
 from deixis.pipeline.config import PipelineConfig
 from deixis.pipeline.episodes import EpisodeStage
 from deixis.pipeline.types import Event, FrameResult, PointingRay
@@ -150,15 +151,18 @@ class Pipeline:
 
     # ----------------------------------------------------------------------------------------
     def process(self, frame: RGBDFrame, *, index: int | None = None, detections: Any = None,
-                gestures: Any = None) -> FrameResult:
-        """Run every stage on one frame; track, arm and episode state carry over between calls."""
+                gestures: Any = None, detect_ms: float | None = None) -> FrameResult:
+        """Run every stage on one frame; track, arm and episode state carry over between calls.
+        ``detect_ms``: the given ``detections`` came from this pipeline's detector (run ahead by
+        :meth:`run`) in this time, counted in the frame's ``detect`` and ``total`` timing."""
         idx = self.frames_seen if index is None else index
         self.frames_seen += 1
         t = frame.timestamp
         self._last_t = t
         timing: dict[str, float] = {}
-        t0 = time.perf_counter()
+        t0 = time.perf_counter() - (detect_ms or 0.0) / 1e3
         det, gestures = self._detect(frame, detections, gestures, timing)
+        timing["detect"] += detect_ms or 0.0
         t2 = time.perf_counter()
         ids, skeletons = self._lift(frame, det)
         arms = self._arms(frame, det, gestures, ids, skeletons)
@@ -335,36 +339,42 @@ class Pipeline:
         sinks = list(sinks)
         live = bool(getattr(source, "live", False))
         pending: FrameResult | None = None
-        for item in source:
-            if stop is not None and stop():
-                break
-            self.items_read += 1
-            if item.frame is None:
-                self.frames_dropped += 1
-                log.warning("frame %d dropped: %s", item.index, item.error)
-                stalled = time.monotonic() - self._last_good > self.stall_s
-                res = FrameResult(item.index, item.timestamp, None, error=item.error or "no frame",
-                                  events=(Event("heartbeat", item.timestamp, item.index,
-                                                {"frames_seen": self.frames_seen, "frames_dropped": self.frames_dropped,
-                                                 "stalled": stalled, "error": item.error}),))
-            else:
-                self._last_good = time.monotonic()
-                try:
-                    res = self.process(item.frame, index=item.index, detections=item.detections,
-                                       gestures=item.gestures)
-                except (DeixisError, ValueError) as exc:
+        # a finite source's next frame is detected in a thread while this one goes on
+        items = detect_ahead(source, lambda: self.detector, enabled=not live)
+        try:
+            for item, ahead in items:
+                if stop is not None and stop():
+                    break
+                self.items_read += 1
+                if item.frame is None:
                     self.frames_dropped += 1
-                    log.warning("frame %d failed: %s", item.index, exc)
-                    res = FrameResult(item.index, item.timestamp, item.frame, error=str(exc))
-                res.meta.update(item.meta)
-            if live:
-                self._emit(res, sinks, on_result)
-                yield res
-                continue
-            if pending is not None:
-                self._emit(pending, sinks, on_result)
-                yield pending
-            pending = res
+                    log.warning("frame %d dropped: %s", item.index, item.error)
+                    stalled = time.monotonic() - self._last_good > self.stall_s
+                    res = FrameResult(item.index, item.timestamp, None, error=item.error or "no frame",
+                                      events=(Event("heartbeat", item.timestamp, item.index,
+                                                    {"frames_seen": self.frames_seen, "frames_dropped": self.frames_dropped,
+                                                     "stalled": stalled, "error": item.error}),))
+                else:
+                    self._last_good = time.monotonic()
+                    try:
+                        det, ms = ahead.result() if ahead is not None else (item.detections, None)
+                        res = self.process(item.frame, index=item.index, detections=det, gestures=item.gestures,
+                                           detect_ms=ms)
+                    except (DeixisError, ValueError) as exc:
+                        self.frames_dropped += 1
+                        log.warning("frame %d failed: %s", item.index, exc)
+                        res = FrameResult(item.index, item.timestamp, item.frame, error=str(exc))
+                    res.meta.update(item.meta)
+                if live:
+                    self._emit(res, sinks, on_result)
+                    yield res
+                    continue
+                if pending is not None:
+                    self._emit(pending, sinks, on_result)
+                    yield pending
+                pending = res
+        finally:
+            items.close()  # the look-ahead thread ends before the caller may close the detector
         final = self.finish()
         if pending is not None:
             if final:
