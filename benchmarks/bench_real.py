@@ -87,14 +87,14 @@ def pipeline(data: Path, names: list[str], config: object = None) -> tuple[dict[
     out: dict[str, list[dict]] = {}
     timing: dict[str, list[float]] = {}
     stamps: list[float] = []  # when each frame's result came out
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     results = []
     with Pipeline(config or PipelineConfig()) as pipe:
         for res in pipe.run(src):  # only the pipeline is timed: the scoring's own work comes after
             if not res.meta.get("final") and res.frame is not None:
                 results.append(res)
                 stamps.append(time.perf_counter())
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0  # cpu: every thread of the process
     n = len(results)
     for name, res in zip(names, results, strict=False):
         ids = list(res.person_ids)
@@ -116,7 +116,7 @@ def pipeline(data: Path, names: list[str], config: object = None) -> tuple[dict[
         for k, v in res.timing_ms.items():
             timing.setdefault(k, []).append(v)
     steady = (len(stamps) - 6) / (stamps[-1] - stamps[5]) if len(stamps) > 6 else math.nan
-    return out, {"frames": n, "wall_s": wall, "timing": timing, "steady_fps": steady}
+    return out, {"frames": n, "wall_s": wall, "timing": timing, "steady_fps": steady, "cpu_ms_per_frame": 1e3 * cpu / max(n, 1)}
 
 
 # --------------------------------------------------------------------------------------------
@@ -233,6 +233,7 @@ def main(argv: list[str] | None = None) -> dict:
     report["speed"] = {"fps_median": float(np.median(fps)), "runs": len(runs), "frames": speed["frames"],
                        "steady_ms": float(np.median(steady)),
                        "steady_fps": float(np.median([r[1]["steady_fps"] for r in runs])),
+                       "cpu_ms_per_frame": float(np.median([r[1]["cpu_ms_per_frame"] for r in runs])),
                        "stages_ms": {k: {"median": float(np.median(v)), "p99": float(np.percentile(v, 99))}
                                      for k, v in speed["timing"].items()}}
     _print(report)
@@ -283,7 +284,9 @@ def speed_table(rep: dict) -> list[str]:
     out = [f"{sp['steady_fps']:.1f} frames per second once running (results per second of wall time over "
            f"frames 6-{sp['frames']}; a frame's latency, detect and the later stages: median "
            f"{sp['steady_ms']:.1f} ms); {sp['fps_median']:.1f} frames per second over the whole run including "
-           f"MediaPipe's start-up (median of {sp['runs']} run(s) of {sp['frames']} frames; {rep['machine']})", "",
+           f"MediaPipe's start-up (median of {sp['runs']} run(s) of {sp['frames']} frames; "
+           f"{sp['cpu_ms_per_frame']:.0f} ms of CPU per frame over all threads, start-up and decoding included; "
+           f"{rep['machine']})", "",
            "| stage | median ms | p99 ms |", "|---|---|---|"]
     out += [f"| {k} | {v['median']:.2f} | {v['p99']:.2f} |" for k, v in sp["stages_ms"].items()]
     return out
