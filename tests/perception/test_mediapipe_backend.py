@@ -114,3 +114,19 @@ def test_second_pass_settings_checked():
 
     with pytest.raises(InputError, match="second_pass_confidence must be in"):
         MediaPipeDetector(second_pass_confidence=0.0)
+
+
+def test_full_palm_detector_with_the_lite_landmark_model(hands_img, expected):
+    """hand_landmark_complexity=0 keeps the full palm detector (the same hands found) and runs
+    the lite landmark model: landmarks still within the tfjs tolerance of the reference."""
+    from deixis.perception.mediapipe_backend import MediaPipeDetector
+
+    ref = np.asarray(expected["hands.jpg"]["keypoints_px_21x2_per_hand"], float)
+    with MediaPipeDetector(static_image_mode=True, pose=False, second_pass=False, hand_landmark_complexity=0) as det:
+        found = det.detect(hands_img)
+    assert len(found.hands) == 2
+    for h in found.hands:
+        assert min(np.linalg.norm(h.landmarks_px - r, axis=1).mean() for r in ref) < 12.0
+        assert h.handedness in ("left", "right") and h.landmarks_world is not None
+    with pytest.raises(InputError, match="hand_landmark_complexity must be 0 or 1"):
+        MediaPipeDetector(hand_landmark_complexity=2)

@@ -58,6 +58,42 @@ def _mp() -> Any:
     return mp
 
 
+def _hands_graph(mp: Any, *, static: bool, max_hands: int, palm_complexity: int, landmark_complexity: int,
+                 min_detection_confidence: float, min_tracking_confidence: float) -> Any:
+    """``solutions.hands.Hands``, or, when the palm detector and the landmark model differ in
+    complexity, the same shipped graph with the palm detector given its own complexity (the
+    legacy API ties both to one ``model_complexity``)."""
+    if palm_complexity == landmark_complexity:
+        return mp.solutions.hands.Hands(static_image_mode=static, max_num_hands=max_hands,
+                                        model_complexity=landmark_complexity,
+                                        min_detection_confidence=min_detection_confidence,
+                                        min_tracking_confidence=min_tracking_confidence)
+    import os
+
+    from mediapipe.framework import calculator_pb2
+    from mediapipe.python.solution_base import SolutionBase
+    from mediapipe.python.solutions import hands as mp_hands
+
+    cfg = calculator_pb2.CalculatorGraphConfig()
+    root = os.sep.join(os.path.abspath(mp_hands.__file__).split(os.sep)[:-4])  # as SolutionBase: site-packages
+    with open(os.path.join(root, mp_hands._BINARYPB_FILE_PATH), "rb") as f:
+        cfg.ParseFromString(f.read())
+    palm = [n for n in cfg.node if n.calculator == "PalmDetectionCpu"]
+    if len(palm) != 1:
+        raise InputError(f"mediapipe {getattr(mp, '__version__', '?')}: the hand graph has no single palm "
+                         f"detector; use one hand_model_complexity for both models")
+    del palm[0].input_side_packet[:]
+    palm[0].input_side_packet.append("MODEL_COMPLEXITY:palm_model_complexity")
+    cfg.input_side_packet.append("PALM_MODEL_COMPLEXITY:palm_model_complexity")
+    return SolutionBase(
+        graph_config=cfg,
+        side_inputs={"model_complexity": landmark_complexity, "palm_model_complexity": palm_complexity,
+                     "num_hands": max_hands, "use_prev_landmarks": not static},
+        calculator_params={"palmdetectioncpu__TensorsToDetectionsCalculator.min_score_thresh": min_detection_confidence,
+                           "handlandmarkcpu__ThresholdingCalculator.threshold": min_tracking_confidence},
+        outputs=["multi_hand_landmarks", "multi_hand_world_landmarks", "multi_handedness"])
+
+
 class MediaPipeDetector:
     """Hands, several people's poses and a person mask from MediaPipe's legacy solutions.
 
@@ -68,6 +104,8 @@ class MediaPipeDetector:
         segmentation: compute a person mask (selfie segmentation).
         pose_model_complexity: must be 1 (see the module docstring).
         hand_model_complexity: 0 (lite) or 1 (full); both ship in the wheel.
+        hand_landmark_complexity: the hand landmark model's complexity when it differs from the
+            palm detector's (``hand_model_complexity``); None: the same.
         min_detection_confidence, min_tracking_confidence: MediaPipe's thresholds.
         mirrored: True when images are mirrored (selfie view): MediaPipe's handedness is then
             taken as is.
@@ -88,7 +126,8 @@ class MediaPipeDetector:
 
     def __init__(self, *, static_image_mode: bool = False, max_hands: int = 2, pose: bool = True,
                  segmentation: bool = False, pose_model_complexity: int = 1,
-                 hand_model_complexity: int = 1, min_detection_confidence: float = 0.5,
+                 hand_model_complexity: int = 1, hand_landmark_complexity: int | None = None,
+                 min_detection_confidence: float = 0.5,
                  min_tracking_confidence: float = 0.5, mirrored: bool = False,
                  concurrent: bool = False, pose_every: int = 1, max_people: int = 2,
                  discover_every: int = 10, second_pass: bool | None = None,
@@ -98,8 +137,10 @@ class MediaPipeDetector:
                 f"pose_model_complexity must be 1: MediaPipe 0.10.14 downloads the models for 0 "
                 f"and 2 at run time, which fails offline; got {pose_model_complexity}"
             )
-        if hand_model_complexity not in (0, 1):
-            raise InputError(f"hand_model_complexity must be 0 or 1, got {hand_model_complexity}")
+        lm_complexity = hand_model_complexity if hand_landmark_complexity is None else hand_landmark_complexity
+        if hand_model_complexity not in (0, 1) or lm_complexity not in (0, 1):
+            raise InputError(f"hand_model_complexity and hand_landmark_complexity must be 0 or 1, got "
+                             f"{hand_model_complexity} and {hand_landmark_complexity}")
         if not 1 <= max_hands <= 16:
             raise InputError(f"max_hands must be in 1..16, got {max_hands}")
         if not 0.0 < second_pass_confidence <= 1.0 or not 0.0 <= pad_frac <= 1.0:
@@ -115,12 +156,10 @@ class MediaPipeDetector:
                                      min_detection_confidence=second_pass_confidence)
             if (static_image_mode if second_pass is None else second_pass) else None
         )
-        self._hands = mp.solutions.hands.Hands(
-            static_image_mode=static_image_mode, max_num_hands=max_hands,
-            model_complexity=hand_model_complexity,
-            min_detection_confidence=min_detection_confidence,
-            min_tracking_confidence=min_tracking_confidence,
-        )
+        self._hands = _hands_graph(mp, static=static_image_mode, max_hands=max_hands,
+                                   palm_complexity=hand_model_complexity, landmark_complexity=lm_complexity,
+                                   min_detection_confidence=min_detection_confidence,
+                                   min_tracking_confidence=min_tracking_confidence)
         if isinstance(max_people, bool) or not isinstance(max_people, int) or not 1 <= max_people <= 8:
             raise InputError(f"max_people must be a whole number in 1..8, got {max_people!r}")
         self._pose = (
