@@ -334,12 +334,12 @@ class Pipeline:
         lists) each result is passed on one frame later, so the last frame's result also carries
         the events that end the open episodes: one result per frame, none extra. A live source
         (``source.live``) gets every result at once, and its closing events come in one more
-        result with no frame (``meta["final"]``).
+        result with no frame (``meta["final"]``). A finite source's next frame is detected in a
+        thread while the current one goes on (:mod:`deixis.pipeline.ahead`; the same results).
         """
         sinks = list(sinks)
         live = bool(getattr(source, "live", False))
         pending: FrameResult | None = None
-        # a finite source's next frame is detected in a thread while this one goes on
         items = detect_ahead(source, lambda: self.detector, enabled=not live)
         try:
             for item, ahead in items:
