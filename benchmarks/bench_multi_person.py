@@ -15,7 +15,6 @@ import statistics
 import time
 
 from _common import machine
-from deixis.demo import _write_scene
 from deixis.pipeline import Pipeline, PipelineConfig
 from deixis.sources.synthetic import SyntheticSequenceSource, demo_scene
 
@@ -25,21 +24,15 @@ def main() -> None:
     ap.add_argument("--frames", type=int, default=150)
     args = ap.parse_args()
     print(f"machine: {machine()}")
-    import tempfile
-    from pathlib import Path
-
-    scene_file = Path(tempfile.mkdtemp()) / "scene.yaml"
-    _write_scene(demo_scene(), scene_file)
     src = SyntheticSequenceSource(demo_scene(), frames=args.frames, people=[(2.4, 1.3), (2.6, 0.45), (2.5, -0.45), (2.4, -1.3)],
                                   both_hands=True, camera_xy=(-1.2, 0.0), gesture_frames=30, rest_frames=5)
     t0 = time.perf_counter()
     items = list(src)
     print(f"rendered {len(items)} frames with 4 people in {time.perf_counter() - t0:.1f} s (not counted below)")
-    cfg = PipelineConfig(detector="truth", gesture="truth", ray_models=("fused", "hand_geometry", "shoulder_wrist"),
-                         scene=str(scene_file))
+    cfg = PipelineConfig(detector="truth", gesture="truth", ray_models=("fused", "hand_geometry", "shoulder_wrist"))
     stages: dict[str, list[float]] = {}
     arms, episodes, hands = set(), [], 0
-    with Pipeline(cfg) as p:
+    with Pipeline(cfg, scene=demo_scene()) as p:
         t0 = time.perf_counter()
         for res in p.run(items):
             if res.frame is None:

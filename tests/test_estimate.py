@@ -3,6 +3,7 @@ import pytest
 
 from deixis.errors import InputError
 from deixis.estimate import estimate_hand_direction
+from deixis.outputs.records import hand_direction_to_json
 from deixis.synth import render_pointing_scene
 
 
@@ -49,7 +50,7 @@ def test_no_depth_in_box_fails_with_reason(close_scene):
     frame = RGBDFrame(s.frame.color, depth, s.frame.camera)
     res = estimate_hand_direction(frame, b)
     assert not res.estimate.ok
-    assert res.to_dict()["reason"].startswith("segmentation: no valid depth")
+    assert hand_direction_to_json(res)["reason"].startswith("segmentation: no valid depth")
 
 
 def test_box_outside_image(close_scene):
@@ -57,9 +58,9 @@ def test_box_outside_image(close_scene):
         estimate_hand_direction(close_scene.frame, (700, 10, 720, 30))
 
 
-def test_to_dict_keys(close_scene):
+def test_json_keys(close_scene):
     s = close_scene
-    d = estimate_hand_direction(s.frame, s.truth.hand_box, human_box=s.truth.person_box).to_dict()
+    d = hand_direction_to_json(estimate_hand_direction(s.frame, s.truth.hand_box, human_box=s.truth.person_box))
     for key in ("status", "reason", "direction", "origin", "sign_resolved", "bound_deg", "points",
                 "time_ms", "hand_box", "timing_ms"):
         assert key in d
@@ -75,7 +76,7 @@ def test_index_keypoints_fix_finger_sign_and_sigma():
     assert e.ok and e.method == "keypoint_line" and e.sign_source == "keypoints"
     assert _axis_err(e.direction, h.direction) < 10.0 and float(e.direction @ h.direction) > 0
     assert res.sigma_deg == e.sigma_deg and res.sigma_deg > 0 and isinstance(res.uncertain, bool)
-    d = res.to_dict()
+    d = hand_direction_to_json(res)
     assert {"sigma_deg", "uncertain", "uncertain_reasons", "angle_to_los_deg"} <= set(d)
 
 

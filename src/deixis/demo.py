@@ -95,6 +95,7 @@ def run_demo(out_dir: str | Path = "deixis-demo", frames: int = 170, seed: int =
     """Run the demo (see the module docstring); returns a report and writes into ``out_dir``."""
     from deixis.outputs.jsonl import JsonlEventSink
     from deixis.outputs.overlay import draw_result
+    from deixis.outputs.records import event_to_json
     from deixis.pipeline import Pipeline, PipelineConfig
     from deixis.sources.synthetic import SyntheticSequenceSource, demo_scene
 
@@ -126,11 +127,11 @@ def run_demo(out_dir: str | Path = "deixis-demo", frames: int = 170, seed: int =
     errors: dict[str, list[tuple[float, float]]] = {m: [] for m in RAY_MODELS}
     best, best_score = None, -1
     timings: list[float] = []
-    with Pipeline(cfg) as pipe:
+    with Pipeline(cfg, scene=scene) as pipe:
         for res in pipe.run(source, sinks):
             for ev in res.events:
                 if ev.kind != "heartbeat" and ev.kind != "episode_updated":
-                    report.events.append(ev.to_dict())
+                    report.events.append(event_to_json(ev))
             if res.frame is None:
                 continue
             timings.append(res.timing_ms.get("total", 0.0))

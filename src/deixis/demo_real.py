@@ -74,6 +74,7 @@ def run_real_demo(out_dir: str | Path, data: str | Path | None = None, *, mcap: 
     from deixis.outputs.frames import FramesJsonlSink
     from deixis.outputs.jsonl import JsonlEventSink
     from deixis.outputs.overlay import draw_result
+    from deixis.outputs.records import event_to_json
     from deixis.pipeline import Pipeline, PipelineConfig
     from deixis.scene_fit import fit_planes, panel_grid, scene_dict
     from deixis.sources.files import ImageFolderSource
@@ -112,7 +113,7 @@ def run_real_demo(out_dir: str | Path, data: str | Path | None = None, *, mcap: 
     try:
         with Pipeline(PipelineConfig(), scene=scene) as pipe:
             for res in pipe.run(ImageFolderSource(folder), sinks):
-                episodes += [e.to_dict() for e in res.events if e.kind == "episode_ended"]
+                episodes += [event_to_json(e) for e in res.events if e.kind == "episode_ended"]
                 if res.frame is None or res.meta.get("final"):
                     continue
                 n += 1

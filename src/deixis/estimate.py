@@ -120,16 +120,6 @@ class HandDirection:
         """True when the estimate should not be trusted (see ``estimate.uncertain_reasons``)."""
         return self.estimate.uncertain
 
-    def to_dict(self) -> dict[str, Any]:
-        out = self.estimate.to_dict()
-        if not self.segment.ok and out["status"] == "failed":
-            out["reason"] = f"segmentation: {self.segment.reason}"
-        out["hand_box"] = list(self.hand_box.xyxy)
-        out["human_center"] = None if self.human_center is None else self.human_center.tolist()
-        out["time_ms"] = self.timing_ms.get("total", out["time_ms"])
-        out["timing_ms"] = dict(self.timing_ms)
-        return out
-
 
 def human_reference(
     frame: RGBDFrame,

@@ -37,13 +37,6 @@ class HandReport:
     gesture: GestureResult
     direction: HandDirection | None = None
 
-    def to_dict(self) -> dict[str, Any]:
-        d = self.detection.to_dict()
-        d.update(gesture=self.gesture.label, gesture_score=round(self.gesture.score, 4))
-        if self.direction is not None:
-            d["estimate"] = self.direction.to_dict()
-        return d
-
 
 @dataclass(frozen=True, eq=False)
 class FrameReport:

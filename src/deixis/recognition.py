@@ -77,16 +77,6 @@ class ArmState:
     gesture_score: float | None = None
     posture: str = ""
 
-    def to_dict(self) -> dict[str, object]:
-        f = self.features
-        return {"person": self.person, "arm": self.arm, "pointing": self.pointing,
-                "score": round(self.score, 3), "why": self.why,
-                "elbow_angle_deg": None if f is None else round(f.elbow_angle_deg, 1),
-                "bend_deg": None if f is None else round(f.bend_deg, 1),
-                "lift_deg": None if f is None else round(f.lift_deg, 1),
-                "extension": None if f is None else round(f.extension, 3),
-                "gesture_score": None if self.gesture_score is None else round(self.gesture_score, 3)}
-
 
 def _angle(a: np.ndarray, b: np.ndarray) -> float:
     na, nb = float(np.linalg.norm(a)), float(np.linalg.norm(b))

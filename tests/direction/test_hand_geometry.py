@@ -13,6 +13,7 @@ from deixis.direction.hand_geometry import (
     thin_end_sign,
 )
 from deixis.errors import InputError
+from deixis.outputs.records import estimate_to_json
 from tests.conftest import make_hand_cloud
 
 HUMAN = np.array([-0.5, 0.2, 1.3])  # behind the fist: the finger points away from the human
@@ -143,7 +144,7 @@ def test_reference_sweep_retries_when_too_few_points():
 def test_result_fields_and_bounds():
     pts = make_hand_cloud(np.random.default_rng(8), noise_m=0.003)
     est = estimate_direction(pts, human_center=HUMAN)
-    d = est.to_dict()
+    d = estimate_to_json(est)
     assert d["status"] == "ok" and d["reason"] == ""
     assert np.linalg.norm(d["direction"]) == pytest.approx(1.0)
     assert d["points"] == est.points_used > 0 and d["segment_points"] == 1000

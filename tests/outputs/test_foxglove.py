@@ -29,7 +29,8 @@ from deixis.outputs.foxglove import (  # noqa: E402
     _ns,
     _quat_from_matrix,
 )
-from deixis.pipeline.types import Event, FrameResult, PointingRay  # noqa: E402
+from deixis.outputs.records import event_to_json  # noqa: E402
+from deixis.pipeline.types import EpisodeRecord, Event, FrameResult, Heartbeat, PointingRay  # noqa: E402
 from deixis.targets import scene_from_dict  # noqa: E402
 
 SCENE = {"planes": [{"name": "wall", "point": [6, 0, 0], "normal": [-1, 0, 0]}],
@@ -62,8 +63,10 @@ def make_ray(sample, p_w1: float = 0.8) -> PointingRay:
 
 def make_results(sample) -> list[FrameResult]:
     ray = make_ray(sample)
-    started = Event("episode_started", T0, 0, {"episode": 1, "ray": ray.to_dict()})
-    beat = Event("heartbeat", T0 + 2 / 30, 2, {"people": 1, "dropped": 1})
+    started = Event("episode_started", T0, 0, EpisodeRecord(1, 0, ray.arm, ray.model, T0, ray.origin, ray.direction,
+                                                            ray.sigma_rad, ray.hit, ray.plane, ray.target,
+                                                            ray.probabilities, frames=1))
+    beat = Event("heartbeat", T0 + 2 / 30, 2, Heartbeat(2, 1, dropped=True, error="frame unreadable"))
     return [
         FrameResult(0, T0, sample.frame, rays=(ray,), events=(started,)),
         FrameResult(1, T0 + 1 / 30, sample.frame),  # nothing pointing: empty rays
@@ -154,8 +157,8 @@ def test_mcap_message_contents(tmp_path, sample, scene):
     with path.open("rb") as f:
         msgs = [(ch.topic, m.log_time, m.data) for _, ch, m in mcap_reader.make_reader(f).iter_messages()]
     events = [(t, json.loads(d)) for topic, t, d in msgs if topic == TOPICS["events"]]
-    assert events == [(round(T0 * 1e9), results[0].events[0].to_dict()),
-                      (round((T0 + 2 / 30) * 1e9), results[2].events[0].to_dict())]
+    assert events == [(round(T0 * 1e9), event_to_json(results[0].events[0])),
+                      (round((T0 + 2 / 30) * 1e9), event_to_json(results[2].events[0]))]
     image = next(d for topic, _, d in msgs if topic == TOPICS["image"])
     jpeg = image[image.index(b"\xff\xd8"):]  # the JPEG inside the protobuf message
     assert cv2.imdecode(np.frombuffer(jpeg, np.uint8), cv2.IMREAD_COLOR).shape == (480, 640, 3)
@@ -216,8 +219,9 @@ def test_bad_results_are_logged_not_raised_and_close_is_idempotent(tmp_path, sam
     sink = FoxgloveSink(mcap_path=path)
     sink.write("not a result")  # type: ignore[arg-type]
     sink.write(FrameResult(0, T0, sample.frame, rays=(ray, bad_box),
-                           events=(Event("episode_started", T0, 0, {"x": np.float32(1.5),
-                                                                    "nan": math.nan}),)))
+                           events=(Event("episode_started", T0, 0, EpisodeRecord(
+                               0, 0, "left", "fused", np.float32(1.5), np.zeros(3, np.float32),
+                               np.array([math.nan, 0.0, 1.0]), math.nan)),)))
     sink.close()
     sink.close()
     sink.write(FrameResult(1, T0 + 1, sample.frame))  # after close: ignored
@@ -302,7 +306,9 @@ def test_live_server_delivers_events(sample):
             ws.send(json.dumps({"op": "subscribe",
                                 "subscriptions": [{"id": 7, "channelId": events_ch["id"]},
                                                   {"id": 8, "channelId": image_ch["id"]}]}))
-            event = Event("episode_started", T0, 3, {"episode": 4, "target": "W1"})
+            ray = make_ray(sample)
+            event = Event("episode_started", T0, 3, EpisodeRecord(4, 0, ray.arm, ray.model, T0, ray.origin,
+                                                                  ray.direction, ray.sigma_rad, target="W1"))
             result = FrameResult(3, T0, sample.frame, rays=(make_ray(sample),), events=(event,))
             got: dict[int, bytes] = {}
             deadline = time.monotonic() + 5
@@ -319,7 +325,7 @@ def test_live_server_delivers_events(sample):
             data = got[7]
             assert data[0] == 0x01  # message data: op, subscription id, log time, payload
             assert struct.unpack_from("<Q", data, 5)[0] == round(T0 * 1e9)
-            assert json.loads(data[13:]) == event.to_dict()
+            assert json.loads(data[13:]) == event_to_json(event)
             image = got[8][13:]
             jpeg = np.frombuffer(image[image.index(b"\xff\xd8"):], np.uint8)
             assert cv2.imdecode(jpeg, cv2.IMREAD_COLOR).shape == (480, 640, 3)
@@ -350,13 +356,13 @@ import sys, time
 import numpy as np
 from deixis.camera import Camera, Intrinsics
 from deixis.frame import RGBDFrame
-from deixis.pipeline.types import Event, FrameResult
+from deixis.pipeline.types import Event, FrameResult, Heartbeat
 from deixis.outputs.foxglove import FoxgloveSink
 frame = RGBDFrame(np.full((120, 160, 3), 90, np.uint8), np.full((120, 160), 2.0, np.float32),
                   Camera(Intrinsics(130.0, 130.0, 79.5, 59.5, 160, 120)))
 sink = FoxgloveSink(mcap_path=sys.argv[1], flush_interval_s=0)
 for i in range(5):
-    sink.write(FrameResult(i, 1.0 + i, frame, events=(Event("heartbeat", 1.0 + i, i),)))
+    sink.write(FrameResult(i, 1.0 + i, frame, events=(Event("heartbeat", 1.0 + i, i, Heartbeat(i + 1, 0)),)))
 print("written", flush=True)
 time.sleep(60)
 """

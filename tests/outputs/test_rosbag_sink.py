@@ -15,7 +15,7 @@ from rosbags.highlevel import AnyReader  # noqa: E402
 
 from deixis.errors import InputError, OutputExistsError  # noqa: E402
 from deixis.outputs.rosbag import Ros2BagSink  # noqa: E402
-from deixis.pipeline.types import Event, FrameResult, PointingRay  # noqa: E402
+from deixis.pipeline.types import EpisodeRecord, Event, FrameResult, Heartbeat, PointingRay  # noqa: E402
 
 T0 = 1_700_000_000.25
 
@@ -29,17 +29,20 @@ def ray(origin, direction, hit=None, target=None, person=1):
                        probabilities={target: 0.9} if target else {})
 
 
+def episode(**kw):
+    return EpisodeRecord(1, 1, "right", "fused", T0, np.array([0.0, 0.0, 1.5]), np.array([1.0, 0.0, 0.0]), 0.05, **kw)
+
+
 def results():
     r0 = FrameResult(0, T0, None, rays=(
         ray([0.0, 0.0, 1.5], [1, 0, 0], hit=[2.0, 0.0, 1.5], target="door"),
         ray([0.1, 0.2, 1.4], [0, 1, 0]),
-    ), events=(Event("episode_started", T0, 0, {"episode": 1, "person": 1, "target": "door",
-                                                 "hit": np.array([2.0, 0.0, 1.5])}),))
+    ), events=(Event("episode_started", T0, 0, episode(hit=np.array([2.0, 0.0, 1.5]), target="door")),))
     r1 = FrameResult(1, T0 + 0.1, None)
     r2 = FrameResult(2, T0 + 0.2, None, rays=(
         ray([0.0, 0.0, 1.5], [0, 0, -1], hit=[0.0, 0.0, 0.0]),  # a hit but no target
-    ), events=(Event("episode_ended", T0 + 0.2, 2, {"episode": 1, "frames": np.int64(3)}),
-               Event("heartbeat", T0 + 0.2, 2, {"people": 1})))
+    ), events=(Event("episode_ended", T0 + 0.2, 2, episode(frames=np.int64(3), t_end=T0 + 0.2)),
+               Event("heartbeat", T0 + 0.2, 2, Heartbeat(3, 0, people=1))))
     return [r0, r1, r2]
 
 
@@ -95,10 +98,13 @@ def test_round_trip(tmp_path, storage):
     events = bag["/deixis/events"]
     assert [t for t, _, _ in events] == [ns(T0), ns(T0 + 0.2), ns(T0 + 0.2)]
     got = [json.loads(m.data) for _, m, _ in events]
-    assert got[0] == {"event": "episode_started", "t": T0, "frame": 0, "episode": 1, "person": 1,
-                      "target": "door", "hit": [2.0, 0.0, 1.5]}
-    assert got[1]["event"] == "episode_ended" and got[1]["frames"] == 3
-    assert got[2] == {"event": "heartbeat", "t": T0 + 0.2, "frame": 2, "people": 1}
+    assert got[0] == {"event": "episode_started", "t": T0, "frame": 0, "episode": 1, "person": 1, "arm": "right",
+                      "ray_model": "fused", "t_start": T0, "origin": [0.0, 0.0, 1.5], "direction": [1.0, 0.0, 0.0],
+                      "sigma_deg": 2.865, "hit": [2.0, 0.0, 1.5], "plane": None, "target": "door",
+                      "probabilities": {}, "frames": 0}
+    assert got[1]["event"] == "episode_ended" and got[1]["frames"] == 3 and got[1]["t_end"] == T0 + 0.2
+    assert got[2] == {"event": "heartbeat", "t": T0 + 0.2, "frame": 2, "people": 1, "hands": 0, "pointing": 0,
+                      "episodes_open": 0, "frames_seen": 3, "frames_dropped": 0}
 
 
 def test_existing_path_and_overwrite(tmp_path):

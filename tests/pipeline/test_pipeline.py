@@ -4,7 +4,7 @@ import pytest
 
 from deixis.errors import InputError
 from deixis.outputs.jsonl import JsonlEventSink
-from deixis.pipeline import Pipeline, PipelineConfig, load_config
+from deixis.pipeline import Pipeline, PipelineConfig, load_config, pipeline_from_config
 from deixis.sources.base import SourceItem
 from deixis.sources.synthetic import SyntheticSequenceSource, demo_scene
 
@@ -23,7 +23,7 @@ def test_episodes_targets_and_heartbeats(scene_file, tmp_path):
                          scene=str(scene_file))
     src = SyntheticSequenceSource(demo_scene(), frames=110)
     sink = JsonlEventSink(tmp_path / "e.jsonl")
-    with Pipeline(cfg) as p:
+    with pipeline_from_config(cfg) as p:  # reads the scene file the config names
         results = list(p.run(src, [sink]))
     sink.close()
     events = [json.loads(x) for x in (tmp_path / "e.jsonl").read_text().splitlines()]
@@ -96,9 +96,20 @@ def test_four_people_both_hands_each_get_their_own_tracks_and_events(scene_file)
     people = [(2.4, 1.3), (2.6, 0.45), (2.5, -0.45), (2.4, -1.3)]
     src = SyntheticSequenceSource(demo_scene(), frames=64, people=people, both_hands=True, camera_xy=(-1.2, 0.0),
                                   gesture_frames=16, rest_frames=4)
-    cfg = PipelineConfig(detector="truth", gesture="truth", ray_models=("hand_geometry",), scene=str(scene_file))
-    with Pipeline(cfg) as p:
+    cfg = PipelineConfig(detector="truth", gesture="truth", ray_models=("hand_geometry",))
+    with Pipeline(cfg, scene=demo_scene()) as p:
         events = [e for r in p.run(src) for e in r.events if e.kind == "episode_ended"]
-    keys = {(e.data["person"], e.data["arm"]) for e in events}
+    keys = {(e.data.person, e.data.arm) for e in events}
     assert {k[0] for k in keys} == {0, 1, 2, 3}
     assert {"left", "right"} <= {k[1] for k in keys}
+
+
+def test_the_pipeline_takes_objects_and_reads_no_files(scene_file):
+    cfg = PipelineConfig(detector="truth", gesture="truth", scene=str(scene_file))
+    with pytest.raises(InputError, match=r"takes the scene as an object.*pipeline_from_config"):
+        Pipeline(cfg)
+    with pytest.raises(InputError, match="takes the calibration as an object"):
+        Pipeline(PipelineConfig(calibration="profiles.json"))
+    with pipeline_from_config(cfg) as p:
+        assert [t.id for t in p.scene.targets] == [t.id for t in demo_scene().targets]
+        assert p.profiles is None

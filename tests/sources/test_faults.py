@@ -29,8 +29,8 @@ def test_drops_delays_corruption_and_disconnects_are_survived(frames):
     assert dropped == 3 + 2  # and the two failed reads while disconnected
     assert live.reconnects == 1 and not live.gave_up
     beats = [e for r in results for e in r.events if e.kind == "heartbeat"]
-    assert beats[-1].data["frames_dropped"] == 5
-    assert any("disconnected" in (b.data.get("error") or "") for b in beats)
+    assert beats[-1].data.frames_dropped == 5
+    assert any("disconnected" in (b.data.error or "") for b in beats)
 
 
 def test_a_stall_is_reported():
@@ -39,7 +39,7 @@ def test_a_stall_is_reported():
     with Pipeline(PipelineConfig(detector="truth", gesture="truth")) as p:
         p.stall_s = 0.2
         beats = [e for r in p.run(live) for e in r.events if e.kind == "heartbeat"]
-    assert any(b.data.get("stalled") for b in beats)
+    assert any(b.data.stalled for b in beats)
 
 
 def test_gives_up_after_bounded_retries():

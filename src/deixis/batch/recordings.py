@@ -15,13 +15,14 @@ import json
 import logging
 import os
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from deixis.errors import InputError, OutputExistsError
 from deixis.outputs.jsonl import event_line, finite_json
 
-__all__ = ["open_source", "process_recording", "run_batch"]
+__all__ = ["RecordingResult", "open_source", "process_recording", "run_batch"]
 
 log = logging.getLogger(__name__)
 
@@ -68,14 +69,40 @@ def open_source(spec: str, camera: str | Path | None = None, *, start: int = 0, 
                      f"a ROS bag (.bag, .db3, .mcap), 'realsense' or 'synth'")
 
 
-def process_recording(task: tuple[str, dict[str, Any]]) -> dict[str, Any]:
+@dataclass(frozen=True)
+class RecordingResult:
+    """What one recording gave (picklable: it comes back from a worker).
+
+    Attributes:
+        recording: the input as given.
+        frames: frames processed; dropped: frames that could not be read or failed.
+        rows: one table row per pointing ray per frame (``recording``, ``frame``, ``t`` and the
+            ray's JSON fields, :func:`deixis.outputs.records.ray_to_json`).
+        episodes: the JSON of every ended episode's event, with its ``recording``.
+        seconds: wall time.
+    """
+
+    recording: str
+    frames: int
+    dropped: int
+    rows: tuple[dict[str, Any], ...]
+    episodes: tuple[dict[str, Any], ...]
+    seconds: float
+
+
+_ROW_KEYS = ("person", "arm", "ray_model", "origin", "direction", "sigma_deg", "hit", "plane", "target")
+
+
+def process_recording(task: tuple[str, dict[str, Any]]) -> RecordingResult:
     """Run the pipeline on one recording (a picklable top-level function for the engines).
 
     A data set of stills (``source.stills``, the seed's layout) runs sample by sample, so no
     episode links two unrelated samples. A recording whose every frame failed raises
     :class:`InputError` with the first frame's reason (it is failed, not "ok").
     """
-    from deixis.pipeline import Pipeline, PipelineConfig
+    from deixis.outputs.records import event_to_json, ray_to_json
+    from deixis.pipeline import PipelineConfig
+    from deixis.pipeline.files import pipeline_from_config
 
     spec, cfg_dict = task
     cfg = PipelineConfig(**{k: (tuple(v) if k == "ray_models" else v) for k, v in cfg_dict.items()})
@@ -85,7 +112,7 @@ def process_recording(task: tuple[str, dict[str, Any]]) -> dict[str, Any]:
     src = open_source(spec)
     n, first_error = 0, None
     try:
-        with Pipeline(cfg) as pipe:
+        with pipeline_from_config(cfg) as pipe:
             runs = ([item] for item in src) if getattr(src, "stills", False) else [src]
             for feed in runs:
                 for res in pipe.run(feed):
@@ -94,20 +121,17 @@ def process_recording(task: tuple[str, dict[str, Any]]) -> dict[str, Any]:
                     elif res.error and first_error is None:
                         first_error = f"frame {res.index}: {res.error}"
                     for r in res.rays:
-                        d = r.to_dict()
+                        d = ray_to_json(r)
                         rows.append({"recording": spec, "frame": res.index, "t": round(res.timestamp, 6),
-                                     "person": d["person"], "arm": d["arm"], "ray_model": d["ray_model"],
-                                     "origin": d["origin"], "direction": d["direction"],
-                                     "sigma_deg": d["sigma_deg"], "hit": d["hit"], "plane": d["plane"],
-                                     "target": d["target"]})
-                    episodes += [{"recording": spec, **e.to_dict()} for e in res.events if e.kind == "episode_ended"]
+                                     **{k: d[k] for k in _ROW_KEYS}})
+                    episodes += [{"recording": spec, **event_to_json(e)} for e in res.events
+                                 if e.kind == "episode_ended"]
             dropped = pipe.frames_dropped
     finally:
         src.close()
     if n == 0 and first_error is not None:
         raise InputError(f"every frame failed ({dropped} dropped); the first: {first_error}")
-    return {"recording": spec, "frames": n, "dropped": dropped, "rows": rows, "episodes": episodes,
-            "seconds": round(time.perf_counter() - t0, 3)}
+    return RecordingResult(spec, n, dropped, tuple(rows), tuple(episodes), round(time.perf_counter() - t0, 3))
 
 
 OUTPUTS = ("results.parquet", "results.jsonl", "episodes.jsonl", "summary.json")
@@ -188,10 +212,10 @@ def run_batch(inputs: list[str], out: str | Path, *, config: dict[str, Any] | No
             failures[spec] = why or "failed"
             per.append({"recording": spec, "status": "failed", "reason": failures[spec]})
             continue
-        rows += res["rows"]
-        eps += res["episodes"]
-        per.append({"recording": spec, "status": "ok", "frames": res["frames"], "dropped": res["dropped"],
-                    "rays": len(res["rows"]), "episodes": len(res["episodes"]), "seconds": res["seconds"]})
+        rows += res.rows
+        eps += res.episodes
+        per.append({"recording": spec, "status": "ok", "frames": res.frames, "dropped": res.dropped,
+                    "rays": len(res.rows), "episodes": len(res.episodes), "seconds": res.seconds})
     rows.sort(key=lambda r: (r["recording"], r["frame"], r["person"], r["arm"], r["ray_model"]))
     _write_atomic(folder / "results.jsonl", _jsonl(rows))
     _write_atomic(folder / "episodes.jsonl", _jsonl(eps))

@@ -10,6 +10,12 @@ from typing import Any
 
 from deixis.cli.common import dumps, register
 from deixis.errors import InputError
+from deixis.outputs.records import (
+    finite_estimate_json,
+    hand_direction_to_json,
+    hand_report_to_json,
+    person_detection_to_json,
+)
 
 
 def _methods_help() -> str:
@@ -74,7 +80,7 @@ def _run_estimate(args: argparse.Namespace) -> int:
     human_box = Box.parse(args.human_box) if args.human_box else None
     res = estimate_hand_direction(frame, hand_box, human_box=human_box, method=args.method,
                                   noise=args.noise)
-    out = _finite_result(res.to_dict())
+    out = finite_estimate_json(hand_direction_to_json(res))
     if args.overlay is not None:
         _write_overlay(args.overlay, frame, [(hand_box, res, "hand")], quiet_stdout=args.json)
     if args.json:
@@ -84,20 +90,6 @@ def _run_estimate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _finite_result(out: dict[str, Any]) -> dict[str, Any]:
-    """A result whose direction or origin is not finite is a failure with a reason, never NaN."""
-    import math
-
-    if out.get("status") == "ok":
-        bad = [k for k in ("direction", "origin") if out.get(k) is None
-               or not all(isinstance(x, int | float) and math.isfinite(x) for x in out[k])]
-        if bad:
-            out = {**out, "status": "failed", "direction": None, "origin": None,
-                   "reason": f"the estimate's {' and '.join(bad)} is not finite (check the camera's focal length "
-                             f"and the depth units)"}
-    return out
-
-
 def _write_overlay(path: Path, frame: Any, items: list[tuple[Any, Any, str]], draw: Any = None,
                    quiet_stdout: bool = False) -> None:
     from deixis.viz.overlay import draw_box, draw_direction
@@ -105,7 +97,7 @@ def _write_overlay(path: Path, frame: Any, items: list[tuple[Any, Any, str]], dr
     img = frame.color.copy() if draw is None else draw
     for box, res, label in items:
         draw_box(img, box, (0, 255, 0), label)
-        if res is not None and res.estimate.ok and _finite_result(res.to_dict())["status"] == "ok":
+        if res is not None and res.estimate.ok and finite_estimate_json(hand_direction_to_json(res))["status"] == "ok":
             draw_direction(img, frame.camera.intrinsics, res.estimate.origin, res.estimate.direction,
                            0.3, (255, 40, 40), 3)
     from deixis.io.images import write_color
@@ -129,9 +121,10 @@ def _run_detected(args: argparse.Namespace, frame: Any) -> int:
                                   noise=args.noise)
     finally:
         detector.close()
-    out = {"hands": [{**h.to_dict(), **({"direction": _finite_result(h.direction.to_dict())}
-                                        if h.direction is not None else {})} for h in rep.hands],
-           "people": [p.to_dict() for p in rep.detections.people],
+    out = {"hands": [{**hand_report_to_json(h),
+                      **({"direction": finite_estimate_json(hand_direction_to_json(h.direction))}
+                         if h.direction is not None else {})} for h in rep.hands],
+           "people": [person_detection_to_json(p) for p in rep.detections.people],
            "timing_ms": {k: round(v, 3) for k, v in rep.timing_ms.items()}}
     if args.overlay is not None:
         base = _draw(frame.color, rep.detections, [h.gesture for h in rep.hands])
@@ -145,7 +138,7 @@ def _run_detected(args: argparse.Namespace, frame: Any) -> int:
         d = h.detection
         print(f"hand {i}: box {list(d.box.xyxy)} {d.handedness} {h.gesture.label} ({h.gesture.score:.2f})")
         if h.direction is not None:
-            _print_estimate(_finite_result(h.direction.to_dict()), indent="  ")
+            _print_estimate(finite_estimate_json(hand_direction_to_json(h.direction)), indent="  ")
     t = rep.timing_ms
     print(f"time: {t['total']:.1f} ms (detect {t['detect']:.1f}, classify {t['classify']:.1f}, "
           f"direction {t['direction']:.1f})")

@@ -82,6 +82,11 @@ def _draw(img: Any, det: Any, gestures: list[Any]) -> Any:
 
 def _run_detect(args: argparse.Namespace) -> int:
     from deixis.io.images import read_color
+    from deixis.outputs.records import (
+        gesture_fields,
+        hand_detection_to_json,
+        person_detection_to_json,
+    )
     from deixis.perception import associate
 
     targets = _overlay_targets(args)
@@ -94,11 +99,9 @@ def _run_detect(args: argparse.Namespace) -> int:
             gestures = [clf(img, h) for h in det.hands]
             hands = []
             for h, g in zip(det.hands, gestures, strict=True):
-                d = h.to_dict()
-                d.update(gesture=g.label, gesture_score=round(g.score, 4))
-                hands.append(d)
+                hands.append({**hand_detection_to_json(h), **gesture_fields(g)})
             out: dict[str, Any] = {"image": str(path), "hands": hands,
-                                   "people": [p.to_dict() for p in det.people],
+                                   "people": [person_detection_to_json(p) for p in det.people],
                                    "timing_ms": {k: round(v, 2) for k, v in det.timing_ms.items()}}
             if args.json:
                 print(dumps(out))

@@ -48,6 +48,7 @@ def _run_targets(args: argparse.Namespace) -> int:
     from deixis.io.profiles import load_profiles
     from deixis.io.scenes import load_scene
     from deixis.io.skeletons import read_skeleton_jsonl
+    from deixis.outputs.records import episode_result_to_json
     from deixis.referencing import reference_episodes
 
     _check_out(args.out, args.overwrite, {"--keypoints": args.keypoints, "--scene": args.scene,
@@ -60,7 +61,7 @@ def _run_targets(args: argparse.Namespace) -> int:
                              profiles=profiles, max_elbow_angle_deg=args.max_elbow_angle)
     with args.out.open("w", encoding="utf-8") as fh:
         for e in eps:
-            fh.write(dumps(e.to_dict()) + "\n")
+            fh.write(dumps(episode_result_to_json(e)) + "\n")
             fh.flush()
     hits = sum(e.target is not None for e in eps)
     print(f"{len(eps)} pointing episode(s), {hits} with a target; wrote {args.out}")

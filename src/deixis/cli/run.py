@@ -115,7 +115,7 @@ def _sinks(args: argparse.Namespace, scene: Any) -> list[Any]:
 def _run(args: argparse.Namespace) -> int:
     from deixis._progress import progress
     from deixis.io.paths import scene_argument
-    from deixis.pipeline import Pipeline, load_config
+    from deixis.pipeline import EpisodeRecord, load_config, pipeline_from_config
 
     args.scene = scene_argument(args.scene)
     cfg = load_config(args.config)
@@ -153,7 +153,7 @@ def _run(args: argparse.Namespace) -> int:
         source = open_source(args.source, args)
     sinks: list[Any] = []
     try:
-        pipe = Pipeline(cfg)
+        pipe = pipeline_from_config(cfg)
         sinks = _sinks(args, pipe.scene)
         if events is None and args.events is not None:  # last: a refused output leaves no new log
             events = JsonlEventSink(args.events, overwrite=args.overwrite, fsync_interval_s=args.fsync_interval,
@@ -173,7 +173,7 @@ def _run(args: argparse.Namespace) -> int:
 
     old = signal.signal(signal.SIGTERM, on_signal)
     n, pointing_frames, t0, last = 0, 0, time.perf_counter(), 0.0
-    episodes = []
+    episodes: list[EpisodeRecord] = []
     failed = None
     try:
         total = source.length
@@ -198,11 +198,11 @@ def _run(args: argparse.Namespace) -> int:
         for res in bar:
             failed = failed or next((s.failed for s in sinks if getattr(s, "failed", None) is not None), None)
             if res.meta.get("final"):  # the closing result of a finite source is not a frame
-                episodes += [e for e in res.events if e.kind == "episode_ended"]
+                episodes += res.ended_episodes
                 continue
             n += 1
             pointing_frames += bool(res.rays)
-            episodes += [e for e in res.events if e.kind == "episode_ended"]
+            episodes += res.ended_episodes
             if source.live and not args.quiet and time.perf_counter() - last > 1.0:
                 last = time.perf_counter()
                 fps = n / max(last - t0, 1e-9)
@@ -225,12 +225,11 @@ def _run(args: argparse.Namespace) -> int:
     print(f"{n} frames in {dt:.1f} s ({n / max(dt, 1e-9):.1f} fps), {pipe.frames_dropped} dropped, "
           f"{pointing_frames} with pointing, {len(episodes)} episode(s)")
     offset = events.episode_offset if events is not None else 0
-    for e in episodes:
-        d = e.data
-        aim = f"-> {d['target']} ({d['plane']})" if d.get("target") else (
-            f"-> the {d['plane']}" if d.get("plane") else "-> nothing (no scene)" if pipe.scene is None else "-> nothing")
-        print(f"  episode {d['episode'] + offset}: person {d['person']} {d['arm']} "
-              f"{d['t_start']:.2f}-{d.get('t_end', 0):.2f} s {aim}")
+    for d in episodes:
+        aim = f"-> {d.target} ({d.plane})" if d.target else (
+            f"-> the {d.plane}" if d.plane else "-> nothing (no scene)" if pipe.scene is None else "-> nothing")
+        print(f"  episode {d.episode + offset}: person {d.person} {d.arm} "
+              f"{d.t_start:.2f}-{d.t_end or 0:.2f} s {aim}")
     if failed is not None:
         print(one_line(f"deixis run: write failed, run stopped after frame {n - 1}: {failed}"), file=sys.stderr)
         return 1

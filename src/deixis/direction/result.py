@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
@@ -73,32 +72,3 @@ class DirectionEstimate:
     def ok(self) -> bool:
         return self.status == "ok"
 
-    def to_dict(self) -> dict[str, Any]:
-        """A JSON-ready mapping (the ``deixis estimate --json`` fields)."""
-
-        def vec(a: np.ndarray | None) -> list[float] | None:
-            return None if a is None else [float(x) for x in a]
-
-        return {
-            "status": self.status,
-            "reason": self.reason,
-            "direction": vec(self.direction),
-            "origin": vec(self.origin),
-            "tip": vec(self.tip),
-            "sign_resolved": self.sign_resolved,
-            "sign_source": self.sign_source,
-            "bound_deg": self.bound_deg,
-            "bound_seed_deg": self.bound_seed_deg,
-            "bound_informative": self.bound_informative,
-            "sigma_star_m": self.sigma_star_m,
-            "points": self.points_used,
-            "segment_points": self.n_points,
-            "eigenvalues": vec(self.eigenvalues),
-            "method": self.method,
-            "time_ms": self.time_ms,
-            "notes": list(self.notes),
-            "sigma_deg": self.sigma_deg,
-            "uncertain": self.uncertain,
-            "uncertain_reasons": list(self.uncertain_reasons),
-            "angle_to_los_deg": self.angle_to_los_deg,
-        }

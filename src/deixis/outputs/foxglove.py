@@ -3,7 +3,7 @@
 :class:`FoxgloveSink` publishes every :class:`deixis.pipeline.types.FrameResult` on these topics
 (frame ids ``world`` and ``camera``; times are the result's ``timestamp`` in nanoseconds):
 
-- ``/deixis/events`` (JSON, schema ``deixis.Event``): every :class:`Event` as ``Event.to_dict()``;
+- ``/deixis/events`` (JSON, schema ``deixis.Event``): every :class:`Event` as ``event_to_json(event)``;
 - ``/deixis/image`` (``foxglove.CompressedImage``, JPEG, ``camera``): the colour image with hand
   boxes and the rays projected into it;
 - ``/deixis/scene`` (``foxglove.SceneUpdate``, ``world``): an arrow per ray (origin to 2 m along
@@ -61,6 +61,7 @@ from deixis.camera import points_from_depth, transform_points
 from deixis.errors import DeixisError, InputError, InputTypeError, OutputExistsError
 from deixis.frame import RGBDFrame
 from deixis.outputs.base import Sink
+from deixis.outputs.records import event_to_json
 from deixis.pipeline.types import Event, FrameResult, PointingRay
 from deixis.targets import Scene
 from deixis.viz.overlay import draw_box, draw_direction
@@ -361,7 +362,7 @@ class FoxgloveSink(Sink):
 
     def _log_events(self, events: tuple[Event, ...], t_ns: int | None) -> None:
         for ev in events:
-            data = json.dumps(_jsonable(ev.to_dict()), allow_nan=False).encode("utf-8")
+            data = json.dumps(_jsonable(event_to_json(ev)), allow_nan=False).encode("utf-8")
             self._ch_events.log(data, log_time=t_ns)
 
     def _log_camera(self, frame: RGBDFrame, t_ns: int | None) -> None:

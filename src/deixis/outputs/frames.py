@@ -14,7 +14,7 @@ Keys of each line:
   ``target``, ``probabilities``;
 - ``timing_ms``: per-stage times.
 
-:func:`frame_record` gives the same dict in Python. Lines are flushed as written (a crash keeps
+:func:`deixis.outputs.records.frame_to_json` gives the same dict in Python. Lines are flushed as written (a crash keeps
 every complete line); an existing file is not replaced without ``overwrite``, the file is locked
 while it is written, and a failed write stops the run without a torn line.
 
@@ -25,46 +25,17 @@ Example:
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Any
 
 from deixis.outputs.jsonl import JsonlEventSink, event_line
+from deixis.outputs.records import frame_to_json
 
-__all__ = ["FramesJsonlSink", "frame_record"]
-
-
-def _vec(a: Any, nd: int = 5) -> list[float] | None:
-    if a is None:
-        return None
-    vals = [round(float(x), nd) for x in a]
-    return vals if all(math.isfinite(v) for v in vals) else None
-
-
-def frame_record(res: Any) -> dict[str, Any]:
-    """One :class:`deixis.pipeline.FrameResult` as a JSON-ready dict (see the module docstring)."""
-    ids = list(res.person_ids) or list(range(len(res.people)))
-    people = [{"id": ids[k] if k < len(ids) else k, "box": list(p.box.xyxy), "score": round(float(p.score), 3)}
-              for k, p in enumerate(res.people)]
-    hands = []
-    for hr in res.hands:
-        h = hr.detection
-        person = ids[h.person] if h.person is not None and h.person < len(ids) else None
-        hands.append({"box": list(h.box.xyxy), "handedness": h.handedness, "gesture": hr.gesture.label,
-                      "gesture_score": round(float(hr.gesture.score), 4), "person": person})
-    rays = []
-    for r in res.rays:
-        d = r.to_dict()
-        d["origin_cam"] = _vec(r.origin_cam)
-        d["direction_cam"] = _vec(r.direction_cam, 6)
-        rays.append(d)
-    return {"frame": res.index, "t": round(float(res.timestamp), 6), "error": res.error, "people": people,
-            "hands": hands, "arms": [a.to_dict() for a in res.arms], "rays": rays,
-            "timing_ms": {k: round(float(v), 3) for k, v in res.timing_ms.items()}}
+__all__ = ["FramesJsonlSink"]
 
 
 class FramesJsonlSink(JsonlEventSink):
-    """Write :func:`frame_record` of every processed frame to a JSON Lines file, with the event
+    """Write :func:`deixis.outputs.records.frame_to_json` of every processed frame to a JSON Lines file, with the event
     log's safety rules (:class:`deixis.outputs.jsonl.JsonlEventSink`): an exclusive lock, one
     whole line per frame, and a failed write that cuts the file back to its last complete line
     and stops the run (:attr:`failed`)."""
@@ -78,7 +49,7 @@ class FramesJsonlSink(JsonlEventSink):
     def write(self, result: Any) -> None:
         if self._fd is None or result.meta.get("final"):
             return
-        self._write_bytes(event_line(frame_record(result)), result.index)
+        self._write_bytes(event_line(frame_to_json(result)), result.index)
         if self._fd is not None:
             self.count += 1
             self.last_frame = result.index

@@ -34,6 +34,7 @@ from typing import Any
 
 from deixis.errors import InputError, OutputExistsError, OutputWriteError
 from deixis.outputs.base import Sink
+from deixis.outputs.records import event_to_json
 
 __all__ = ["JsonlEventSink", "event_line", "finite_json"]
 
@@ -160,7 +161,7 @@ class JsonlEventSink(Sink):
         for ev in result.events:
             if ev.kind == "heartbeat" and not self.heartbeats:
                 continue
-            d = ev.to_dict()
+            d = event_to_json(ev)
             if self.episode_offset and ev.kind.startswith("episode_") and isinstance(d.get("episode"), int) \
                     and d["episode"] >= 0:
                 d["episode"] += self.episode_offset

@@ -7,7 +7,7 @@ Topics (all stamped with the input's ``FrameResult.timestamp``, header ``frame_i
   (so rays of earlier frames disappear in RViz / Foxglove), one ARROW per ray (origin to origin +
   ``arrow_length_m`` * direction, namespace ``deixis/rays``) and, for rays with a target, a SPHERE
   at the hit (namespace ``deixis/targets``);
-- ``/deixis/events`` ``std_msgs/msg/String``: the JSON of every ``Event.to_dict()``.
+- ``/deixis/events`` ``std_msgs/msg/String``: the JSON of every event (:func:`deixis.outputs.records.event_to_json`).
 
 Example:
     >>> with Ros2BagSink("out_bag") as sink:  # doctest: +SKIP
@@ -31,6 +31,7 @@ import numpy as np
 from deixis._deps import require
 from deixis.errors import InputError, OutputExistsError
 from deixis.outputs.base import Sink
+from deixis.outputs.records import event_to_json
 
 __all__ = ["Ros2BagSink"]
 
@@ -234,7 +235,7 @@ class Ros2BagSink(Sink):
         msgs.append((MARKER_TOPIC, self._t["visualization_msgs/msg/MarkerArray"](markers=markers)))
         msgs.extend(
             (EVENT_TOPIC, self._t["std_msgs/msg/String"](
-                data=json.dumps(event.to_dict(), default=_json_default)))
+                data=json.dumps(event_to_json(event), default=_json_default)))
             for event in result.events
         )
         raws = [(topic, self._ts.serialize_cdr(msg, _TOPICS[topic])) for topic, msg in msgs]

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
@@ -35,15 +34,6 @@ class HandDetection:
     landmarks_world: np.ndarray | None = None
     person: int | None = None
 
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "box": list(self.box.xyxy),
-            "score": float(self.score),
-            "handedness": self.handedness,
-            "landmarks_px": None if self.landmarks_px is None else np.round(self.landmarks_px, 2).tolist(),
-            "person": self.person,
-        }
-
 
 @dataclass(frozen=True, eq=False)
 class PersonDetection:
@@ -64,14 +54,6 @@ class PersonDetection:
     visibility: dict[str, float] = field(default_factory=dict)
     keypoints_world: dict[str, np.ndarray] = field(default_factory=dict)
     mask: np.ndarray | None = None
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "box": list(self.box.xyxy),
-            "score": float(self.score),
-            "keypoints_px": {k: [round(float(v[0]), 2), round(float(v[1]), 2)] for k, v in self.keypoints_px.items()},
-            "visibility": {k: round(float(v), 3) for k, v in self.visibility.items()},
-        }
 
 
 @dataclass(frozen=True, eq=False)

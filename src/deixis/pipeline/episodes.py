@@ -12,23 +12,18 @@ memory stays flat over long runs.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 
 from deixis.direction.skeleton import Ray
 from deixis.pipeline.config import PipelineConfig
-from deixis.pipeline.types import Event
+from deixis.pipeline.types import EpisodeRecord, Event
 from deixis.referencing.core import Resolved, episode_ray
 from deixis.temporal import Episode, EpisodeTracker, OneEuroFilter
 
 __all__ = ["EpisodeStage"]
 
 Key = tuple[int, str]
-
-
-def _vec(a: np.ndarray | None, nd: int) -> list[float] | None:
-    return None if a is None else [round(float(x), nd) for x in a]
 
 
 class EpisodeStage:
@@ -67,16 +62,11 @@ class EpisodeStage:
             self._ids[key] = self.next_id
             self.next_id += 1
         res = self._resolve(ray, key[0])
-        data: dict[str, Any] = {
-            "episode": self._ids.get(key, -1), "person": key[0], "arm": key[1], "ray_model": ray.model,
-            "t_start": round(ep.t_start, 6), "origin": _vec(ray.origin, 5), "direction": _vec(ray.direction, 6),
-            "sigma_deg": round(float(np.degrees(ray.sigma_rad)), 3),
-            "hit": _vec(res.hit, 5) if res else None, "plane": res.plane if res else None,
-            "target": res.target if res else None,
-            "probabilities": {k: round(v, 5) for k, v in res.probabilities.items()} if res else {},
-            "frames": len(ep.t)}
+        data = EpisodeRecord(
+            self._ids.get(key, -1), key[0], key[1], ray.model, ep.t_start, ray.origin, ray.direction, ray.sigma_rad,
+            res.hit if res else None, res.plane if res else None, res.target if res else None,
+            dict(res.probabilities) if res else {}, len(ep.t), ep.t_end if kind == "episode_ended" else None)
         if kind == "episode_ended":
-            data["t_end"] = round(ep.t_end, 6)
             self._ids.pop(key, None)
         return Event(kind, t, index, data)
 

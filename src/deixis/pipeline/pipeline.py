@@ -19,7 +19,7 @@ from __future__ import annotations
 import logging
 import math
 import time
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import replace
 from typing import TYPE_CHECKING, Any
 
@@ -32,20 +32,27 @@ from deixis.errors import DeixisError, InputError
 from deixis.frame import RGBDFrame
 from deixis.pipeline.config import PipelineConfig
 from deixis.pipeline.episodes import EpisodeStage
-from deixis.pipeline.types import Event, FrameResult, PointingRay
+from deixis.pipeline.types import Event, FrameResult, Heartbeat, PointingRay
 from deixis.recognition import ArmDecider, ArmState, arm_features
 from deixis.referencing.core import Resolved, resolve
 from deixis.sources.base import SourceItem
-from deixis.temporal import PersonTracker
+from deixis.temporal import EpisodeTracker, PersonTracker
 
 if TYPE_CHECKING:
+    from deixis.calibration import CalibrationProfile
     from deixis.estimate import HandDirection
     from deixis.lift import Skeleton3D
+    from deixis.outputs.base import Sink
+    from deixis.perception import Detector
     from deixis.perception.gesture import GestureResult
     from deixis.perception.types import Detections, HandDetection
     from deixis.pointing import HandReport
+    from deixis.targets import Scene
 
-__all__ = ["Pipeline"]
+__all__ = ["Classifier", "Pipeline"]
+
+#: a gesture classifier: (rgb or None, hand) -> GestureResult (see deixis.perception.gesture)
+Classifier = Callable[[np.ndarray | None, "HandDetection"], "GestureResult"]
 
 log = logging.getLogger(__name__)
 
@@ -70,25 +77,29 @@ class Pipeline:
     Args:
         config: a :class:`PipelineConfig` (or None for the defaults).
         detector, classifier: objects to use instead of building them from the config.
-        scene, profiles: a :class:`deixis.targets.Scene` and calibration profiles to use instead
-            of reading the config's files.
+        scene: the :class:`deixis.targets.Scene` rays are resolved against (None: no targets).
+        profiles: calibration profiles by user or person id.
+
+    The pipeline reads no files: a configuration that names a scene or calibration file is built
+    with :func:`deixis.pipeline.pipeline_from_config`, which reads them.
+
+    Raises:
+        InputError: ``config`` names a scene or calibration file and no object was given for it.
     """
 
-    def __init__(self, config: PipelineConfig | None = None, *, detector: Any = None, classifier: Any = None,
-                 scene: Any = None, profiles: Any = None) -> None:
+    def __init__(self, config: PipelineConfig | None = None, *, detector: Detector | None = None,
+                 classifier: Classifier | None = None, scene: Scene | None = None,
+                 profiles: Mapping[str, CalibrationProfile] | None = None) -> None:
         self.config = config or PipelineConfig()
+        for key, given in (("scene", scene), ("calibration", profiles)):
+            path = getattr(self.config, key)
+            if path and given is None:
+                raise InputError(f"Pipeline takes the {key} as an object, and the config names the file {path}: "
+                                 f"build it with deixis.pipeline.pipeline_from_config(config), which reads it")
         self._detector = detector
         self._classifier = classifier
         self.scene = scene
-        if self.scene is None and self.config.scene:
-            from deixis.io.scenes import load_scene
-
-            self.scene = load_scene(self.config.scene)
         self.profiles = profiles
-        if self.profiles is None and self.config.calibration:
-            from deixis.io.profiles import load_profiles
-
-            self.profiles = load_profiles(self.config.calibration)
         self.persons = PersonTracker(gate_m=0.8)
         self.decider = ArmDecider()
         self.episode_stage = EpisodeStage(self.config, self._resolve)
@@ -103,7 +114,7 @@ class Pipeline:
 
     # ----------------------------------------------------------------------------------------
     @property
-    def detector(self) -> Any:
+    def detector(self) -> Detector | None:
         if self._detector is None and self.config.detector != "truth":
             from deixis.perception import get_detector
 
@@ -116,7 +127,7 @@ class Pipeline:
         return self._detector
 
     @property
-    def classifier(self) -> Any:
+    def classifier(self) -> Classifier | None:
         if self._classifier is None and self.config.gesture != "truth":
             from deixis.perception import get_gesture_classifier
 
@@ -138,7 +149,7 @@ class Pipeline:
 
     # ----------------------------------------------------------------------------------------
     @property
-    def episodes(self) -> dict[tuple[int, str], Any]:
+    def episodes(self) -> dict[tuple[int, str], EpisodeTracker]:
         """The live episode trackers, per (person, arm)."""
         return self.episode_stage.trackers
 
@@ -149,8 +160,8 @@ class Pipeline:
         return resolve(self.scene, ray, prof)
 
     # ----------------------------------------------------------------------------------------
-    def process(self, frame: RGBDFrame, *, index: int | None = None, detections: Any = None,
-                gestures: Any = None) -> FrameResult:
+    def process(self, frame: RGBDFrame, *, index: int | None = None, detections: Detections | None = None,
+                gestures: Sequence[GestureResult] | None = None) -> FrameResult:
         """Run every stage on one frame; track, arm and episode state carry over between calls."""
         idx = self.frames_seen if index is None else index
         self.frames_seen += 1
@@ -172,17 +183,16 @@ class Pipeline:
         timing["resolve"] = (t5 - t4) * 1e3
         events = self.episode_stage.update(t, idx, primary)
         if self.config.heartbeat_every and idx % self.config.heartbeat_every == 0:
-            events.append(Event("heartbeat", t, idx, {
-                "people": len(det.people), "hands": len(det.hands), "pointing": len(primary),
-                "episodes_open": self.episode_stage.open_count,
-                "frames_seen": self.frames_seen, "frames_dropped": self.frames_dropped}))
+            events.append(Event("heartbeat", t, idx, Heartbeat(
+                self.frames_seen, self.frames_dropped, people=len(det.people), hands=len(det.hands),
+                pointing=len(primary), episodes_open=self.episode_stage.open_count)))
         timing["episodes"] = (time.perf_counter() - t5) * 1e3
         timing["total"] = (time.perf_counter() - t0) * 1e3
         return FrameResult(idx, t, frame, tuple(hand_reports), det.people, skeletons, tuple(rays), tuple(events),
                            timing, arms=tuple(arms), person_ids=tuple(ids))
 
     # stages ----------------------------------------------------------------------------------
-    def _detect(self, frame: RGBDFrame, detections: Any, gestures: Any,
+    def _detect(self, frame: RGBDFrame, detections: Detections | None, gestures: Sequence[GestureResult] | None,
                 timing: dict[str, float]) -> tuple[Detections, list[GestureResult]]:
         """detect -> associate hands with people -> classify every hand's gesture."""
         from deixis.perception import associate
@@ -320,7 +330,7 @@ class Pipeline:
         return self.episode_stage.finish(self._last_t, self.frames_seen)
 
     # ----------------------------------------------------------------------------------------
-    def run(self, source: Iterable[SourceItem], sinks: Iterable[Any] = (), *,
+    def run(self, source: Iterable[SourceItem], sinks: Iterable[Sink] = (), *,
             on_result: Callable[[FrameResult], None] | None = None, stop: Callable[[], bool] | None = None) -> Iterator[FrameResult]:
         """Stream a source through the pipeline, writing each result to every sink.
 
@@ -345,8 +355,8 @@ class Pipeline:
                 stalled = time.monotonic() - self._last_good > self.stall_s
                 res = FrameResult(item.index, item.timestamp, None, error=item.error or "no frame",
                                   events=(Event("heartbeat", item.timestamp, item.index,
-                                                {"frames_seen": self.frames_seen, "frames_dropped": self.frames_dropped,
-                                                 "stalled": stalled, "error": item.error}),))
+                                                Heartbeat(self.frames_seen, self.frames_dropped, dropped=True,
+                                                          stalled=stalled, error=item.error)),))
             else:
                 self._last_good = time.monotonic()
                 try:
@@ -377,7 +387,7 @@ class Pipeline:
             yield res
 
     @staticmethod
-    def _emit(res: FrameResult, sinks: list[Any], on_result: Callable[[FrameResult], None] | None) -> None:
+    def _emit(res: FrameResult, sinks: list[Sink], on_result: Callable[[FrameResult], None] | None) -> None:
         for s in sinks:
             try:
                 s.write(res)

@@ -1,4 +1,6 @@
-"""Records the pipeline produces per frame: rays, events, the frame result."""
+"""Records the pipeline produces per frame: rays, episode records, heartbeats, events, the frame
+result. They hold full-precision values; JSON (with its rounding) is made in
+:mod:`deixis.outputs.records`."""
 
 from __future__ import annotations
 
@@ -15,11 +17,7 @@ if TYPE_CHECKING:
     from deixis.pointing import HandReport
     from deixis.recognition import ArmState
 
-__all__ = ["Event", "FrameResult", "PointingRay"]
-
-
-def _vec(a: np.ndarray | None, nd: int = 5) -> list[float] | None:
-    return None if a is None else [round(float(x), nd) for x in a]
+__all__ = ["EpisodeRecord", "Event", "FrameResult", "Heartbeat", "PointingRay"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -51,32 +49,72 @@ class PointingRay:
     origin_cam: np.ndarray | None = None
     direction_cam: np.ndarray | None = None
 
-    def to_dict(self) -> dict[str, Any]:
-        return {"person": self.person, "arm": self.arm, "ray_model": self.model,
-                "origin": _vec(self.origin), "direction": _vec(self.direction, 6),
-                "sigma_deg": round(float(np.degrees(self.sigma_rad)), 3), "hit": _vec(self.hit),
-                "plane": self.plane, "target": self.target,
-                "probabilities": {k: round(v, 5) for k, v in self.probabilities.items()},
-                "hand_box": list(self.hand_box) if self.hand_box else None}
+
+@dataclass(frozen=True, eq=False)
+class EpisodeRecord:
+    """What an episode event says: the episode, who points, the ray and where it lands.
+
+    While the episode lasts the ray is the running smoothed one; when it ends, the stabilised
+    one (:func:`deixis.referencing.core.episode_ray`).
+
+    Attributes:
+        episode: the episode's id (-1 when it has none: an update with no start).
+        person: track id of the person; arm: ``left`` / ``right`` / ``unknown``.
+        ray_model: the ray model that made the ray.
+        t_start: seconds, the episode's first frame; t_end: its last (None while it lasts).
+        origin, direction: (3,) world frame; direction unit. sigma_rad: angular uncertainty.
+        hit, plane, target, probabilities: the scene resolution (None / empty without a scene).
+        frames: pointing frames in the episode so far.
+    """
+
+    episode: int
+    person: int
+    arm: str
+    ray_model: str
+    t_start: float
+    origin: np.ndarray
+    direction: np.ndarray
+    sigma_rad: float
+    hit: np.ndarray | None = None
+    plane: str | None = None
+    target: str | None = None
+    probabilities: dict[str, float] = field(default_factory=dict)
+    frames: int = 0
+    t_end: float | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class Heartbeat:
+    """The status a heartbeat carries.
+
+    A processed frame reports ``people``, ``hands``, ``pointing`` (arms) and ``episodes_open``;
+    a dropped frame (``dropped``) reports whether the source is ``stalled`` and its ``error``.
+    Both report the run's ``frames_seen`` and ``frames_dropped`` so far.
+    """
+
+    frames_seen: int
+    frames_dropped: int
+    people: int = 0
+    hands: int = 0
+    pointing: int = 0
+    episodes_open: int = 0
+    dropped: bool = False
+    stalled: bool = False
+    error: str | None = None
 
 
 @dataclass(frozen=True, eq=False)
 class Event:
     """A pointing event, or a heartbeat.
 
-    ``kind``: ``episode_started``, ``episode_updated``, ``episode_ended`` or ``heartbeat``.
-    Episode events carry the episode's id, person, arm and ray (the running smoothed one while
-    it lasts, the stabilised one when it ends) and its resolution; a heartbeat carries the
-    frame's status (people seen, arms pointing, frames dropped so far).
+    ``kind``: ``episode_started``, ``episode_updated``, ``episode_ended`` (``data`` an
+    :class:`EpisodeRecord`) or ``heartbeat`` (``data`` a :class:`Heartbeat`).
     """
 
     kind: str
     t: float
     frame_index: int
-    data: dict[str, Any] = field(default_factory=dict)
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"event": self.kind, "t": round(self.t, 6), "frame": self.frame_index, **self.data}
+    data: EpisodeRecord | Heartbeat
 
 
 @dataclass(frozen=True, eq=False)
@@ -98,3 +136,8 @@ class FrameResult:
     arms: tuple[ArmState, ...] = ()
     #: track id of each entry of ``people``
     person_ids: tuple[int, ...] = ()
+
+    @property
+    def ended_episodes(self) -> tuple[EpisodeRecord, ...]:
+        """The records of the episodes that ended with this frame."""
+        return tuple(e.data for e in self.events if e.kind == "episode_ended" and isinstance(e.data, EpisodeRecord))

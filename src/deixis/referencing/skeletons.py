@@ -53,23 +53,6 @@ class EpisodeResult:
     frames: int = 0
     extra: dict[str, Any] = field(default_factory=dict)
 
-    def to_dict(self) -> dict[str, Any]:
-        d: dict[str, Any] = {
-            "person": self.person, "t_start": self.t_start, "t_end": self.t_end, "arm": self.arm,
-            "ray_model": self.ray_model, "origin": [round(float(x), 5) for x in self.origin],
-            "direction": [round(float(x), 6) for x in self.direction],
-            "hit": None if self.hit is None else [round(float(x), 5) for x in self.hit],
-            "plane": self.plane, "target": self.target,
-            "probabilities": {k: round(v, 5) for k, v in self.probabilities.items()},
-            "frames": self.frames, "calibrated": self.calibrated,
-        }
-        if self.user is not None:
-            d["user"] = self.user
-        if self.true_target is not None:
-            d["true_target"] = self.true_target
-            d["deviation_m"] = self.deviation_m
-        return d
-
 
 def _finish(ep: Episode, scene: Scene, model: str, profiles: dict[str, CalibrationProfile] | None) -> EpisodeResult:
     users = [x.get("user") for x in ep.extra if x.get("user") is not None]

@@ -12,11 +12,15 @@ then skips its own detector and classifier for that frame.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from deixis.frame import RGBDFrame
+
+if TYPE_CHECKING:
+    from deixis.perception.gesture import GestureResult
+    from deixis.perception.types import Detections
 
 __all__ = ["FrameSource", "SourceItem", "prefetch"]
 
@@ -39,8 +43,8 @@ class SourceItem:
     timestamp: float
     frame: RGBDFrame | None
     error: str = ""
-    detections: Any = None
-    gestures: Any = None
+    detections: Detections | None = None
+    gestures: Sequence[GestureResult] | None = None
     meta: dict[str, Any] = field(default_factory=dict)
 
 
