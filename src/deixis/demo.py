@@ -125,7 +125,7 @@ def run_demo(out_dir: str | Path = "deixis-demo", frames: int = 170, seed: int =
         except ImportError as exc:
             log.warning("no MCAP recording: %s", exc)
     errors: dict[str, list[tuple[float, float]]] = {m: [] for m in RAY_MODELS}
-    best, best_score = None, -1
+    best, best_score = None, -1.0
     timings: list[float] = []
     with Pipeline(cfg, scene=scene) as pipe:
         for res in pipe.run(source, sinks):

@@ -57,7 +57,8 @@ def shown(value: object, limit: int = _SHOWN_LIMIT, _depth: int = 0) -> str:
             budget -= len(piece) + 2
             if budget < 0:
                 break
-        open_, close = {"list": "[]", "tuple": "()", "dict": "{}"}.get(type(value).__name__, "{}")
+        brackets = {"list": "[]", "tuple": "()", "dict": "{}"}.get(type(value).__name__, "{}")
+        open_, close = brackets[0], brackets[1]
         text = open_ + ", ".join(parts) + close
     elif isinstance(value, str | bytes) and len(value) > limit * 4:
         text = repr(value[: limit * 4])

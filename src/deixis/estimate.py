@@ -45,7 +45,7 @@ def box_exit_point(seg: Segment, min_pixels: int = 3) -> np.ndarray | None:
     edge = sides[0] | sides[1] | sides[2] | sides[3]
     if edge.sum() < min_pixels or sum(bool(s.any()) for s in sides) > 2:
         return None
-    return seg.points_cam[edge].mean(axis=0)
+    return np.asarray(seg.points_cam[edge].mean(axis=0), dtype=np.float64)
 
 
 def _near_finger(seg: Segment, mcp: np.ndarray, tip: np.ndarray, radius_px: float) -> int:
@@ -210,7 +210,7 @@ def estimate_hand_direction(
     if sign not in SIGN_RULES:
         raise InputError(f"sign must be one of {SIGN_RULES}, got {sign!r}")
     check_method_params(method, method_params)
-    kp = {}
+    kp: dict[str, np.ndarray] = {}
     for key, val in (("index_mcp_px", index_mcp_px), ("index_tip_px", index_tip_px)):
         if val is not None:
             arr = np.asarray(val, dtype=np.float64)
@@ -245,7 +245,8 @@ def estimate_hand_direction(
         est = estimate_direction(seg.points_cam, method=method, human_center=center,
                                  arm_point=arm, noise=noise, focal_px=intr.fx,
                                  pixels_uv=pixels, intrinsics=(intr.fx, intr.fy, intr.cx, intr.cy),
-                                 **kp, **method_params)
+                                 index_mcp_px=kp.get("index_mcp_px"), index_tip_px=kp.get("index_tip_px"),
+                                 **method_params)
     else:
         est = DirectionEstimate(status="failed", reason=f"segmentation: {seg.reason}",
                                 method=method or "")

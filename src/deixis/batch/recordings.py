@@ -105,7 +105,8 @@ def process_recording(task: tuple[str, dict[str, Any]]) -> RecordingResult:
     from deixis.pipeline.files import pipeline_from_config
 
     spec, cfg_dict = task
-    cfg = PipelineConfig(**{k: (tuple(v) if k == "ray_models" else v) for k, v in cfg_dict.items()})
+    cfg_kw: dict[str, Any] = {k: (tuple(v) if k == "ray_models" else v) for k, v in cfg_dict.items()}
+    cfg = PipelineConfig(**cfg_kw)
     t0 = time.perf_counter()
     rows: list[dict[str, Any]] = []
     episodes: list[dict[str, Any]] = []

@@ -61,6 +61,8 @@ def _build_detect(p: argparse.ArgumentParser) -> None:
 
 
 def _draw(img: Any, det: Any, gestures: list[Any]) -> Any:
+    import numpy as np
+
     from deixis.perception.keypoints import BODY_EDGES, HAND_EDGES
     from deixis.viz.overlay import draw_box, draw_landmarks
 
@@ -69,7 +71,7 @@ def _draw(img: Any, det: Any, gestures: list[Any]) -> Any:
         draw_box(out, p.box, (255, 255, 0), f"person {p.score:.2f}")
         if p.keypoints_px:
             names = list(p.keypoints_px)
-            pts = [p.keypoints_px[n] for n in names]
+            pts = np.array([p.keypoints_px[n] for n in names], dtype=np.float64)
             edges = [(names.index(a), names.index(b)) for a, b in BODY_EDGES if a in names and b in names]
             draw_landmarks(out, pts, (0, 200, 255), edges)
     for h, g in zip(det.hands, gestures, strict=True):
@@ -108,9 +110,9 @@ def _run_detect(args: argparse.Namespace) -> int:
             else:
                 print(f"{path}: {len(hands)} hand(s), {len(out['people'])} person(s) "
                       f"in {det.timing_ms.get('total', 0):.1f} ms")
-                for i, h in enumerate(hands):
-                    print(f"  hand {i}: box {h['box']} {h['handedness']} {gestures[i].display} "
-                          f"(probability of pointing), detection score {h['score']:.2f}")
+                for i, hd in enumerate(hands):
+                    print(f"  hand {i}: box {hd['box']} {hd['handedness']} {gestures[i].display} "
+                          f"(probability of pointing), detection score {hd['score']:.2f}")
                 for i, p in enumerate(out["people"]):
                     print(f"  person {i}: box {p['box']} {len(p['keypoints_px'])} keypoints")
             if targets:

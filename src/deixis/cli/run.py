@@ -7,11 +7,15 @@ import argparse
 import signal
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from deixis.cli.common import one_line, register
 from deixis.errors import InputError
+
+if TYPE_CHECKING:
+    from deixis.pipeline import FrameResult
 
 
 def _build(p: argparse.ArgumentParser) -> None:
@@ -190,7 +194,7 @@ def _run(args: argparse.Namespace) -> int:
         if getattr(source, "stills", False):  # unrelated samples: no episode may join two of them
             import itertools
 
-            it = itertools.chain.from_iterable(
+            it: Iterator[FrameResult] = itertools.chain.from_iterable(
                 pipe.run([item], sinks, stop=halt) for item in itertools.takewhile(lambda _: not halt(), feed))
         else:
             it = pipe.run(feed, sinks, stop=halt)

@@ -53,7 +53,7 @@ def _signature(fn: Callable[..., Any]) -> tuple[dict[str, Any] | None, tuple[str
     return (None if var_kw else params), (None if var_kw else context)
 
 
-def _resolve(method: str | Callable[..., Any]) -> tuple[str, Callable[..., Any]]:
+def _resolve(method: str | Callable[..., Any] | None) -> tuple[str, Callable[..., Any]]:
     if callable(method):
         return getattr(method, "__name__", "custom"), method
     name = method or DEFAULT_METHOD
@@ -62,7 +62,7 @@ def _resolve(method: str | Callable[..., Any]) -> tuple[str, Callable[..., Any]]
     return name, DIRECTION_METHODS[name]
 
 
-def method_parameters(method: str | Callable[..., Any]) -> dict[str, Any] | None:
+def method_parameters(method: str | Callable[..., Any] | None) -> dict[str, Any] | None:
     """The tunable parameters of a method and their defaults (None: it takes any keyword)."""
     params = _signature(_resolve(method)[1])[0]
     return None if params is None else dict(params)
@@ -73,7 +73,7 @@ def list_methods() -> dict[str, dict[str, Any] | None]:
     return {name: method_parameters(fn) for name, fn in DIRECTION_METHODS.items()}
 
 
-def check_method_params(method: str | Callable[..., Any], params: Mapping[str, Any]) -> None:
+def check_method_params(method: str | Callable[..., Any] | None, params: Mapping[str, Any]) -> None:
     """Raise :class:`~deixis.errors.InputError` when ``params`` holds a name the method lacks."""
     name, fn = _resolve(method)
     allowed, _ = _signature(fn)

@@ -111,9 +111,9 @@ def read_skeleton_jsonl(path: str | Path, *, strict_joints: bool = True) -> Iter
                     out[name] = v
                 target = person.get("target")
                 for key in ("id", "target", "user"):
-                    v = person.get(key)
-                    if v is not None and (isinstance(v, bool) or not isinstance(v, str | int)):
-                        raise InputError(f"{pw}: {key} must be a string or a whole number, got {shown(v)}")
+                    val = person.get(key)
+                    if val is not None and (isinstance(val, bool) or not isinstance(val, str | int)):
+                        raise InputError(f"{pw}: {key} must be a string or a whole number, got {shown(val)}")
                 people.append(SkeletonPerson(person.get("id", k), out,
                                              None if target is None else str(target), person.get("user")))
             yield SkeletonFrame(float(t), tuple(people))

@@ -59,7 +59,7 @@ def json_loads(text: str, where: str) -> Any:
 def _capped_loader() -> Any:
     import yaml
 
-    class CappedLoader(yaml.SafeLoader):
+    class CappedLoader(yaml.SafeLoader):  # type: ignore[misc]  # PyYAML ships no type stubs
         """SafeLoader that refuses nesting deeper than MAX_DEPTH while composing."""
 
         _depth = 0
