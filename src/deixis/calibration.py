@@ -7,8 +7,8 @@ needs 2 targets) or ``"affine"`` (a full 2D affine map, needs 3). For point targ
 no plane, a *direction offset* calibration stores the mean azimuth / elevation error of the
 rays (world frame) and removes it.
 
-Profiles are JSON keyed by user name (or person id); :mod:`deixis.io.profiles` reads and
-writes the files::
+Profiles are JSON keyed by user name (or person id); :mod:`deixis.io.profiles` converts,
+reads and writes them::
 
     {"users": {"anna": {"planes": {"ceiling": {"model": "per_axis", "coef": [[a, b], [c, d]]}},
                          "direction_offset": {"azimuth_deg": 1.2, "elevation_deg": -4.0}}}}
@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
@@ -35,8 +34,6 @@ __all__ = [
     "PlaneCalibration",
     "fit_direction_offset",
     "fit_plane_calibration",
-    "profiles_from_dict",
-    "profiles_to_dict",
 ]
 
 MODELS = ("per_axis", "affine")
@@ -63,8 +60,6 @@ class PlaneCalibration:
         u, v = plane.axes
         return np.asarray(plane.point + c[0] * u + c[1] * v, dtype=np.float64)
 
-    def to_json(self) -> dict[str, Any]:
-        return {"model": self.model, "coef": np.round(self.coef, 6).tolist()}
 
 
 def fit_plane_calibration(estimated_uv: np.ndarray, true_uv: np.ndarray, model: str = "per_axis") -> PlaneCalibration:
@@ -141,46 +136,4 @@ class CalibrationProfile:
     planes: dict[str, PlaneCalibration] = field(default_factory=dict)
     direction_offset: DirectionOffset | None = None
 
-    def to_json(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"planes": {k: v.to_json() for k, v in self.planes.items()}}
-        if self.direction_offset is not None:
-            out["direction_offset"] = {"azimuth_deg": self.direction_offset.azimuth_deg,
-                                       "elevation_deg": self.direction_offset.elevation_deg}
-        return out
 
-
-def profiles_to_dict(profiles: dict[str, CalibrationProfile]) -> dict[str, Any]:
-    """Profiles as the JSON mapping ``{"users": {name: profile}}`` (see the module docstring)."""
-    return {"users": {str(k): v.to_json() for k, v in profiles.items()}}
-
-
-def profiles_from_dict(data: Any, where: str = "calibration") -> dict[str, CalibrationProfile]:
-    """Profiles from the JSON mapping; errors name ``where`` and the user / plane key."""
-    if not isinstance(data, dict) or not isinstance(data.get("users"), dict):
-        raise InputError(f"{where}: expected {{\"users\": {{name: profile}}}}")
-    out: dict[str, CalibrationProfile] = {}
-    for user, prof in data["users"].items():
-        at = f"{where} users.{user}"
-        if not isinstance(prof, dict):
-            raise InputError(f"{at}: a profile must be an object")
-        planes = {}
-        for name, c in (prof.get("planes") or {}).items():
-            if not isinstance(c, dict) or c.get("model") not in MODELS:
-                raise InputError(f"{at}.planes.{name}: model must be one of {MODELS}")
-            try:
-                coef = np.asarray(c.get("coef"), dtype=float)
-            except (TypeError, ValueError):
-                coef = np.zeros(0)
-            want = (2, 2) if c["model"] == "per_axis" else (2, 3)
-            if coef.shape != want or not np.all(np.isfinite(coef)):
-                raise InputError(f"{at}.planes.{name}: coef must be finite numbers of shape {want}")
-            planes[name] = PlaneCalibration(c["model"], coef)
-        off = prof.get("direction_offset")
-        d = None
-        if off is not None:
-            try:
-                d = DirectionOffset(float(off["azimuth_deg"]), float(off["elevation_deg"]))
-            except (KeyError, TypeError, ValueError):
-                raise InputError(f"{at}.direction_offset: needs azimuth_deg and elevation_deg numbers") from None
-        out[str(user)] = CalibrationProfile(planes, d)
-    return out

@@ -23,12 +23,26 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TypedDict
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-__all__ = ["Episode", "EpisodeEvent", "EpisodeTracker", "OneEuroFilter", "PersonTracker", "stabilise"]
+__all__ = ["Episode", "EpisodeEvent", "EpisodeTracker", "FrameNote", "OneEuroFilter", "PersonId", "PersonTracker",
+           "stabilise"]
+
+#: a person's id: a track id, or the id a skeleton file gives (a whole number or a string)
+PersonId = int | str
+
+
+class FrameNote(TypedDict, total=False):
+    """What one frame of an episode notes besides its ray: the ray's ``sigma`` (rad) and ``model``,
+    and (from skeleton files) the ``user`` and the true ``target``."""
+
+    sigma: float | None
+    model: str
+    user: str | None
+    target: str | None
 
 
 def stabilise(origins: np.ndarray, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray, slice]:
@@ -117,12 +131,12 @@ class OneEuroFilter:
 class Episode:
     """One pointing episode: its frames' times, origins and directions."""
 
-    person: Any
+    person: PersonId
     arm: str
     t: list[float] = field(default_factory=list)
     origins: list[np.ndarray] = field(default_factory=list)
     directions: list[np.ndarray] = field(default_factory=list)
-    extra: list[dict[str, Any]] = field(default_factory=list)
+    extra: list[FrameNote] = field(default_factory=list)
 
     @property
     def t_start(self) -> float:
@@ -156,7 +170,7 @@ class EpisodeTracker:
         smoother: a :class:`OneEuroFilter` for the running estimate (None: no smoothing).
     """
 
-    def __init__(self, person: Any = 0, arm: str = "right", *, max_gap: int = 3, min_frames: int = 3,
+    def __init__(self, person: PersonId = 0, arm: str = "right", *, max_gap: int = 3, min_frames: int = 3,
                  smoother: OneEuroFilter | None = None) -> None:
         self.person, self.arm = person, arm
         self.max_gap, self.min_frames = max_gap, min_frames
@@ -175,7 +189,7 @@ class EpisodeTracker:
         return self._ep is None
 
     def update(self, t: float, direction: np.ndarray | None, origin: np.ndarray | None = None,
-               extra: dict[str, Any] | None = None) -> list[EpisodeEvent]:
+               extra: FrameNote | None = None) -> list[EpisodeEvent]:
         """Feed one frame (``direction`` None when this arm is not pointing)."""
         events: list[EpisodeEvent] = []
         if direction is not None:
@@ -188,7 +202,7 @@ class EpisodeTracker:
             self._ep.t.append(float(t))
             self._ep.origins.append(np.asarray(origin if origin is not None else np.zeros(3), float))
             self._ep.directions.append(np.asarray(direction, float))
-            self._ep.extra.append(dict(extra or {}))
+            self._ep.extra.append(FrameNote(**extra) if extra else FrameNote())
             sm = self.smoother.update(t, direction) if self.smoother else None
             if not self._started and len(self._ep.t) >= self.min_frames:
                 self._started = True

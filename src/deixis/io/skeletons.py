@@ -40,7 +40,7 @@ SKELETON_JOINTS = (
 
 @dataclass(frozen=True, eq=False)
 class SkeletonPerson:
-    id: Any
+    id: int | str
     joints: dict[str, np.ndarray]
     target: str | None = None
     user: str | None = None

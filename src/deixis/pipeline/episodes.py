@@ -19,7 +19,7 @@ from deixis.direction.skeleton import Ray
 from deixis.pipeline.config import PipelineConfig
 from deixis.pipeline.types import EpisodeRecord, Event
 from deixis.referencing.core import Resolved, episode_ray
-from deixis.temporal import Episode, EpisodeTracker, OneEuroFilter
+from deixis.temporal import Episode, EpisodeTracker, FrameNote, OneEuroFilter
 
 __all__ = ["EpisodeStage"]
 
@@ -83,7 +83,7 @@ class EpisodeStage:
             tr = self._tracker(key)
             if r is not None and tr.active is not None and len(tr.active.t) >= self.config.max_episode_frames:
                 r = None  # cap: an endless "episode" is closed and a new one starts
-            extra = {"sigma": r.sigma_rad, "model": r.model} if r is not None else None
+            extra = FrameNote(sigma=r.sigma_rad, model=r.model) if r is not None else None
             for ev in tr.update(t, None if r is None else r.direction, None if r is None else r.origin, extra):
                 ep = ev.episode
                 if ev.kind == "ended":

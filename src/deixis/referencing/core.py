@@ -66,7 +66,7 @@ def episode_ray(ep: Episode, model: str) -> Ray:
     """The stabilised ray of an episode (the thesis' middle half of its frames), with the sigma
     of :func:`episode_sigma` over those frames (each frame's sigma is its ``extra["sigma"]``)."""
     o, d, used = stabilise(np.array(ep.origins), np.array(ep.directions))
-    sigmas = [float(x["sigma"]) for x in ep.extra[used] if x.get("sigma") is not None]
+    sigmas = [float(s) for x in ep.extra[used] if (s := x.get("sigma")) is not None]
     return Ray(o, d, model, ep.arm, episode_sigma(sigmas))
 
 

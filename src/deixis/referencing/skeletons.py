@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -26,7 +26,7 @@ from deixis.errors import InputError
 from deixis.io.skeletons import SkeletonFrame
 from deixis.referencing.core import episode_ray, resolve
 from deixis.targets import Scene, intersect_plane
-from deixis.temporal import Episode, EpisodeTracker, PersonTracker
+from deixis.temporal import Episode, EpisodeTracker, FrameNote, PersonId, PersonTracker
 
 __all__ = ["EpisodeResult", "calibrate_from_episodes", "reference_episodes"]
 
@@ -35,7 +35,7 @@ __all__ = ["EpisodeResult", "calibrate_from_episodes", "reference_episodes"]
 class EpisodeResult:
     """One finished pointing episode and what it referred to."""
 
-    person: Any
+    person: PersonId
     user: str | None
     arm: str
     ray_model: str
@@ -51,7 +51,6 @@ class EpisodeResult:
     deviation_m: float | None = None
     calibrated: bool = False
     frames: int = 0
-    extra: dict[str, Any] = field(default_factory=dict)
 
 
 def _finish(ep: Episode, scene: Scene, model: str, profiles: dict[str, CalibrationProfile] | None) -> EpisodeResult:
@@ -98,8 +97,8 @@ def reference_episodes(frames: Iterable[SkeletonFrame], scene: Scene, *, ray_mod
                 tr = trackers.setdefault(key, EpisodeTracker(pid, arm, max_gap=max_gap, min_frames=min_frames))
                 pointing, _ = arm_is_pointing(person.joints, arm, max_elbow_angle_deg=max_elbow_angle_deg)
                 ray: Ray | None = skeleton_ray(person.joints, ray_model, arm, joint_sigma=joint_sigma_m) if pointing else None
-                extra = {"user": person.user, "target": person.target,
-                         "sigma": None if ray is None else ray.sigma_rad}
+                extra = FrameNote(user=person.user, target=person.target,
+                                  sigma=None if ray is None else ray.sigma_rad)
                 for ev in tr.update(fr.t, None if ray is None else ray.direction,
                                     None if ray is None else ray.origin, extra):
                     if ev.kind == "ended":
