@@ -108,7 +108,7 @@ def reliability(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
     e, s = np.array(pairs).T
     unc = np.array([bool(r.get("uncertain")) for r in rows if r.get("axis_error_deg") is not None
                     and r.get("sigma_deg") is not None])
-    out = {"count": len(e), "within_1sigma": float((e <= s).mean()), "within_2sigma": float((e <= 2 * s).mean()),
+    out: dict[str, Any] = {"count": len(e), "within_1sigma": float((e <= s).mean()), "within_2sigma": float((e <= 2 * s).mean()),
            "median_sigma_deg": float(np.median(s)), "uncertain": float(unc.mean())}
     if unc.any() and (~unc).any():
         out["mean_error_trusted_deg"] = float(e[~unc].mean())

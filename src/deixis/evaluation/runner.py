@@ -132,7 +132,7 @@ def evaluate_samples(folder: str | Path, ids: Sequence[int], *, method: str | No
                                     truth=s.direction.tolist(), **fac))
             continue
         est = res.estimate
-        if not est.ok:
+        if not est.ok or est.direction is None or est.bound_deg is None:
             rows.append(_sample_row(i, "failed", est.reason, band=band, form=form,
                                     truth=s.direction.tolist(), time_ms=res.timing_ms["total"], **fac))
             continue

@@ -18,7 +18,7 @@ Example:
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -97,7 +97,7 @@ def deviation_summary(total: Sequence[float], horizontal: Sequence[float], verti
             "count": int(len(t))}
 
 
-def anova(groups: dict[str, Sequence[float]]) -> dict[str, Any]:
+def anova(groups: Mapping[str, Sequence[float]]) -> dict[str, Any]:
     """One-way ANOVA across condition groups (scipy): F, p and the group means."""
     from scipy.stats import f_oneway
 

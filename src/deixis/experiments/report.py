@@ -97,13 +97,13 @@ def plot_experiment(res: dict[str, Any], out_dir: str | Path, focus: str = "shou
     fig.tight_layout()
     fig.savefig(files["confusion"], dpi=110)
     plt.close(fig)
-    planes = sorted({layout.scene.target(t).plane for t in layout.targets})
+    planes = sorted({p for t in layout.targets if (p := layout.scene.target(t).plane) is not None})
     fig, axes = plt.subplots(1, len(planes), figsize=(6 * len(planes), 4.5), squeeze=False)
     for ax, pname in zip(axes[0], planes, strict=True):
         plane = layout.scene.plane(pname)
         for tid in layout.targets:
             t = layout.scene.target(tid)
-            if t.plane != pname:
+            if t.plane != pname or t.size is None:
                 continue
             c = plane.to_plane_coords(t.center)
             w, h = t.size
@@ -127,10 +127,10 @@ def plot_experiment(res: dict[str, Any], out_dir: str | Path, focus: str = "shou
     fig, ax = plt.subplots(figsize=(7, 4))
     models = list(res["ray_models"])
     raw = [res["ray_models"][m]["deviation_m"]["raw"]["mean"] for m in models]
-    cal = [res["ray_models"][m]["deviation_m"]["calibrated"]["mean"] for m in models]
+    cal_m = [res["ray_models"][m]["deviation_m"]["calibrated"]["mean"] for m in models]
     x = np.arange(len(models))
     ax.bar(x - 0.2, raw, 0.4, label="no calibration")
-    ax.bar(x + 0.2, cal, 0.4, label="with calibration")
+    ax.bar(x + 0.2, cal_m, 0.4, label="with calibration")
     ax.set_xticks(x, models, rotation=30)
     ax.set_ylabel("deviation from target (m)")
     ax.legend()

@@ -90,9 +90,9 @@ def _hand_geometry_ray(trial: Trial, seed: int) -> tuple[Ray | None, str]:
     if not s.truth.hands or s.truth.hand_box is None or s.truth.hands[0].visible_pixels < 20:
         return None, "the pointing hand is not visible to the camera"
     res = estimate_hand_direction(s.frame, s.truth.hand_box, human_box=s.truth.person_box)
-    if not res.estimate.ok:
-        return None, res.estimate.reason
     e = res.estimate
+    if not e.ok or e.direction is None or e.origin is None:
+        return None, e.reason
     return hand_ray(e.direction, e.tip if e.tip is not None else e.origin, trial.cam2world, info["arm"],
                     e.bound_deg, sigma_deg=e.sigma_deg), ""
 
@@ -128,10 +128,10 @@ def _evaluate_model(layout: Layout, trials: list[Trial], rays: list[tuple[Ray | 
     # calibration: per (subject, condition, plane), mean hit per calibration target -> regression
     groups: dict[tuple[str, str, str], dict[str, list[np.ndarray]]] = defaultdict(lambda: defaultdict(list))
     for i, t in enumerate(trials):
-        if not t.calibration or rays[i][0] is None:
-            continue
         r = rays[i][0]
         tgt = scene.target(t.target)
+        if not t.calibration or r is None or tgt.plane is None:
+            continue
         res = resolve_ray(scene, r.origin, r.direction, r.sigma_rad, planes=[tgt.plane])
         if res.hit is not None and res.plane == tgt.plane:
             groups[(t.subject, t.condition, tgt.plane)][t.target].append(res.hit)  # type: ignore[index]
@@ -144,10 +144,12 @@ def _evaluate_model(layout: Layout, trials: list[Trial], rays: list[tuple[Ray | 
             cals[key] = fit_plane_calibration(est, tru, "per_axis")
         except Exception as exc:  # too few calibration hits: leave this group uncalibrated
             log.info("no calibration for %s: %s", key, exc)
-    true_l, pred_raw, pred_cal = [], [], []
-    dev = {"raw": ([], [], []), "calibrated": ([], [], [])}
+    true_l: list[str] = []
+    pred_raw: list[str | None] = []
+    pred_cal: list[str | None] = []
+    dev: dict[str, tuple[list[float], list[float], list[float]]] = {"raw": ([], [], []), "calibrated": ([], [], [])}
     by_cond: dict[str, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
-    rows = []
+    rows: list[dict[str, Any]] = []
     failed = 0
     for i in main:
         t = trials[i]
@@ -161,14 +163,14 @@ def _evaluate_model(layout: Layout, trials: list[Trial], rays: list[tuple[Ray | 
             rows.append({"target": t.target, "condition": t.condition, "subject": t.subject, "reason": why})
             continue
         # as in the thesis, each task is intersected with its own plane (eq. 9-11 or 12-14)
-        res = resolve_ray(scene, r.origin, r.direction, r.sigma_rad, planes=[tgt.plane])
+        res = resolve_ray(scene, r.origin, r.direction, r.sigma_rad, planes=[tgt.plane] if tgt.plane else None)
         main_targets = [x for x in layout.targets if scene.target(x).plane == res.plane]
-        if res.hit is None or not main_targets:
+        if res.hit is None or res.plane is None or not main_targets:
             failed += 1
             pred_raw.append(None)
             pred_cal.append(None)
             continue
-        plane = scene.plane(res.plane)  # type: ignore[arg-type]
+        plane = scene.plane(res.plane)
 
         def nearest(p: np.ndarray, cands: list[str] = main_targets) -> str:
             dist = [float(np.linalg.norm(p - scene.target(x).center)) for x in cands]

@@ -96,7 +96,7 @@ def e1_layout(ceiling_m: float = 2.7) -> Layout:
            {"id": "WC3", "plane": "wall", "center": [4.0, -2.4, 2.5], "size": [0.7, 0.7]}]
     scene = scene_from_dict({"planes": planes, "targets": targets + cal}, "E1 layout")
     cam = _look_at(np.array([3.0, 0.0, 0.7]), np.array([0.0, 0.0, 1.2]))
-    return Layout("e1", scene, tuple(t["id"] for t in targets), tuple(t["id"] for t in cal),
+    return Layout("e1", scene, tuple(str(t["id"]) for t in targets), tuple(str(t["id"]) for t in cal),
                   {"front_3m": cam}, {"front_3m": {"distance_m": 3.0, "angle_deg": 0.0}})
 
 
@@ -118,7 +118,7 @@ def e2_layout(ceiling_m: float = 2.7) -> Layout:
             pos = np.array([d * math.cos(math.radians(a)), -d * math.sin(math.radians(a)), 1.22])
             cams[name] = _look_at(pos, np.array([0.0, 0.0, 1.2]))
             conds[name] = {"distance_m": d, "angle_deg": a}
-    return Layout("e2", scene, tuple(t["id"] for t in targets), tuple(t["id"] for t in cal), cams, conds)
+    return Layout("e2", scene, tuple(str(t["id"]) for t in targets), tuple(str(t["id"]) for t in cal), cams, conds)
 
 
 def _pose(subject: Subject, aim_dir: np.ndarray, arm: str = "right") -> tuple[dict[str, np.ndarray], dict[str, Any]]:

@@ -7,6 +7,7 @@ Backends (each in its own adapter module): ``mediapipe`` (the embedded default),
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any, Protocol
 
 import numpy as np
@@ -65,7 +66,7 @@ def _darknet(cfg: str | None = None, weights: str | None = None, config: Any = N
     return DarknetDetector(cfg, weights, config)
 
 
-DETECTORS = {"mediapipe": _mediapipe, "onnx": _onnx, "darknet": _darknet}
+DETECTORS: dict[str, Callable[..., Detector]] = {"mediapipe": _mediapipe, "onnx": _onnx, "darknet": _darknet}
 
 
 def get_detector(name: str | Detector = "mediapipe", **kwargs: Any) -> Detector:

@@ -123,8 +123,8 @@ def nms(boxes_xyxy: np.ndarray, scores: np.ndarray, iou_threshold: float,
         return np.zeros(0, np.int64)
     xywh = np.stack([b[:, 0], b[:, 1], np.maximum(b[:, 2] - b[:, 0], 0), np.maximum(b[:, 3] - b[:, 1], 0)], axis=1)
     cls = np.zeros(len(b), np.int32) if class_ids is None else np.asarray(class_ids, np.int32).reshape(-1)
-    keep = cv2.dnn.NMSBoxesBatched(xywh.tolist(), sc.tolist(), cls.tolist(), -1.0, float(iou_threshold))
-    keep = np.asarray(keep, np.int64).reshape(-1)
+    kept = cv2.dnn.NMSBoxesBatched(xywh.tolist(), sc.tolist(), cls.tolist(), -1.0, float(iou_threshold))
+    keep = np.asarray(kept, np.int64).reshape(-1)
     return keep[np.argsort(-sc[keep], kind="stable")]
 
 
