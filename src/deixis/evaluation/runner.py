@@ -19,6 +19,7 @@ import numpy as np
 
 from deixis._progress import progress as progress_bar
 from deixis.camera import Camera
+from deixis.direction.result import DirectionEstimate
 from deixis.errors import DeixisError
 from deixis.estimate import estimate_hand_direction
 from deixis.evaluation.factors import (
@@ -149,12 +150,14 @@ def evaluate_samples(folder: str | Path, ids: Sequence[int], *, method: str | No
     return rows
 
 
-def _features(est: Any) -> list[float]:
+def _features(est: DirectionEstimate) -> list[float]:
     from deixis.direction.uncertainty import sigma_features
 
-    return sigma_features(direction=est.direction, origin=est.origin, points_used=est.points_used,
+    if est.direction is None or est.origin is None:  # a failed estimate has no features
+        return []
+    return [float(x) for x in sigma_features(direction=est.direction, origin=est.origin, points_used=est.points_used,
                           n_points=est.n_points, bound_deg=est.bound_deg, notes=est.notes,
-                          info=est.info).tolist()
+                          info=est.info)]
 
 
 def summarise_rows(rows: list[dict[str, Any]]) -> dict[str, Any]:

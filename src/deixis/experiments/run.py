@@ -134,7 +134,7 @@ def _evaluate_model(layout: Layout, trials: list[Trial], rays: list[tuple[Ray | 
             continue
         res = resolve_ray(scene, r.origin, r.direction, r.sigma_rad, planes=[tgt.plane])
         if res.hit is not None and res.plane == tgt.plane:
-            groups[(t.subject, t.condition, tgt.plane)][t.target].append(res.hit)  # type: ignore[index]
+            groups[(t.subject, t.condition, tgt.plane)][t.target].append(res.hit)
     cals = {}
     for key, per_t in groups.items():
         plane = scene.plane(key[2])
