@@ -2,10 +2,10 @@
 
 Each frame's primary ray of a pointing arm feeds that arm's :class:`deixis.temporal.EpisodeTracker`
 (a few missed frames tolerated, ``min_frames`` before an episode starts, One Euro smoothing of
-the running direction). Events carry the episode's id, person, arm, ray and where it lands
-(:func:`deixis.referencing.core.resolve`): the running smoothed ray while it lasts, the thesis'
-stabilised ray (:func:`deixis.referencing.core.episode_ray`, with the one sigma rule) when it
-ends. Idle trackers are dropped, and an episode longer than ``max_episode_frames`` is closed, so
+the running direction). Each event's data is an :class:`~deixis.pipeline.types.EpisodeRecord`:
+the episode's id, person, arm, ray and where it lands (:func:`deixis.referencing.core.resolve`):
+the running smoothed ray while it lasts, the thesis' stabilised ray
+(:func:`deixis.referencing.core.episode_ray`, with the one sigma rule) when it ends. Idle trackers are dropped, and an episode longer than ``max_episode_frames`` is closed, so
 memory stays flat over long runs.
 """
 

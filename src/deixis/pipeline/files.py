@@ -14,11 +14,12 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from deixis.pipeline.config import PipelineConfig
-from deixis.pipeline.pipeline import Classifier, Pipeline
+from deixis.pipeline.pipeline import Pipeline
 
 if TYPE_CHECKING:
     from deixis.calibration import CalibrationProfile
     from deixis.perception import Detector
+    from deixis.perception.gesture import GestureFn
     from deixis.targets import Scene
 
 __all__ = ["config_inputs", "pipeline_from_config"]
@@ -35,7 +36,7 @@ def config_inputs(config: PipelineConfig) -> tuple[Scene | None, dict[str, Calib
 
 
 def pipeline_from_config(config: PipelineConfig, *, detector: Detector | None = None,
-                         classifier: Classifier | None = None) -> Pipeline:
+                         classifier: GestureFn | None = None) -> Pipeline:
     """A :class:`Pipeline` with the scene and profiles ``config`` names read from their files."""
     scene, profiles = config_inputs(config)
     return Pipeline(config, detector=detector, classifier=classifier, scene=scene, profiles=profiles)

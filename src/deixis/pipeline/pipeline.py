@@ -44,15 +44,12 @@ if TYPE_CHECKING:
     from deixis.lift import Skeleton3D
     from deixis.outputs.base import Sink
     from deixis.perception import Detector
-    from deixis.perception.gesture import GestureResult
+    from deixis.perception.gesture import GestureFn, GestureResult
     from deixis.perception.types import Detections, HandDetection
     from deixis.pointing import HandReport
     from deixis.targets import Scene
 
-__all__ = ["Classifier", "Pipeline"]
-
-#: a gesture classifier: (rgb or None, hand) -> GestureResult (see deixis.perception.gesture)
-Classifier = Callable[[np.ndarray | None, "HandDetection"], "GestureResult"]
+__all__ = ["Pipeline"]
 
 log = logging.getLogger(__name__)
 
@@ -88,7 +85,7 @@ class Pipeline:
     """
 
     def __init__(self, config: PipelineConfig | None = None, *, detector: Detector | None = None,
-                 classifier: Classifier | None = None, scene: Scene | None = None,
+                 classifier: GestureFn | None = None, scene: Scene | None = None,
                  profiles: Mapping[str, CalibrationProfile] | None = None) -> None:
         self.config = config or PipelineConfig()
         for key, given in (("scene", scene), ("calibration", profiles)):
@@ -127,7 +124,7 @@ class Pipeline:
         return self._detector
 
     @property
-    def classifier(self) -> Classifier | None:
+    def classifier(self) -> GestureFn | None:
         if self._classifier is None and self.config.gesture != "truth":
             from deixis.perception import get_gesture_classifier
 
