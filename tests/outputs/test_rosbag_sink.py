@@ -193,3 +193,12 @@ def test_a_sigkilled_results_bag_keeps_its_flushed_chunks(tmp_path):
         topics = {c.topic for c in r.connections}
         n = sum(1 for _ in r.messages())
     assert "/deixis/markers" in topics and n > 10
+
+
+def test_events_never_hold_nan(tmp_path):
+    rec = EpisodeRecord(2, 0, "left", "fused", T0, np.zeros(3), np.array([np.nan, 0.0, 1.0]), float("nan"))
+    with Ros2BagSink(tmp_path / "nan", storage="sqlite3") as sink:
+        sink.write(FrameResult(0, T0, None, events=(Event("episode_updated", T0, 0, rec),)))
+    (_, msg, _), = read_bag(tmp_path / "nan")["/deixis/events"]
+    got = json.loads(msg.data)  # strict JSON: no NaN token
+    assert got["direction"] == [None, 0.0, 1.0] and got["sigma_deg"] is None and got["episode"] == 2

@@ -31,6 +31,7 @@ import numpy as np
 from deixis._deps import require
 from deixis.errors import InputError, OutputExistsError
 from deixis.outputs.base import Sink
+from deixis.outputs.jsonl import finite_json
 from deixis.outputs.records import event_to_json
 
 __all__ = ["Ros2BagSink"]
@@ -49,15 +50,6 @@ STORAGES = ("mcap", "sqlite3")
 _ARROW, _SPHERE, _ADD, _DELETEALL = 0, 2, 0, 3
 _RAY_RGBA = (1.0, 0.55, 0.0, 1.0)
 _TARGET_RGBA = (0.1, 0.9, 0.2, 0.9)
-
-
-def _json_default(value: Any) -> Any:
-    """numpy scalars and arrays (and anything else, as text) for ``json.dumps``."""
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    return str(value)
 
 
 def _vec3(value: Any) -> np.ndarray | None:
@@ -235,7 +227,7 @@ class Ros2BagSink(Sink):
         msgs.append((MARKER_TOPIC, self._t["visualization_msgs/msg/MarkerArray"](markers=markers)))
         msgs.extend(
             (EVENT_TOPIC, self._t["std_msgs/msg/String"](
-                data=json.dumps(event_to_json(event), default=_json_default)))
+                data=json.dumps(finite_json(event_to_json(event)), allow_nan=False, default=str)))
             for event in result.events
         )
         raws = [(topic, self._ts.serialize_cdr(msg, _TOPICS[topic])) for topic, msg in msgs]
