@@ -10,6 +10,11 @@ from typing import Any
 
 from deixis.cli.common import dumps, register
 from deixis.errors import InputError
+from deixis.outputs.records import (
+    hand_direction_to_json,
+    hand_report_to_json,
+    person_detection_to_json,
+)
 
 
 def _methods_help() -> str:
@@ -72,7 +77,7 @@ def _run_estimate(args: argparse.Namespace) -> int:
     human_box = Box.parse(args.human_box) if args.human_box else None
     res = estimate_hand_direction(frame, hand_box, human_box=human_box, method=args.method,
                                   noise=args.noise)
-    out = res.to_dict()
+    out = hand_direction_to_json(res)
     if args.overlay is not None:
         _write_overlay(args.overlay, frame, [(hand_box, res, "hand")], quiet_stdout=args.json)
     if args.json:
@@ -113,9 +118,10 @@ def _run_detected(args: argparse.Namespace, frame: Any) -> int:
                                   noise=args.noise)
     finally:
         detector.close()
-    out = {"hands": [{**h.to_dict(), **({"direction": h.direction.to_dict()}
-                                        if h.direction is not None else {})} for h in rep.hands],
-           "people": [p.to_dict() for p in rep.detections.people],
+    out = {"hands": [{**hand_report_to_json(h),
+                      **({"direction": hand_direction_to_json(h.direction)}
+                         if h.direction is not None else {})} for h in rep.hands],
+           "people": [person_detection_to_json(p) for p in rep.detections.people],
            "timing_ms": {k: round(v, 3) for k, v in rep.timing_ms.items()}}
     if args.overlay is not None:
         base = _draw(frame.color, rep.detections, [h.gesture for h in rep.hands])
@@ -129,7 +135,7 @@ def _run_detected(args: argparse.Namespace, frame: Any) -> int:
         d = h.detection
         print(f"hand {i}: box {list(d.box.xyxy)} {d.handedness} {h.gesture.label} ({h.gesture.score:.2f})")
         if h.direction is not None:
-            _print_estimate(h.direction.to_dict(), indent="  ")
+            _print_estimate(hand_direction_to_json(h.direction), indent="  ")
     t = rep.timing_ms
     print(f"time: {t['total']:.1f} ms (detect {t['detect']:.1f}, classify {t['classify']:.1f}, "
           f"direction {t['direction']:.1f})")

@@ -62,7 +62,7 @@ def _resolve(method: str | Callable[..., Any] | None) -> tuple[str, Callable[...
     return name, DIRECTION_METHODS[name]
 
 
-def method_parameters(method: str | Callable[..., Any]) -> dict[str, Any] | None:
+def method_parameters(method: str | Callable[..., Any] | None) -> dict[str, Any] | None:
     """The tunable parameters of a method and their defaults (None: it takes any keyword)."""
     params = _signature(_resolve(method)[1])[0]
     return None if params is None else dict(params)

@@ -41,7 +41,7 @@ SKELETON_JOINTS = (
 
 @dataclass(frozen=True, eq=False)
 class SkeletonPerson:
-    id: Any
+    id: int | str
     joints: dict[str, np.ndarray]
     target: str | None = None
     user: str | None = None
@@ -102,9 +102,9 @@ def read_skeleton_jsonl(path: str | Path, *, strict_joints: bool = True) -> Iter
                     out[name] = vec3(xyz, pw, f"joint {shown(name)}", bound_m=1e4)
                 target = person.get("target")
                 for key in ("id", "target", "user"):
-                    v = person.get(key)
-                    if v is not None and (isinstance(v, bool) or not isinstance(v, str | int)):
-                        raise InputError(f"{pw}: {key} must be a string or a whole number, got {shown(v)}")
+                    val = person.get(key)
+                    if val is not None and (isinstance(val, bool) or not isinstance(val, str | int)):
+                        raise InputError(f"{pw}: {key} must be a string or a whole number, got {shown(val)}")
                 people.append(SkeletonPerson(person.get("id", k), out,
                                              None if target is None else str(target), person.get("user")))
             yield SkeletonFrame(float(t), tuple(people))

@@ -3,7 +3,7 @@
 :class:`FoxgloveSink` publishes every :class:`deixis.pipeline.types.FrameResult` on these topics
 (frame ids ``world`` and ``camera``; times are the result's ``timestamp`` in nanoseconds):
 
-- ``/deixis/events`` (JSON, schema ``deixis.Event``): every :class:`Event` as ``Event.to_dict()``;
+- ``/deixis/events`` (JSON, schema ``deixis.Event``): every :class:`Event` as ``event_to_json(event)``;
 - ``/deixis/image`` (``foxglove.CompressedImage``, JPEG, ``camera``): the colour image with hand
   boxes and the rays projected into it;
 - ``/deixis/scene`` (``foxglove.SceneUpdate``, ``world``): an arrow per ray (origin to 2 m along
@@ -69,6 +69,7 @@ from deixis.outputs.foxglove_messages import (
     scene_update,
 )
 from deixis.outputs.jsonl import finite_json
+from deixis.outputs.records import event_to_json
 from deixis.pipeline.types import Event, FrameResult, PointingRay
 from deixis.targets import Scene
 
@@ -217,7 +218,7 @@ class FoxgloveSink(Sink):
 
     def _log_events(self, events: tuple[Event, ...], t_ns: int | None) -> None:
         for ev in events:
-            data = json.dumps(finite_json(ev.to_dict()), allow_nan=False, default=str).encode("utf-8")
+            data = json.dumps(finite_json(event_to_json(ev)), allow_nan=False).encode("utf-8")
             self._ch_events.log(data, log_time=t_ns)
 
     def _log_camera(self, frame: RGBDFrame, t_ns: int | None) -> None:
