@@ -34,7 +34,11 @@ from deixis.direction.axes import principal_axes
 from deixis.direction.distal import distal_line
 from deixis.noise import NoiseModel
 
-__all__ = ["KEYPOINT_CONTEXT", "keypoint_line", "pixel_rays"]
+__all__ = ["CANDIDATES", "KEYPOINT_CONTEXT", "frame_angles", "keypoint_frame", "keypoint_line", "pixel_rays"]
+
+#: The candidate lines whose angles in the keypoint frame ``keypoint_line`` reports in its info
+#: (``th_<name>`` toward the camera, ``ph_<name>`` out of the interpretation plane, degrees).
+CANDIDATES = ("pca", "reg", "len", "plane", "geo", "final")
 
 #: Context arguments this method reads (set by :func:`deixis.direction.estimate_direction`).
 KEYPOINT_CONTEXT = ("pixels_uv", "index_mcp_px", "index_tip_px", "intrinsics")
@@ -44,6 +48,37 @@ def pixel_rays(uv: np.ndarray, fx: float, fy: float, cx: float, cy: float) -> np
     """(N, 3) unnormalised viewing rays ``((u - cx) / fx, (v - cy) / fy, 1)`` of (N, 2) pixels."""
     uv = np.asarray(uv, dtype=np.float64).reshape(-1, 2)
     return np.stack([(uv[:, 0] - cx) / fx, (uv[:, 1] - cy) / fy, np.ones(len(uv))], axis=1)
+
+
+def keypoint_frame(mcp_px: np.ndarray, tip_px: np.ndarray,
+                   intrinsics: tuple[float, float, float, float]) -> np.ndarray | None:
+    """(3, 3) rows ``e_img, e_cam, n`` of the frame two 2D keypoints define (camera frame).
+
+    ``e_cam`` points from the finger toward the camera (minus the mean viewing ray), ``e_img``
+    is the knuckle -> tip direction seen in the image (perpendicular to ``e_cam``, in the
+    interpretation plane), ``n`` the plane's normal. None when the keypoints coincide.
+    """
+    fx, fy, cx, cy = (float(x) for x in intrinsics)
+    r = pixel_rays(np.stack([np.asarray(mcp_px, float).reshape(2), np.asarray(tip_px, float).reshape(2)]),
+                   fx, fy, cx, cy)
+    r /= np.linalg.norm(r, axis=1, keepdims=True)
+    c = r[0] + r[1]
+    c /= np.linalg.norm(c)
+    e = r[1] - r[0]
+    e -= (e @ c) * c
+    ne = float(np.linalg.norm(e))
+    if ne < 1e-9:
+        return None
+    e /= ne
+    return np.stack([e, -c, _cross(e, -c)])
+
+
+def frame_angles(direction: np.ndarray, frame: np.ndarray) -> tuple[float, float]:
+    """(theta, phi) degrees of a direction in a :func:`keypoint_frame`: theta the angle toward
+    the camera within the interpretation plane (0: across the image, 90: at the camera), phi
+    the angle out of the plane."""
+    a, b, g = frame @ np.asarray(direction, dtype=np.float64)
+    return float(np.degrees(np.arctan2(b, a))), float(np.degrees(np.arcsin(np.clip(g, -1.0, 1.0))))
 
 
 def _pct(x: np.ndarray, q: float) -> float:
@@ -238,6 +273,7 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
     elif length <= 1e-6 and d[2] > 0:
         d = -d  # an end-on finger seen as a dot points at the camera
     n = len(p)
+    cand: dict[str, np.ndarray] = {"pca": d.copy()}
     if fit == "regression" and length > 2.0 * r_px:
         # depth is the noisy coordinate, the pixels are not: the finger's image line from
         # its pixels, its depth as a straight function of the position along it (robust least
@@ -247,6 +283,7 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
         if d_reg is None:
             return fallback("finger depth regression failed: distal_line")
         d = d_reg
+        cand["reg"] = d_reg
     else:
         resid = np.sqrt(max(float((sv[1:] ** 2).sum()) / max(n - 2, 1), 1e-12))
         line_sigma = float(np.arctan2(resid, max(float(sv[0]), 1e-6)))
@@ -271,6 +308,7 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
             z_m = (rp + np.sqrt(disc)) / rr if d[2] < 0 else (rp - np.sqrt(disc)) / rr
             d_len = p_tip - r * z_m
             d_len /= np.linalg.norm(d_len)
+            cand["len"] = d_len
             lateral = float(np.linalg.norm(_cross(d_len, p_tip / np.linalg.norm(p_tip))))
             cos_t = float(np.sqrt(max(1.0 - lateral * lateral, 1e-4)))
             dl = np.sqrt(2.0) * keypoint_sigma_px * z_tip / fx / finger_length_m
@@ -293,6 +331,7 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
             d = d - (1.0 - alpha) * float(d @ normal) * normal
             d = d / np.linalg.norm(d)
             notes.append(f"interpretation plane weight {1 - alpha:.2f}")
+    cand["plane"] = d.copy()
     agree = float("nan")
     if depth_sigma_deg > 0:
         # 5. the depth geometry's own line (distal_line on the whole segment), averaged in by
@@ -303,6 +342,7 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
         if d_geo is not None:
             d_geo = d_geo if d_geo @ d >= 0 else -d_geo
             agree = float(np.degrees(np.arccos(np.clip(d_geo @ d, -1.0, 1.0))))
+            cand["geo"] = d_geo
             comb = 1.0 / np.sqrt(1.0 / line_sigma**2 + 1.0 / len_sigma**2)
             wk, wg = 1.0 / comb**2, 1.0 / np.radians(depth_sigma_deg) ** 2
             if agree < max_disagree_deg:
@@ -314,4 +354,11 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
     info = {"length_px": length, "disagree_deg": agree, "finger_points": float(n), "line_sigma_deg": float(np.degrees(line_sigma)),
             "plane_sigma_deg": float(np.degrees(plane_sigma)) if np.isfinite(plane_sigma) else 90.0,
             "length_sigma_deg": float(np.degrees(len_sigma)) if np.isfinite(len_sigma) else 90.0}
+    frame = keypoint_frame(m, t, (fx, fy, cx, cy))
+    if frame is not None:
+        cand["final"] = d
+        for key, v in cand.items():
+            info[f"th_{key}"], info[f"ph_{key}"] = frame_angles(v, frame)
+        info.update(side_on=side_on, z_med_m=z_med, tip_points=float(near_tip.size),
+                    segment_points=float(n_all), radius_px=r_px)
     return mask, notes, d, info

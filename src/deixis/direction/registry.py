@@ -27,6 +27,7 @@ import numpy as np
 
 from deixis.direction.distal import distal_line
 from deixis.direction.keypoints import keypoint_line
+from deixis.direction.refine import keypoint_refined
 from deixis.direction.plane_sweep import plane_sweep_paper, plane_sweep_reference
 from deixis.errors import InputError
 
@@ -129,6 +130,7 @@ DIRECTION_METHODS: dict[str, MethodFn] = {
     "pca": _method_pca,
     "distal_line": distal_line,
     "keypoint_line": keypoint_line,
+    "keypoint_refined": keypoint_refined,
 }
 
 #: The default method, chosen by measurement (see README, "Accuracy").

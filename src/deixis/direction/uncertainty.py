@@ -7,7 +7,8 @@ features every estimate has:
     log(sigma_deg) = w . [1, log(points used), log(hand depth), |cos(angle to line of sight)|,
                           log(Davis-Kahan bound + 0.1), flat-hand fallback,
                           log(2D finger length px + 1), log(line-fit sigma + 0.1), no keypoints,
-                          log(angle between keypoint and depth-geometry lines + 1)]
+                          log(angle between keypoint and depth-geometry lines + 1),
+                          log(the learned refinement's correction + 1)]
 
 with one weight vector per method (:data:`SIGMA_WEIGHTS`), fitted by least squares of the log
 error on the *tuning* family only (``kinect_v1-a`` of :mod:`deixis.synth.variation`, the
@@ -51,13 +52,13 @@ MAX_TRUSTED_SIGMA_DEG = 25.0
 SIGMA_WEIGHTS: dict[str, tuple[float, ...]] = {
     # python benchmarks/bench_accuracy.py --fit-sigma (kinect_v1-a, 184 frames each of seeds
     # 20261214 and 1, pooled)
-    "keypoint_line": (-0.0256, 0.0722, 0.1451, 0.3712, 0.1278, 0.0000, 0.1255, 0.0256, 0.0000, 0.3706),
-    "distal_line": (2.8936, -0.1095, -0.6502, -0.2129, 0.2667, 0.8630, 0.0000, 0.0000, 0.0000, 0.0000),
-    "pca": (4.6133, -0.2157, -1.1460, -0.4690, 0.3439, 0.0000, 0.0000, 0.0000, 0.0000, 0.0000),
-    "plane_sweep": (2.9315, 0.0041, -0.5531, -0.2710, 0.2844, 0.0000, 0.0000, 0.0000, 0.0000, 0.0000),
-    "plane_sweep_ref": (3.4693, -0.0866, -0.6846, -0.3361, 0.2581, 0.0000, 0.0000, 0.0000, 0.0000, 0.0000),
+    "keypoint_line": (-0.0256, 0.0722, 0.1451, 0.3712, 0.1278, 0.0000, 0.1255, 0.0256, 0.0000, 0.3706, 0.0000),
+    "distal_line": (2.8936, -0.1095, -0.6502, -0.2129, 0.2667, 0.8630, 0.0000, 0.0000, 0.0000, 0.0000, 0.0000),
+    "pca": (4.6133, -0.2157, -1.1460, -0.4690, 0.3439, 0.0000, 0.0000, 0.0000, 0.0000, 0.0000, 0.0000),
+    "plane_sweep": (2.9315, 0.0041, -0.5531, -0.2710, 0.2844, 0.0000, 0.0000, 0.0000, 0.0000, 0.0000, 0.0000),
+    "plane_sweep_ref": (3.4693, -0.0866, -0.6846, -0.3361, 0.2581, 0.0000, 0.0000, 0.0000, 0.0000, 0.0000, 0.0000),
 }
-_GENERIC = (float(np.log(10.0)),) + (0.0,) * 9
+_GENERIC = (float(np.log(10.0)),) + (0.0,) * 10
 
 
 @dataclass(frozen=True)
@@ -95,6 +96,7 @@ def sigma_features(*, direction: np.ndarray, origin: np.ndarray, points_used: in
         np.log(float(info.get("line_sigma_deg", 0.0)) + 0.1),
         0.0 if has_kp else 1.0,
         np.log(float(np.nan_to_num(info.get("disagree_deg", 0.0), nan=0.0)) + 1.0),
+        np.log(float(info.get("correction_deg", 0.0)) + 1.0),
     ])
 
 
@@ -104,7 +106,7 @@ def predict_sigma(method: str, *, direction: np.ndarray, origin: np.ndarray, poi
     """``sigma_deg`` and the ``uncertain`` flag of one estimate."""
     f = sigma_features(direction=direction, origin=origin, points_used=points_used, n_points=n_points,
                        bound_deg=bound_deg, notes=notes, info=info)
-    if method == "keypoint_line" and info.get("length_px") is None:
+    if method in ("keypoint_line", "keypoint_refined") and info.get("length_px") is None:
         method = "distal_line"  # it fell back to distal_line
     w = np.asarray(SIGMA_WEIGHTS.get(method, _GENERIC))
     sigma = float(np.clip(np.exp(float(f @ w)), 0.5, 90.0))
@@ -121,7 +123,7 @@ def predict_sigma(method: str, *, direction: np.ndarray, origin: np.ndarray, poi
 
 def fit_sigma_weights(features: np.ndarray, errors_deg: np.ndarray, coverage: float = 0.68,
                       ridge: float = 1e-3, coverage_2sigma: float | None = None) -> tuple[float, ...]:
-    """Least-squares weights of ``log(error)`` on ``features`` (M, 10), then the intercept
+    """Least-squares weights of ``log(error)`` on ``features`` (M, 11), then the intercept
     shifted so that ``coverage`` of the errors fall within the predicted sigma; with
     ``coverage_2sigma`` the weights are also scaled so that share falls within 2 sigma."""
     x = np.asarray(features, dtype=np.float64)
