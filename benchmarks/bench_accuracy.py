@@ -42,7 +42,9 @@ from deixis.synth.dataset import write_synth_dataset  # noqa: E402
 from deixis.synth.variation import FAMILIES, TUNING_FAMILIES  # noqa: E402
 
 METHODS = [
-    ("keypoint_line (default)", "keypoint_line", {}, "noisy"),
+    ("keypoint_refined (default)", "keypoint_refined", {}, "noisy"),
+    ("keypoint_refined, exact keypoints", "keypoint_refined", {}, "truth"),
+    ("keypoint_line", "keypoint_line", {}, "noisy"),
     ("keypoint_line, exact keypoints", "keypoint_line", {}, "truth"),
     ("keypoint_line without keypoints (= distal_line)", "keypoint_line", {}, "none"),
     ("distal_line", "distal_line", {}, "none"),
@@ -58,10 +60,14 @@ SEED_CONFIGS = [
     ("plane_sweep", "plane_sweep", {"score": "nearest"}, "none"),
     ("plane_sweep_ref", "plane_sweep_ref", {"score": "nearest"}, "none"),
     ("distal_line", "distal_line", {"score": "nearest"}, "none"),
-    ("keypoint_line (default), simulated keypoints", "keypoint_line", {"score": "nearest"}, "noisy"),
+    ("keypoint_line, simulated keypoints", "keypoint_line", {"score": "nearest"}, "noisy"),
+    ("keypoint_refined (default), simulated keypoints", "keypoint_refined", {"score": "nearest"}, "noisy"),
 ]
 #: The sigma fit pools the benchmark's seed with these (the tuning family's development set).
 FIT_EXTRA_SEEDS = (1,)
+#: ... and for ``keypoint_refined`` with these, which its model was not trained on (it was
+#: trained on seeds 1-10: see benchmarks/train_direction_refine.py).
+FIT_EXTRA_SEEDS_REFINED = (11, 12)
 #: The staleness test's fixed set: a held-out family, few frames, its own seed.
 CHECK = {"family": "realsense_d435-b", "count": 12, "seed": 7}
 
@@ -80,17 +86,20 @@ def check_figure(cache: Path = DEFAULT_CACHE) -> float:
 
 
 def fit_sigma(args: argparse.Namespace) -> None:
-    seeds = (args.seed, *FIT_EXTRA_SEEDS)
-    print(f"fitting sigma weights on the tuning families {TUNING_FAMILIES} only, seeds {seeds} pooled\n")
+    print(f"fitting sigma weights on the tuning families {TUNING_FAMILIES} only\n")
     out = {}
-    for method in ("keypoint_line", "distal_line", "pca", "plane_sweep", "plane_sweep_ref"):
+    methods = args.fit_methods.split(",") if args.fit_methods else \
+        ["keypoint_refined", "keypoint_line", "distal_line", "pca", "plane_sweep", "plane_sweep_ref"]
+    for method in methods:
+        seeds = (args.seed, *(FIT_EXTRA_SEEDS_REFINED if method == "keypoint_refined" else FIT_EXTRA_SEEDS))
+        print(f"{method}: seeds {seeds} pooled")
         rows = []
         for seed in seeds:
             rep = evaluate_families(list(TUNING_FAMILIES), count=args.count, seed=seed, method=method,
-                                    keypoints="noisy" if method == "keypoint_line" else "none",
+                                    keypoints="noisy" if method.startswith("keypoint") else "none",
                                     cache=args.cache)
             rows += [r for r in rep["tuning_rows"] if r.get("estimate_features") is not None]
-        if method == "keypoint_line":
+        if method.startswith("keypoint"):
             rows = [r for r in rows if r["estimate_features"][8] == 0.0]  # with keypoints
         x = np.array([r["estimate_features"] for r in rows])
         e = np.array([r["axis_error_deg"] for r in rows])
@@ -108,6 +117,7 @@ def main() -> None:
     ap.add_argument("--cache", type=Path, default=DEFAULT_CACHE)
     ap.add_argument("--json", type=Path, default=None)
     ap.add_argument("--fit-sigma", action="store_true")
+    ap.add_argument("--fit-methods", default="", help="with --fit-sigma: only these methods (comma-separated)")
     ap.add_argument("--check", action="store_true", help="only the staleness test's fixed-set figure")
     ap.add_argument("--skip-seed-mix", action="store_true")
     ap.add_argument("--skip-families", action="store_true", help="only part 2 (the seed's mix)")

@@ -1,12 +1,12 @@
 """Time of 3D hand segmentation plus direction for one hand in a 640x480 frame.
 
 Renders a one-finger hand at 0.5, 1.5, 2.5 and 4 m with the synthetic generator (Kinect noise),
-takes its ground-truth box (realistic size: the visible hand plus 10%) and, for ``keypoint_line``
+takes its ground-truth box (realistic size: the visible hand plus 10%) and, for ``keypoint_refined``
 (the default), its 2D index keypoints with simulated detector noise, and times ``segment_box`` +
 ``estimate_direction`` on one core. Prints the median of 7 runs of 50 calls (CPU time of the
 process, one thread).
 
-Run: python benchmarks/bench_hand_direction.py [--method keypoint_line|distal_line|plane_sweep|pca]
+Run: python benchmarks/bench_hand_direction.py [--method keypoint_refined|keypoint_line|distal_line|plane_sweep|pca]
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ from deixis.synth import render_pointing_scene  # noqa: E402
 def main() -> None:
     cv2.setNumThreads(1)  # one core: OpenCV's pool (connected components) would add threads
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--method", default="keypoint_line")
+    ap.add_argument("--method", default="keypoint_refined")
     ap.add_argument("--repeat", type=int, default=7)
     args = ap.parse_args()
     print(f"machine: {machine()}")

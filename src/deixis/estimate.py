@@ -208,7 +208,7 @@ def estimate_hand_direction(
             the box-exit point.
         index_mcp_px, index_tip_px: (u, v) pixels of the index knuckle and fingertip from a
             hand-landmark detector (MediaPipe Hands landmarks 5 and 8, in pixels of this
-            frame); the default method ``keypoint_line`` fits the finger along them and falls
+            frame); the default method ``keypoint_refined`` fits the finger along them and falls
             back to ``distal_line`` without them.
         **method_params: passed to the direction method (checked first: an unknown one
             raises :class:`~deixis.errors.InputError` before any work).

@@ -14,9 +14,11 @@ Methods, selectable by name through :func:`estimate_direction`:
   ``min_refined_points`` remain it retries, alternately with one plane fewer and a smaller
   divisor ``k`` (i.e. a *wider* neighbourhood), until one plane is left.
 - ``"pca"``: the principal eigenvector of the whole segment (the baseline).
-- ``"distal_line"`` is in :mod:`deixis.direction.distal`, ``"keypoint_line"`` (the default:
-  2D index keypoints lifted with depth, ``distal_line`` without them) in
-  :mod:`deixis.direction.keypoints` (registered here by name).
+- ``"distal_line"`` is in :mod:`deixis.direction.distal`, ``"keypoint_line"`` (2D index
+  keypoints lifted with depth, ``distal_line`` without them) in
+  :mod:`deixis.direction.keypoints`, and ``"keypoint_refined"`` (the default:
+  ``keypoint_line`` corrected by a small learned model) in :mod:`deixis.direction.refine`
+  (registered here by name).
 
 The sign: the end of the axis away from the human is the pointing end (seed: compare with the
 vector from the human centre to the hand centre). Without a human the *thin end* rule is used

@@ -134,7 +134,7 @@ DIRECTION_METHODS: dict[str, MethodFn] = {
 }
 
 #: The default method, chosen by measurement (see README, "Accuracy").
-DEFAULT_METHOD = "keypoint_line"
+DEFAULT_METHOD = "keypoint_refined"
 
 
 def register_method(name: str, fn: MethodFn) -> None:

@@ -50,6 +50,9 @@ MAX_TRUSTED_SIGMA_DEG = 25.0
 #: Fitted weights per method (see the module docstring); a method without weights gets
 #: ``_GENERIC`` (a constant 10 deg).
 SIGMA_WEIGHTS: dict[str, tuple[float, ...]] = {
+    # python benchmarks/bench_accuracy.py --fit-sigma --fit-methods keypoint_refined
+    # (kinect_v1-a, seeds 20261214, 11 and 12 pooled: none of them trained its model)
+    "keypoint_refined": (-0.2468, 0.0658, 0.0493, -0.0356, 0.1829, 0.0000, -0.0055, 0.1870, 0.0000, 0.3657, 0.1245),
     # python benchmarks/bench_accuracy.py --fit-sigma (kinect_v1-a, 184 frames each of seeds
     # 20261214 and 1, pooled)
     "keypoint_line": (-0.0256, 0.0722, 0.1451, 0.3712, 0.1278, 0.0000, 0.1255, 0.0256, 0.0000, 0.3706, 0.0000),
