@@ -27,8 +27,8 @@ import numpy as np
 
 from deixis.direction.distal import distal_line
 from deixis.direction.keypoints import keypoint_line
-from deixis.direction.refine import keypoint_refined
 from deixis.direction.plane_sweep import plane_sweep_paper, plane_sweep_reference
+from deixis.direction.refine import keypoint_refined
 from deixis.errors import InputError
 
 __all__ = ["CONTEXT_ARGS", "DEFAULT_METHOD", "DIRECTION_METHODS", "MethodFn", "check_method_params", "context_for",
