@@ -110,6 +110,20 @@ def fit_sigma(args: argparse.Namespace) -> None:
     print("}")
 
 
+README = Path(__file__).resolve().parents[1] / "README.md"
+BLOCKS = ("methods", "factors", "reliability", "check", "seed-mix")
+
+
+def replace_block(text: str, name: str, body: str) -> str:
+    """``text`` with the lines between ``<!-- bench_accuracy NAME -->`` and its end marker
+    replaced by ``body``."""
+    start, end = f"<!-- bench_accuracy {name} -->", f"<!-- /bench_accuracy {name} -->"
+    i, j = text.find(start), text.find(end)
+    if i < 0 or j < i:
+        raise SystemExit(f"README.md has no {start} ... {end} block")
+    return text[: i + len(start)] + "\n" + body.rstrip("\n") + "\n" + text[j:]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--count", type=int, default=184, help="frames per family (seed's mix)")
@@ -121,91 +135,124 @@ def main() -> None:
     ap.add_argument("--check", action="store_true", help="only the staleness test's fixed-set figure")
     ap.add_argument("--skip-seed-mix", action="store_true")
     ap.add_argument("--skip-families", action="store_true", help="only part 2 (the seed's mix)")
+    ap.add_argument("--write-readme", action="store_true",
+                    help="replace the <!-- bench_accuracy ... --> blocks of README.md")
+    ap.add_argument("--from-json", type=Path, default=None,
+                    help="the tables of a saved run (--json FILE) instead of a new run")
     args = ap.parse_args()
     print(f"machine: {machine()}")
     if args.fit_sigma:
         fit_sigma(args)
         return
     if args.check:
-        print(f"fixed check set ({CHECK['count']} frames of {CHECK['family']}, seed {CHECK['seed']}): "
-              f"default mean axis error {check_figure(args.cache):.2f}°")
+        print(check_line(check_figure(args.cache)))
         return
     t0 = time.perf_counter()
-    results: dict[str, dict] = {}
-    if not args.skip_families:
-        part1(args, results, t0)
-    if not args.skip_seed_mix:
-        part2(args)
-    if args.json:
+    if args.from_json is not None:
+        saved = json.loads(args.from_json.read_text())
+        results, check, seed_mix = saved["results"], saved.get("check_deg"), saved.get("seed_mix")
+    else:
+        results, check, seed_mix = {}, None, None
+        if not args.skip_families:
+            results = {name: evaluate_families(None, count=args.count, seed=args.seed, method=method,
+                                               method_params=params, keypoints=kp, cache=args.cache)
+                       for name, method, params, kp in METHODS}
+            check = check_figure(args.cache)
+        if not args.skip_seed_mix:
+            seed_mix = part2(args)
+    blocks = part1_blocks(results, args, check) if results else {}
+    if seed_mix:
+        blocks["seed-mix"] = seed_mix
+    for name in BLOCKS:
+        if name in blocks:
+            print(f"\n{blocks[name]}")
+    if results and args.from_json is None:
+        print(f"\n(took {time.perf_counter() - t0:.0f} s)")
+    if args.json and args.from_json is None:
         slim = {k: {kk: vv for kk, vv in v.items() if not kk.endswith("rows")} for k, v in results.items()}
-        args.json.write_text(json.dumps({"seed": args.seed, "count": args.count, "results": slim},
-                                        indent=1, default=str))
+        args.json.write_text(json.dumps({"seed": args.seed, "count": args.count, "results": slim,
+                                         "check_deg": check, "seed_mix": seed_mix}, indent=1, default=str))
         print(f"\nwrote {args.json}")
+    if args.write_readme:
+        text = README.read_text()
+        for name, body in blocks.items():
+            text = replace_block(text, name, body)
+        README.write_text(text)
+        print(f"README.md: replaced {', '.join(blocks)}")
 
 
-def part1(args: argparse.Namespace, results: dict, t0: float) -> None:
-    print(f"families: {', '.join(FAMILIES)}; tuning: {', '.join(TUNING_FAMILIES)}; the rest held out")
-    print(f"{args.count} frames per family (seed {args.seed}), cached in {args.cache}\n")
-    print("| method | tuning: mean | held out: mean axis err | median | ≤20° | near camera (15-30°) | "
-          "close | far | distant | 1σ / 2σ |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
-    for name, method, params, kp in METHODS:
-        rep = evaluate_families(None, count=args.count, seed=args.seed, method=method, method_params=params,
-                                keypoints=kp, cache=args.cache)
-        results[name] = rep
+def check_line(figure: float | None) -> str:
+    return (f"fixed check set ({CHECK['count']} frames of {CHECK['family']}, seed {CHECK['seed']}): "
+            f"default mean axis error **{figure:.2f}°**.")
+
+
+def part1_blocks(results: dict, args: argparse.Namespace, check: float | None) -> dict[str, str]:
+    """The README blocks of part 1 from the evaluated methods (``evaluate_families`` reports)."""
+    first = next(iter(results.values()))
+    lines = [f"Families: {', '.join(FAMILIES)}; tuning: {', '.join(TUNING_FAMILIES)}; the rest held out "
+             f"({args.count} frames per family, seed {args.seed}; held out = the "
+             f"{len(first['held_out'])} families pooled).", "",
+             "| method | tuning family: mean | **held out: mean axis err** | median | ≤20° | near camera (15-30°) | "
+             "close | far | distant | within 1σ / 2σ |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for name, _, _, _ in METHODS:
+        rep = results[name]
         p, t, nc, rel = rep["pooled"], rep["tuning"], rep["near_camera"], rep["pooled"]["reliability"]
         pb = p["per_band"]
-        print(f"| {name} | {_f(t['mean_axis_error_deg'])} | {_f(p['mean_axis_error_deg'])} | "
-              f"{_f(p['median_axis_error_deg'])} | {_p(p['accuracy_axis']['20'])} | "
-              f"{_f(nc['mean_axis_error_deg'])} ({_p(nc['within_20'])} ≤20°) | "
-              f"{_f(pb['close']['mean_axis_error_deg'])} | {_f(pb['far']['mean_axis_error_deg'])} | "
-              f"{_f(pb['distant']['mean_axis_error_deg'])} | {_p(rel['within_1sigma'])} / {_p(rel['within_2sigma'])} |",
-              flush=True)
+        tok = name.split(" ")[0].rstrip(",")
+        label = f"`{tok}`{name[len(tok):]}"
+        label = f"**{label}**" if name == METHODS[0][0] else label
+        lines.append(
+            f"| {label} | {_f(t['mean_axis_error_deg'])} | **{_f(p['mean_axis_error_deg'])}** | "
+            f"{_f(p['median_axis_error_deg'])} | {_p(p['accuracy_axis']['20'])} | "
+            f"{_f(nc['mean_axis_error_deg'])} ({_p(nc['within_20'])} ≤20°) | "
+            f"{_f(pb['close']['mean_axis_error_deg'])} | {_f(pb['far']['mean_axis_error_deg'])} | "
+            f"{_f(pb['distant']['mean_axis_error_deg'])} | {_p(rel['within_1sigma'])} / {_p(rel['within_2sigma'])} |")
     default = results[METHODS[0][0]]
     pooled = default["pooled"]
     labels = {"los": "angle to line of sight", "band": "distance band", "form": "hand form",
               "forearm": "finger-forearm angle", "sensor": "sensor", "family": "family (held out)"}
+    fac: list[str] = []
     for key in FACTOR_TABLES:
         table = pooled["by_factor"].get(key)
         if not table:
             continue
-        print(f"\ndefault on the held-out families, by {labels[key]}:\n")
-        print(f"| {labels[key]} | samples | mean axis err | median | ≤20° |")
-        print("|---|---|---|---|---|")
-        for value, v in table.items():
-            print(f"| {value} | {v['count']} | {_f(v['mean_axis_error_deg'])} | "
-                  f"{_f(v['median_axis_error_deg'])} | {_p(v['within_20'])} |")
-    print("\nsigma reliability of the default (errors within 1 and 2 predicted sigmas):\n")
-    print("| families | samples | within 1σ | within 2σ | median σ | uncertain | mean err trusted / uncertain |")
-    print("|---|---|---|---|---|---|---|")
-    rels = [("tuning (" + ", ".join(default["tuning_families"]) + ")", default["tuning"]["reliability"])]
-    rels += [(f, default["families"][f]["reliability"]) for f in default["held_out"]]
-    rels.append(("all held out", pooled["reliability"]))
+        fac += ["", f"| {labels[key]} | samples | mean axis err | median | ≤20° |", "|---|---|---|---|---|"]
+        fac += [f"| {value} | {v['count']} | {_f(v['mean_axis_error_deg'])} | "
+                f"{_f(v['median_axis_error_deg'])} | {_p(v['within_20'])} |" for value, v in table.items()]
+    rl = ["| families | samples | within 1σ | within 2σ | median σ | flagged uncertain | "
+          "mean err trusted / uncertain |", "|---|---|---|---|---|---|---|"]
+    rels = [("tuning (" + ", ".join(f"`{f}`" for f in default["tuning_families"]) + ", benchmark seed)",
+             default["tuning"]["reliability"])]
+    rels += [(f"`{f}`", default["families"][f]["reliability"]) for f in default["held_out"]]
+    rels.append(("**all held out**", pooled["reliability"]))
     for name, r in rels:
-        print(f"| {name} | {r['count']} | {_p(r['within_1sigma'])} | {_p(r['within_2sigma'])} | "
-              f"{_f(r.get('median_sigma_deg'))} | {_p(r.get('uncertain'))} | "
-              f"{_f(r.get('mean_error_trusted_deg'))} / {_f(r.get('mean_error_uncertain_deg'))} |")
-    print("\nby sigma quartile (held out): " + "; ".join(
-        f"σ≈{q['median_sigma_deg']:.1f}°: mean err {q['mean_error_deg']:.1f}°, {100 * q['within_1sigma']:.0f}% within 1σ"
-        for q in pooled["reliability"]["by_sigma_quartile"]))
-    print(f"\nfixed check set ({CHECK['count']} frames of {CHECK['family']}, seed {CHECK['seed']}): "
-          f"default mean axis error {check_figure(args.cache):.2f}°")
-    print(f"(part 1 took {time.perf_counter() - t0:.0f} s)")
+        rl.append(f"| {name} | {r['count']} | {_p(r['within_1sigma'])} | {_p(r['within_2sigma'])} | "
+                  f"{_f(r.get('median_sigma_deg'))} | {_p(r.get('uncertain'))} | "
+                  f"{_f(r.get('mean_error_trusted_deg'))} / {_f(r.get('mean_error_uncertain_deg'))} |")
+    rl += ["", "By sigma quartile (held out): " + "; ".join(
+        f"σ≈{q['median_sigma_deg']:.1f}°: mean err {q['mean_error_deg']:.1f}°, "
+        f"{100 * q['within_1sigma']:.0f}% within 1σ" for q in pooled["reliability"]["by_sigma_quartile"]) + "."]
+    out = {"methods": "\n".join(lines), "factors": "\n".join(fac[1:]), "reliability": "\n".join(rl)}
+    if check is not None:
+        out["check"] = check_line(check)
+    return out
 
 
-def part2(args: argparse.Namespace) -> None:
+def part2(args: argparse.Namespace) -> str:
     out = Path(tempfile.mkdtemp(prefix="deixis-acc-"))
     write_synth_dataset(out, seed=args.seed, overwrite=True)
-    print(f"\nthe original generator's seed mix (184 frames, seed {args.seed}):\n")
-    print("| configuration | mean axis err | ≤10° | ≤15° | ≤20° | mean signed err | signed ≤20° | close | far | distant |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    lines = ["| configuration | mean axis err | ≤10° | ≤15° | ≤20° | mean signed err | signed ≤20° | "
+             "close | far | distant |", "|---|---|---|---|---|---|---|---|---|---|"]
     for name, method, params, kp in SEED_CONFIGS:
         rep = evaluate_isl(out, method=method, method_params=params, keypoints=kp)
         a, pb = rep["accuracy_axis"], rep["per_band"]
-        print(f"| {name} | {_f(rep['mean_axis_error_deg'])} | {_p(a['10'])} | {_p(a['15'])} | {_p(a['20'])} | "
-              f"{_f(rep['mean_error_deg'])} | {_p(rep['accuracy']['20'])} | "
-              f"{pb['close']['mean_axis_error_deg']:.1f}° | {pb['far']['mean_axis_error_deg']:.1f}° | "
-              f"{pb['distant']['mean_axis_error_deg']:.1f}° |", flush=True)
+        lines.append(
+            f"| {name} | {_f(rep['mean_axis_error_deg'])} | {_p(a['10'])} | {_p(a['15'])} | {_p(a['20'])} | "
+            f"{_f(rep['mean_error_deg'])} | {_p(rep['accuracy']['20'])} | "
+            f"{pb['close']['mean_axis_error_deg']:.1f}° | {pb['far']['mean_axis_error_deg']:.1f}° | "
+            f"{pb['distant']['mean_axis_error_deg']:.1f}° |")
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":

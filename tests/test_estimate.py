@@ -72,7 +72,7 @@ def test_index_keypoints_fix_finger_sign_and_sigma():
     res = estimate_hand_direction(s.frame, h.hand_box, index_mcp_px=kp[f"{h.arm}_index_mcp"],
                                   index_tip_px=kp[f"{h.arm}_index_tip"])
     e = res.estimate
-    assert e.ok and e.method == "keypoint_line" and e.sign_source == "keypoints"
+    assert e.ok and e.method == "keypoint_refined" and e.sign_source == "keypoints"
     assert _axis_err(e.direction, h.direction) < 10.0 and float(e.direction @ h.direction) > 0
     assert res.sigma_deg == e.sigma_deg and res.sigma_deg > 0 and isinstance(res.uncertain, bool)
     d = res.to_dict()
