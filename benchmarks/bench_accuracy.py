@@ -46,22 +46,22 @@ METHODS = [
     ("keypoint_refined, exact keypoints", "keypoint_refined", {}, "truth"),
     ("keypoint_line", "keypoint_line", {}, "noisy"),
     ("keypoint_line, exact keypoints", "keypoint_line", {}, "truth"),
-    ("keypoint_line without keypoints (= distal_line)", "keypoint_line", {}, "none"),
     ("distal_line", "distal_line", {}, "none"),
     ("pca", "pca", {}, "none"),
     ("plane_sweep", "plane_sweep", {}, "none"),
     ("plane_sweep_ref", "plane_sweep_ref", {}, "none"),
 ]
 SEED_CONFIGS = [
-    ("pca (baseline)", "pca", {"score": "nearest"}, "none"),
-    ("plane_sweep, seed's segmentation and sign", "plane_sweep", {"score": "inverse_depth", "sign": "human"}, "none"),
-    ("plane_sweep_ref, seed's segmentation and sign", "plane_sweep_ref", {"score": "inverse_depth", "sign": "human"},
-     "none"),
-    ("plane_sweep", "plane_sweep", {"score": "nearest"}, "none"),
-    ("plane_sweep_ref", "plane_sweep_ref", {"score": "nearest"}, "none"),
-    ("distal_line", "distal_line", {"score": "nearest"}, "none"),
-    ("keypoint_line, simulated keypoints", "keypoint_line", {"score": "nearest"}, "noisy"),
-    ("keypoint_refined (default), simulated keypoints", "keypoint_refined", {"score": "nearest"}, "noisy"),
+    ("`pca` (baseline: v1 of the whole segment)", "pca", {"score": "nearest"}, "none"),
+    ("`plane_sweep`, seed's segmentation score and sign rule", "plane_sweep",
+     {"score": "inverse_depth", "sign": "human"}, "none"),
+    ("`plane_sweep_ref`, seed's segmentation score and sign rule", "plane_sweep_ref",
+     {"score": "inverse_depth", "sign": "human"}, "none"),
+    ("`plane_sweep`", "plane_sweep", {"score": "nearest"}, "none"),
+    ("`plane_sweep_ref`", "plane_sweep_ref", {"score": "nearest"}, "none"),
+    ("`distal_line`", "distal_line", {"score": "nearest"}, "none"),
+    ("`keypoint_line`, detector-noise keypoints", "keypoint_line", {"score": "nearest"}, "noisy"),
+    ("`keypoint_refined` (default), detector-noise keypoints", "keypoint_refined", {"score": "nearest"}, "noisy"),
 ]
 #: The sigma fit pools the benchmark's seed with these (the tuning family's development set).
 FIT_EXTRA_SEEDS = (1,)
@@ -202,8 +202,11 @@ def part1_blocks(results: dict, args: argparse.Namespace, check: float | None) -
         tok = name.split(" ")[0].rstrip(",")
         label = f"`{tok}`{name[len(tok):]}"
         label = f"**{label}**" if name == METHODS[0][0] else label
+
+        def bold(x: str, first: bool = name == METHODS[0][0]) -> str:
+            return f"**{x}**" if first else x
         lines.append(
-            f"| {label} | {_f(t['mean_axis_error_deg'])} | **{_f(p['mean_axis_error_deg'])}** | "
+            f"| {label} | {_f(t['mean_axis_error_deg'])} | {bold(_f(p['mean_axis_error_deg']))} | "
             f"{_f(p['median_axis_error_deg'])} | {_p(p['accuracy_axis']['20'])} | "
             f"{_f(nc['mean_axis_error_deg'])} ({_p(nc['within_20'])} ≤20°) | "
             f"{_f(pb['close']['mean_axis_error_deg'])} | {_f(pb['far']['mean_axis_error_deg'])} | "

@@ -6,7 +6,7 @@ Example ``pipeline.yaml`` (every key optional)::
     detector_options: {}         # e.g. {model: hands.onnx, config: hands.yaml}
     gesture: landmarks           # landmarks | cnn | truth
     gesture_model: null          # a model file for the classifier
-    method: null                 # hand direction method (default distal_line)
+    method: null                 # hand direction method (default keypoint_refined)
     ray_models: [fused, shoulder_wrist, hand_geometry, index_finger]
                                  # any of hand_geometry, index_finger, shoulder_wrist, elbow_wrist,
                                  # head_wrist, eye_fingertip, wrist_fingertip, fused
