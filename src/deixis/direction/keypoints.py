@@ -34,7 +34,7 @@ from deixis.direction.axes import principal_axes
 from deixis.direction.distal import distal_line
 from deixis.noise import NoiseModel
 
-__all__ = ["CANDIDATES", "KEYPOINT_CONTEXT", "frame_angles", "keypoint_frame", "keypoint_line", "pixel_rays"]
+__all__ = ["CANDIDATES", "KEYPOINT_CONTEXT", "frame_angles", "frame_angles_many", "keypoint_frame", "keypoint_line", "pixel_rays"]
 
 #: The candidate lines whose angles in the keypoint frame ``keypoint_line`` reports in its info
 #: (``th_<name>`` toward the camera, ``ph_<name>`` out of the interpretation plane, degrees).
@@ -59,14 +59,15 @@ def keypoint_frame(mcp_px: np.ndarray, tip_px: np.ndarray,
     interpretation plane), ``n`` the plane's normal. None when the keypoints coincide.
     """
     fx, fy, cx, cy = (float(x) for x in intrinsics)
-    r = pixel_rays(np.stack([np.asarray(mcp_px, float).reshape(2), np.asarray(tip_px, float).reshape(2)]),
-                   fx, fy, cx, cy)
-    r /= np.linalg.norm(r, axis=1, keepdims=True)
+    m = np.asarray(mcp_px, dtype=np.float64).reshape(2)
+    t = np.asarray(tip_px, dtype=np.float64).reshape(2)
+    r = np.array([[(m[0] - cx) / fx, (m[1] - cy) / fy, 1.0], [(t[0] - cx) / fx, (t[1] - cy) / fy, 1.0]])
+    r /= np.sqrt((r * r).sum(axis=1))[:, None]
     c = r[0] + r[1]
-    c /= np.linalg.norm(c)
+    c /= np.sqrt(float(c @ c))
     e = r[1] - r[0]
-    e -= (e @ c) * c
-    ne = float(np.linalg.norm(e))
+    e -= float(e @ c) * c
+    ne = float(np.sqrt(float(e @ e)))
     if ne < 1e-9:
         return None
     e /= ne
@@ -77,8 +78,15 @@ def frame_angles(direction: np.ndarray, frame: np.ndarray) -> tuple[float, float
     """(theta, phi) degrees of a direction in a :func:`keypoint_frame`: theta the angle toward
     the camera within the interpretation plane (0: across the image, 90: at the camera), phi
     the angle out of the plane."""
-    a, b, g = frame @ np.asarray(direction, dtype=np.float64)
-    return float(np.degrees(np.arctan2(b, a))), float(np.degrees(np.arcsin(np.clip(g, -1.0, 1.0))))
+    th, ph = frame_angles_many(np.asarray(direction, dtype=np.float64)[None], frame)
+    return float(th[0]), float(ph[0])
+
+
+def frame_angles_many(directions: np.ndarray, frame: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`frame_angles` of (M, 3) unit directions at once: (M,) theta and (M,) phi degrees."""
+    abg = directions @ frame.T
+    return (np.degrees(np.arctan2(abg[:, 1], abg[:, 0])),
+            np.degrees(np.arcsin(np.clip(abg[:, 2], -1.0, 1.0))))
 
 
 def _pct(x: np.ndarray, q: float) -> float:
@@ -357,8 +365,9 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
     frame = keypoint_frame(m, t, (fx, fy, cx, cy))
     if frame is not None:
         cand["final"] = d
-        for key, v in cand.items():
-            info[f"th_{key}"], info[f"ph_{key}"] = frame_angles(v, frame)
+        th, ph = frame_angles_many(np.stack(list(cand.values())), frame)
+        for k, key in enumerate(cand):
+            info[f"th_{key}"], info[f"ph_{key}"] = float(th[k]), float(ph[k])
         info.update(side_on=side_on, z_med_m=z_med, tip_points=float(near_tip.size),
                     segment_points=float(n_all), radius_px=r_px)
     return mask, notes, d, info
