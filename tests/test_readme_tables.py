@@ -29,3 +29,26 @@ def test_the_e1_table_is_not_stale():
     ``python benchmarks/bench_experiments.py --write-readme``."""
     bench = _bench()
     assert bench.readme_block((ROOT / "README.md").read_text()) == bench.compute()
+
+
+def _accuracy_bench():
+    import sys
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))  # bench_accuracy imports its _common helper
+    spec = importlib.util.spec_from_file_location("bench_accuracy", ROOT / "benchmarks" / "bench_accuracy.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_the_accuracy_tables_are_marked_blocks():
+    """Every table ``bench_accuracy.py --write-readme`` writes has its block, and the default's
+    row leads the method table."""
+    bench = _accuracy_bench()
+    text = (ROOT / "README.md").read_text()
+    for name in bench.BLOCKS:
+        assert f"<!-- bench_accuracy {name} -->" in text and f"<!-- /bench_accuracy {name} -->" in text
+    methods = text.split("<!-- bench_accuracy methods -->")[1].split("<!-- /bench_accuracy methods -->")[0]
+    rows = [r for r in methods.splitlines() if r.startswith("| ") and not r.startswith("| method")]
+    assert rows[0].startswith("| **`keypoint_refined` (default)**")
+    assert bench.replace_block(text, "check", "x").count("<!-- bench_accuracy check -->\nx\n<!-- /bench") == 1

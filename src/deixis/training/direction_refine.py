@@ -84,8 +84,9 @@ def axis_errors_deg(rows: Sequence[dict[str, Any]], delta_deg: np.ndarray | None
     out = []
     for k, r in enumerate(rows):
         d = r["direction"]
-        if delta_deg is not None:
-            d = apply_correction(r["info"], keypoint_frame(r["mcp"], r["tip"], r["intrinsics"]), delta_deg[k])
+        frame = keypoint_frame(r["mcp"], r["tip"], r["intrinsics"]) if delta_deg is not None else None
+        if delta_deg is not None and frame is not None:
+            d = apply_correction(r["info"], frame, delta_deg[k])
         out.append(np.degrees(np.arccos(min(1.0, abs(float(d @ r["truth"]))))))
     return np.array(out)
 
