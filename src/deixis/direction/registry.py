@@ -28,6 +28,7 @@ import numpy as np
 from deixis.direction.distal import distal_line
 from deixis.direction.keypoints import keypoint_line
 from deixis.direction.plane_sweep import plane_sweep_paper, plane_sweep_reference
+from deixis.direction.refine import keypoint_refined
 from deixis.errors import InputError
 
 __all__ = ["CONTEXT_ARGS", "DEFAULT_METHOD", "DIRECTION_METHODS", "MethodFn", "check_method_params", "context_for",
@@ -130,10 +131,11 @@ DIRECTION_METHODS: dict[str, MethodFn] = {
     "pca": _method_pca,
     "distal_line": distal_line,
     "keypoint_line": keypoint_line,
+    "keypoint_refined": keypoint_refined,
 }
 
 #: The default method, chosen by measurement (see README, "Accuracy").
-DEFAULT_METHOD = "keypoint_line"
+DEFAULT_METHOD = "keypoint_refined"
 
 
 def register_method(name: str, fn: MethodFn) -> None:
