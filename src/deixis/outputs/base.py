@@ -3,11 +3,15 @@ at the end (also on Ctrl-C / SIGTERM). Sinks must never raise on one bad result:
 
 from __future__ import annotations
 
+import logging
+from collections.abc import Iterable
 from typing import Any
 
 from deixis.closing import Closing
 
-__all__ = ["Sink"]
+__all__ = ["Sink", "write_to_sinks"]
+
+log = logging.getLogger(__name__)
 
 
 class Sink(Closing):
@@ -20,3 +24,13 @@ class Sink(Closing):
 
     def close(self) -> None:
         """Flush and close files, stop servers."""
+
+
+def write_to_sinks(result: Any, sinks: Iterable[Sink]) -> None:
+    """Write one result to every sink; a sink that fails is logged, and the others still write
+    (an output must not end the run)."""
+    for s in sinks:
+        try:
+            s.write(result)
+        except Exception as exc:
+            log.error("output %s failed on frame %d: %s", getattr(s, "name", s), getattr(result, "index", -1), exc)

@@ -20,7 +20,6 @@ import logging
 import math
 import time
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
-from dataclasses import replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -30,9 +29,9 @@ from deixis.direction.landmarks import index_finger_ray
 from deixis.direction.skeleton import Ray, assemble_rays, hand_ray, joint_sigma_m
 from deixis.errors import DeixisError, InputError
 from deixis.frame import RGBDFrame
-from deixis.pipeline.ahead import detect_ahead
 from deixis.pipeline.config import PipelineConfig
 from deixis.pipeline.episodes import EpisodeStage
+from deixis.pipeline.streaming import stream
 from deixis.pipeline.types import Event, FrameResult, Heartbeat, PointingRay
 from deixis.recognition import ArmDecider, ArmState, arm_features
 from deixis.referencing.core import Resolved, resolve
@@ -105,10 +104,12 @@ class Pipeline:
         #: source items taken by :meth:`run` (frames, dropped or not)
         self.items_read = 0
         self.frames_dropped = 0
-        self._last_t = 0.0
+        #: the timestamp (s) of the last frame processed
+        self.last_timestamp_s = 0.0
         #: seconds without a good frame after which heartbeats report the source as stalled
         self.stall_s = 1.0
-        self._last_good = time.monotonic()
+        #: monotonic clock (s) of the last readable frame :meth:`run` took
+        self.last_good_monotonic_s = time.monotonic()
 
     # ----------------------------------------------------------------------------------------
     @property
@@ -166,7 +167,7 @@ class Pipeline:
         idx = self.frames_seen if index is None else index
         self.frames_seen += 1
         t = frame.timestamp
-        self._last_t = t
+        self.last_timestamp_s = t
         timing: dict[str, float] = {}
         t0 = time.perf_counter() - (detect_ms or 0.0) / 1e3
         det, gestures = self._detect(frame, detections, gestures, timing)
@@ -328,7 +329,7 @@ class Pipeline:
 
     def finish(self) -> list[Event]:
         """End open episodes (at the end of a finite source)."""
-        return self.episode_stage.finish(self._last_t, self.frames_seen)
+        return self.episode_stage.finish(self.last_timestamp_s, self.frames_seen)
 
     # ----------------------------------------------------------------------------------------
     def run(self, source: Iterable[SourceItem], sinks: Iterable[Sink] = (), *,
@@ -344,62 +345,4 @@ class Pipeline:
         result with no frame (``meta["final"]``). A finite source's next frame is detected in a
         thread while the current one goes on (:mod:`deixis.pipeline.ahead`; the same results).
         """
-        sinks = list(sinks)
-        live = bool(getattr(source, "live", False))
-        pending: FrameResult | None = None
-        items = detect_ahead(source, lambda: self.detector, enabled=not live)
-        try:
-            for item, ahead in items:
-                if stop is not None and stop():
-                    break
-                self.items_read += 1
-                if item.frame is None:
-                    self.frames_dropped += 1
-                    log.warning("frame %d dropped: %s", item.index, item.error)
-                    stalled = time.monotonic() - self._last_good > self.stall_s
-                    res = FrameResult(item.index, item.timestamp, None, error=item.error or "no frame",
-                                      events=(Event("heartbeat", item.timestamp, item.index,
-                                                    Heartbeat(self.frames_seen, self.frames_dropped, dropped=True,
-                                                              stalled=stalled, error=item.error)),))
-                else:
-                    self._last_good = time.monotonic()
-                    try:
-                        det, ms = ahead.result() if ahead is not None else (item.detections, None)
-                        res = self.process(item.frame, index=item.index, detections=det, gestures=item.gestures,
-                                           detect_ms=ms)
-                    except (DeixisError, ValueError) as exc:
-                        self.frames_dropped += 1
-                        log.warning("frame %d failed: %s", item.index, exc)
-                        res = FrameResult(item.index, item.timestamp, item.frame, error=str(exc))
-                    res.meta.update(item.meta)
-                if live:
-                    self._emit(res, sinks, on_result)
-                    yield res
-                    continue
-                if pending is not None:
-                    self._emit(pending, sinks, on_result)
-                    yield pending
-                pending = res
-        finally:
-            items.close()  # the look-ahead thread ends before the caller may close the detector
-        final = self.finish()
-        if pending is not None:
-            if final:
-                pending = replace(pending, events=pending.events + tuple(final))
-            self._emit(pending, sinks, on_result)
-            yield pending
-        elif final:
-            res = FrameResult(self.frames_seen, self._last_t, None, events=tuple(final), meta={"final": True})
-            self._emit(res, sinks, on_result)
-            yield res
-
-    @staticmethod
-    def _emit(res: FrameResult, sinks: list[Sink], on_result: Callable[[FrameResult], None] | None) -> None:
-        for s in sinks:
-            try:
-                s.write(res)
-            except Exception as exc:  # an output must not end the run
-                log.error("output %s failed on frame %d: %s", getattr(s, "name", s), res.index, exc)
-        if on_result is not None:
-            on_result(res)
-
+        return stream(self, source, sinks, on_result=on_result, stop=stop)
