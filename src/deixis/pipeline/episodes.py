@@ -62,8 +62,11 @@ class EpisodeStage:
             self._ids[key] = self.next_id
             self.next_id += 1
         res = self._resolve(ray, key[0])
+        # the direction the hit was found with: after a user's direction offset, as in the
+        # skeleton-file chain (deixis.referencing.skeletons)
+        d = res.direction if res is not None and res.direction is not None else ray.direction
         data = EpisodeRecord(
-            self._ids.get(key, -1), key[0], key[1], ray.model, ep.t_start, ray.origin, ray.direction, ray.sigma_rad,
+            self._ids.get(key, -1), key[0], key[1], ray.model, ep.t_start, ray.origin, d, ray.sigma_rad,
             res.hit if res else None, res.plane if res else None, res.target if res else None,
             dict(res.probabilities) if res else {}, len(ep.t), ep.t_end if kind == "episode_ended" else None)
         if kind == "episode_ended":

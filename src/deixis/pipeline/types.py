@@ -62,7 +62,9 @@ class EpisodeRecord:
         person: track id of the person; arm: ``left`` / ``right`` / ``unknown``.
         ray_model: the ray model that made the ray.
         t_start: seconds, the episode's first frame; t_end: its last (None while it lasts).
-        origin, direction: (3,) world frame; direction unit. sigma_rad: angular uncertainty.
+        origin, direction: (3,) world frame; direction unit, after the user's direction offset when a
+            calibration profile has one (the direction the hit was found with). sigma_rad: angular
+            uncertainty.
         hit, plane, target, probabilities: the scene resolution (None / empty without a scene).
         frames: pointing frames in the episode so far.
     """
