@@ -175,10 +175,16 @@ def lift_keypoints(keypoints_px: Mapping[str, np.ndarray], depth_z: np.ndarray, 
 
 
 def person_anchor(keypoints_px: Mapping[str, np.ndarray], box: Box, depth_z: np.ndarray, camera: Camera,
-                  k: int = 0) -> np.ndarray:
+                  k: int = 0, skeleton: Skeleton3D | None = None) -> np.ndarray:
     """A stable 3D point of a person (world frame) for tracking: the shoulders' midpoint, else
     the nearest surface around the box centre; with no depth at all, a far-away placeholder
-    (``1000 + k`` m) that becomes a track of its own."""
+    (``1000 + k`` m) that becomes a track of its own. With the person's lifted ``skeleton``,
+    its shoulders are used as they are (their depth is not read again)."""
+    if skeleton is not None:
+        lifted = [skeleton.joints_world[n] for n in ("left_shoulder", "right_shoulder")
+                  if n in skeleton.joints_world]
+        if lifted:
+            return np.asarray(np.mean(np.array(lifted, float), axis=0))
     intr = camera.intrinsics
     pts = []
     for name in ("left_shoulder", "right_shoulder"):

@@ -219,14 +219,13 @@ class Pipeline:
         from deixis.lift import lift_keypoints, person_anchor
 
         cam, depth_z = frame.camera, frame.depth_z
-        centres = [person_anchor(p.keypoints_px, p.box, depth_z, cam, k) for k, p in enumerate(det.people)]
+        lifted = [lift_keypoints({k: v for k, v in p.keypoints_px.items() if k in LIFTED_JOINTS}, depth_z, cam,
+                                 visibility=p.visibility or None, mask=p.mask)
+                  if self.config.needs_pose and p.keypoints_px else None for p in det.people]
+        centres = [person_anchor(p.keypoints_px, p.box, depth_z, cam, k, skeleton=s)
+                   for k, (p, s) in enumerate(zip(det.people, lifted, strict=True))]
         ids = self.persons.update(frame.timestamp, centres)
-        skeletons: dict[int, Skeleton3D] = {}
-        if self.config.needs_pose:
-            for pid, p in zip(ids, det.people, strict=True):
-                if p.keypoints_px:
-                    kp = {k: v for k, v in p.keypoints_px.items() if k in LIFTED_JOINTS}
-                    skeletons[pid] = lift_keypoints(kp, depth_z, cam, visibility=p.visibility or None, mask=p.mask)
+        skeletons = {pid: s for pid, s in zip(ids, lifted, strict=True) if s is not None}
         return ids, skeletons
 
     def _arms(self, frame: RGBDFrame, det: Detections, gestures: list[GestureResult], ids: list[int],
