@@ -1,4 +1,4 @@
-"""Training the landmark gesture classifier on real hand landmarks (numpy only).
+"""Training the landmark gesture classifier on real hand landmarks (torch, the ``train`` extra).
 
 Data: a CSV of ``label, x0, y0, ..., x20, y20`` rows (21 MediaPipe landmarks, any 2D unit) in
 capture order, as in ``hand-keypoints-open-fist-pointer/keypoint.csv`` (labels 0 open, 1 fist,
@@ -20,8 +20,9 @@ real training rows (``tilt_copies``) are squeezed along a random axis by cos of 
 by up to ``shape_tilt_deg``.
 
 **The model.** Five two-layer MLPs (:data:`RECIPE` ``members``), each on its own draw of edits
-and jitter, trained with Adam on soft targets and early-stopped on the validation block; their
-probabilities are averaged.
+and jitter, trained with torch's Adam on soft targets (:func:`deixis.training.mlp.train_mlp`,
+deterministic) and early-stopped on the validation block; their probabilities are averaged. The
+weights are stored as plain numbers in the model JSON, so classifying needs numpy only.
 
 **How the recipe was chosen.** By a blocked cross-validation inside the rows before the test
 block only (``within=0.85``: per class the first 85% of the capture, four contiguous test folds
@@ -47,9 +48,10 @@ from typing import Any
 import numpy as np
 
 from deixis.errors import InputError
-from deixis.perception.gesture import MLP, Ensemble, hand_features
+from deixis.perception.gesture import Ensemble, hand_features
 from deixis.perception.hand_shape import align_hand
 from deixis.training.hand_edits import EDIT_PRESETS, SHAPES, close_fingers, make_shape, tilt
+from deixis.training.mlp import train_mlp
 
 __all__ = ["block_split", "close_fingers", "load_keypoint_csv", "train_landmark_classifier",
            "train_mlp"]
@@ -124,75 +126,6 @@ def block_split(labels: np.ndarray, *, test_start: float = 0.85, frac: float = 0
         out["validation"].append(idx[side == 1])
         out["test"].append(idx[side == 2])
     return {k: np.sort(np.concatenate(v)) for k, v in out.items()}
-
-
-def train_mlp(x_tr: np.ndarray, y_tr: np.ndarray, x_va: np.ndarray, y_va: np.ndarray, *,
-              w_tr: np.ndarray | None = None, w_va: np.ndarray | None = None,
-              hidden: int = 24, epochs: int = 300, lr: float = 3e-3, weight_decay: float = 1e-4,
-              batch: int = 128, patience: int = 25, seed: int = 0) -> tuple[MLP, list[dict[str, float]]]:
-    """Train a 2-layer MLP (softmax over 2 classes) with Adam; early stopping on val loss.
-
-    ``y_*`` are targets in 0..1 (the probability of pointing; 0/1 labels or soft targets),
-    ``w_*`` optional per-sample weights.
-    """
-    rng = np.random.default_rng(seed)
-    mean = x_tr.mean(axis=0)
-    std = x_tr.std(axis=0) + 1e-6
-    xt = (x_tr - mean) / std
-    xv = (x_va - mean) / std
-    tt = np.stack([1 - np.asarray(y_tr, float), np.asarray(y_tr, float)], axis=1)
-    tv = np.stack([1 - np.asarray(y_va, float), np.asarray(y_va, float)], axis=1)
-    wt = np.ones(len(xt)) if w_tr is None else np.asarray(w_tr, float)
-    wv = np.ones(len(xv)) if w_va is None else np.asarray(w_va, float)
-    d = xt.shape[1]
-    params = {
-        "w1": rng.normal(0, np.sqrt(2 / d), (d, hidden)), "b1": np.zeros(hidden),
-        "w2": rng.normal(0, np.sqrt(1 / hidden), (hidden, 2)), "b2": np.zeros(2),
-    }
-    m = {k: np.zeros_like(v) for k, v in params.items()}
-    v2 = {k: np.zeros_like(v) for k, v in params.items()}
-
-    def forward(x: np.ndarray, p: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-        h = np.maximum(x @ p["w1"] + p["b1"], 0.0)
-        lg = h @ p["w2"] + p["b2"]
-        lg = lg - lg.max(axis=1, keepdims=True)
-        e = np.exp(lg)
-        return h, e / e.sum(axis=1, keepdims=True)
-
-    def loss(x: np.ndarray, t: np.ndarray, w: np.ndarray, p: dict[str, np.ndarray]) -> float:
-        _, pr = forward(x, p)
-        return float((-(t * np.log(pr + 1e-12)).sum(axis=1) * w).sum() / w.sum())
-
-    best, best_params, wait, step, history = np.inf, None, 0, 0, []
-    for epoch in range(epochs):
-        order = rng.permutation(len(xt))
-        for i in range(0, len(order), batch):
-            idx = order[i : i + batch]
-            xb, tb, wb = xt[idx], tt[idx], wt[idx]
-            h, pr = forward(xb, params)
-            g = (pr - tb) * (wb / wb.sum())[:, None]
-            grads = {"w2": h.T @ g, "b2": g.sum(axis=0)}
-            gh = (g @ params["w2"].T) * (h > 0)
-            grads["w1"] = xb.T @ gh
-            grads["b1"] = gh.sum(axis=0)
-            step += 1
-            for k in params:
-                gk = grads[k] + (weight_decay * params[k] if k.startswith("w") else 0.0)
-                m[k] = 0.9 * m[k] + 0.1 * gk
-                v2[k] = 0.999 * v2[k] + 0.001 * gk * gk
-                mh = m[k] / (1 - 0.9**step)
-                vh = v2[k] / (1 - 0.999**step)
-                params[k] = params[k] - lr * mh / (np.sqrt(vh) + 1e-8)
-        lv = loss(xv, tv, wv, params)
-        history.append({"epoch": epoch + 1, "train_loss": loss(xt, tt, wt, params), "val_loss": lv})
-        if lv < best - 1e-5:
-            best, best_params, wait = lv, {k: v.copy() for k, v in params.items()}, 0
-        else:
-            wait += 1
-            if wait >= patience:
-                break
-    p = best_params or params
-    return MLP(mean, std, p["w1"], p["b1"], p["w2"], p["b2"]), history
 
 
 def _shapes(pools: dict[int, np.ndarray], n: int, rng: np.random.Generator,
