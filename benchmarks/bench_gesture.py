@@ -72,8 +72,15 @@ CANDIDATES = {
     "... + v3 features": {**_COMBO, "shape_tilt_deg": 25.0, "features": "v3"},
     "... 128 hidden, weight decay 3e-4": {**_COMBO, "shape_tilt_deg": 25.0, "hidden": 128, "weight_decay": 3e-4},
     "... turns up to 70 deg, 3 copies": {**_COMBO, "shape_tilt_deg": 25.0, "tilt_deg": 70.0, "tilt_copies": 3},
-    "... 480 per shape (shipped)": {**_COMBO, "shape_tilt_deg": 25.0, "per_shape": 480},
+    "... 480 per shape (shipped before)": {**_COMBO, "shape_tilt_deg": 25.0, "per_shape": 480},
 }
+_SHIPPED_BEFORE = CANDIDATES["... 480 per shape (shipped before)"]
+CANDIDATES.update({
+    "torch trainer: class-balanced loss": {**_SHIPPED_BEFORE, "class_balance": True, "pointing_weight": 1.0},
+    "torch trainer: finger-spread features (v4)": {**_SHIPPED_BEFORE, "features": "v4"},
+    "torch trainer: shapes turned up to 45 deg": {**_SHIPPED_BEFORE, "shape_tilt_deg": 45.0},
+    "torch trainer: 3 turned copies": {**_SHIPPED_BEFORE, "tilt_copies": 3},
+})
 
 
 def pct(x: float | None) -> str:
@@ -122,7 +129,7 @@ def section_landmarks() -> dict:
     return rep
 
 
-def section_selection() -> None:
+def section_selection(only: list[str] | None = None) -> None:
     from deixis.training.landmarks import train_landmark_classifier
 
     print("## Recipe selection: blocked cross-validation inside the first 85% of each class "
@@ -130,6 +137,8 @@ def section_selection() -> None:
     print("| candidate | accuracy | pointing | edited shapes (mean) | weakest shape (mean over folds) | score |")
     print("|---|---|---|---|---|---|")
     for name, change in CANDIDATES.items():
+        if only and not any(o in name for o in only):
+            continue
         rows, per_shape = [], {}
         for s in INSIDE_STARTS:
             _, r = train_landmark_classifier(CSV, seed=0, test_start=s, within=0.85,
@@ -321,12 +330,14 @@ def section_realsense(max_px: float = 40.0) -> None:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--section", choices=["all", "landmarks", "selection", "detection", "cnn", "realsense"], default="all")
+    ap.add_argument("--only", action="append", help="selection: run only the candidates whose name "
+                    "contains this (repeatable)")
     args = ap.parse_args()
     print(f"machine: {machine()}\n")
     if args.section in ("all", "landmarks"):
         section_landmarks()
     if args.section == "selection":
-        section_selection()
+        section_selection(args.only)
     if args.section in ("all", "detection"):
         section_detection()
     if args.section in ("all", "cnn"):

@@ -49,8 +49,10 @@ FINGERS: tuple[tuple[int, int, int, int], ...] = (
     (1, 2, 3, 4), (5, 6, 7, 8), (9, 10, 11, 12), (13, 14, 15, 16), (17, 18, 19, 20),
 )
 _PER_FRAME = 5 * 6 + 5 + 5 + 5 * 2 + 4
-#: feature sets: ``"v2"`` the hand-aligned frame only; ``"v3"`` also the palm's affine frame
-FEATURE_SETS = {"v2": _PER_FRAME, "v3": 2 * _PER_FRAME}
+#: feature sets: ``"v2"`` the hand-aligned frame only; ``"v3"`` also the palm's affine frame;
+#: ``"v4"`` v2 and the spread between neighbouring fingers
+_SPREAD = 8
+FEATURE_SETS = {"v2": _PER_FRAME, "v3": 2 * _PER_FRAME, "v4": _PER_FRAME + _SPREAD}
 N_FEATURES = FEATURE_SETS["v2"]
 #: where :func:`palm_frame` puts the index and little-finger knuckles (the wrist at the origin):
 #: their median places in the hand-aligned frame over the real rows
@@ -146,12 +148,25 @@ def _finger_features(q: np.ndarray) -> np.ndarray:
                            np.stack(direction, 1), np.stack(thumb, 1)], axis=1)
 
 
+def _spread_features(q: np.ndarray) -> np.ndarray:
+    """(N, 8): per pair of neighbouring fingers (thumb-index, index-middle, middle-ring,
+    ring-little), the signed angle between their base -> tip directions (radians) and the
+    distance between their tips (in the hand frame's unit)."""
+    out = []
+    for a, b in zip(FINGERS[:-1], FINGERS[1:], strict=True):
+        da, db = q[:, a[3]] - q[:, a[0]], q[:, b[3]] - q[:, b[0]]
+        cross = da[:, 0] * db[:, 1] - da[:, 1] * db[:, 0]
+        out += [np.arctan2(cross, (da * db).sum(-1)), _norm(q[:, a[3]] - q[:, b[3]])]
+    return np.stack(out, axis=1)
+
+
 def hand_features(landmarks: np.ndarray, features: str = "v2") -> np.ndarray:
     """Features of (21, 2|3) or (N, 21, 2|3) landmarks (pixels or any unit): (N, ``FEATURE_SETS[features]``).
 
     Only ``x, y`` are used (see the module docstring). ``features``: ``"v2"`` (default, the
     shipped model's) the per-finger features in the hand-aligned frame; ``"v3"`` those and the
-    same again in the palm's affine frame (:func:`palm_frame`). Raises ``InputError`` on other shapes
+    same again in the palm's affine frame (:func:`palm_frame`); ``"v4"`` v2 and the spread
+    between neighbouring fingers (their angle and tip distance). Raises ``InputError`` on other shapes
     or non-finite values.
     """
     if features not in FEATURE_SETS:
@@ -164,5 +179,8 @@ def hand_features(landmarks: np.ndarray, features: str = "v2") -> np.ndarray:
     if not np.all(np.isfinite(lm)):
         raise InputError("hand landmarks must be finite")
     xy = lm[..., :2]
-    f = _finger_features(align_hand(xy))
+    q = align_hand(xy)
+    f = _finger_features(q)
+    if features == "v4":
+        return np.concatenate([f, _spread_features(q)], axis=1)
     return f if features == "v2" else np.concatenate([f, _finger_features(palm_frame(xy))], axis=1)

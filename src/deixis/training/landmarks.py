@@ -64,7 +64,7 @@ ABSTAIN = (0.3, 0.7)
 RECIPE = {"hidden": 96, "epochs": 200, "lr": 2e-3, "weight_decay": 1e-3, "patience": 20,
           "per_shape": 480, "test_per_shape": 200, "gap": 15, "noise": 0.02, "tilt_deg": 65.0,
           "members": 5, "pointing_weight": 1.5, "features": "v2", "tilt_copies": 2,
-          "edits": "wide", "shape_tilt_deg": 25.0}
+          "edits": "wide", "shape_tilt_deg": 25.0, "class_balance": False}
 TEST_ONLY_FLAT = "flat hand, a fist's tucked thumb (test only)"
 
 
@@ -154,6 +154,18 @@ def _table_row(p: np.ndarray, y: np.ndarray, band: tuple[float, float]) -> dict[
     }
 
 
+def _weights(y: np.ndarray, pointing_weight: float, balance: bool) -> np.ndarray:
+    """Per-row loss weights: pointing rows ``pointing_weight``; with ``balance`` the pointing and
+    the not-pointing rows first each weigh half of the decided rows (unclear rows weigh 1)."""
+    w = np.ones(len(y))
+    if balance:
+        pos, neg = y == 1.0, y == 0.0
+        n = pos.sum() + neg.sum()
+        w[pos] = n / (2.0 * max(int(pos.sum()), 1))
+        w[neg] = n / (2.0 * max(int(neg.sum()), 1))
+    return np.where(y == 1.0, pointing_weight * w, w)
+
+
 def _training_sets(lm: np.ndarray, labels: np.ndarray, y_all: np.ndarray, feats: np.ndarray,
                    splits: dict[str, np.ndarray], r: dict[str, Any], rng: np.random.Generator
                    ) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
@@ -174,7 +186,7 @@ def _training_sets(lm: np.ndarray, labels: np.ndarray, y_all: np.ndarray, feats:
             xs.append(hand_features(slm, r["features"]))
             ys.append(np.full(len(slm), SHAPES[shape].target))
         x, y = np.concatenate(xs), np.concatenate(ys)
-        out.append((x, y, np.where(y == 1.0, float(r["pointing_weight"]), 1.0)))
+        out.append((x, y, _weights(y, float(r["pointing_weight"]), bool(r["class_balance"]))))
     return out[0], out[1]
 
 
