@@ -80,6 +80,7 @@ CANDIDATES.update({
     "torch trainer: finger-spread features (v4)": {**_SHIPPED_BEFORE, "features": "v4"},
     "torch trainer: shapes turned up to 45 deg": {**_SHIPPED_BEFORE, "shape_tilt_deg": 45.0},
     "torch trainer: 3 turned copies": {**_SHIPPED_BEFORE, "tilt_copies": 3},
+    "torch trainer: wider edits still": {**_SHIPPED_BEFORE, "edits": "wider"},
 })
 
 
@@ -129,11 +130,11 @@ def section_landmarks() -> dict:
     return rep
 
 
-def section_selection(only: list[str] | None = None) -> None:
+def section_selection(only: list[str] | None = None, seed: int = 0) -> None:
     from deixis.training.landmarks import train_landmark_classifier
 
     print("## Recipe selection: blocked cross-validation inside the first 85% of each class "
-          f"(test folds from {', '.join(f'{x:.2f}' for x in INSIDE_STARTS)} of those rows, 2 MLPs each)\n")
+          f"(test folds from {', '.join(f'{x:.2f}' for x in INSIDE_STARTS)} of those rows, 2 MLPs each, seed {seed})\n")
     print("| candidate | accuracy | pointing | edited shapes (mean) | weakest shape (mean over folds) | score |")
     print("|---|---|---|---|---|---|")
     for name, change in CANDIDATES.items():
@@ -141,7 +142,7 @@ def section_selection(only: list[str] | None = None) -> None:
             continue
         rows, per_shape = [], {}
         for s in INSIDE_STARTS:
-            _, r = train_landmark_classifier(CSV, seed=0, test_start=s, within=0.85,
+            _, r = train_landmark_classifier(CSV, seed=seed, test_start=s, within=0.85,
                                              **{**PREVIOUS, **change, "members": 2})
             sh = {k: v["accuracy"] for k, v in r["shapes"].items() if "accuracy" in v and "test only" not in k}
             for k, v in sh.items():
@@ -330,6 +331,7 @@ def section_realsense(max_px: float = 40.0) -> None:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--section", choices=["all", "landmarks", "selection", "detection", "cnn", "realsense"], default="all")
+    ap.add_argument("--seed", type=int, default=0, help="selection: the training seed (default 0)")
     ap.add_argument("--only", action="append", help="selection: run only the candidates whose name "
                     "contains this (repeatable)")
     args = ap.parse_args()
@@ -337,7 +339,7 @@ def main() -> int:
     if args.section in ("all", "landmarks"):
         section_landmarks()
     if args.section == "selection":
-        section_selection(args.only)
+        section_selection(args.only, args.seed)
     if args.section in ("all", "detection"):
         section_detection()
     if args.section in ("all", "cnn"):

@@ -102,6 +102,10 @@ EDIT_PRESETS = {
     # wider training ranges: the shipped recipe's (chosen by the blocked cross-validation)
     "wide": EditParams(jitter_deg=12.0, scale=(0.88, 1.12), blend=(0.8, 1.0), together=(0.72, 1.0),
                        flex=(0.7, 1.0), foreshorten=(0.25, 0.85)),
+    # wider still (a selection candidate; it did not beat "wide")
+    "wider": EditParams(jitter_deg=16.0, scale=(0.82, 1.18), blend=(0.7, 1.0), half=(0.38, 0.62),
+                        together=(0.65, 1.0), thumb_margin_deg=-5.0, flex=(0.6, 1.0),
+                        foreshorten=(0.2, 0.9)),
     "test": EditParams(jitter_deg=14.0, scale=(0.85, 1.15), blend=(0.75, 1.0), half=(0.42, 0.58),
                        together=(0.7, 1.0), thumb_margin_deg=-5.0, flex=(0.65, 1.0),
                        foreshorten=(0.3, 0.85)),
