@@ -13,6 +13,8 @@ Sections (``--section``, default all):
   contiguous test folds at 0, 28, 57 and 85% of those rows (validation the block before each),
   two MLPs per candidate, the edited shapes built from each fold's held-out rows. The candidates,
   in the order they were tried; the test block is never touched.
+- ``failures``: the last block's real rows the shipped model gets wrong, per class, as runs of
+  consecutive CSV lines, with how far the index reaches (tip-to-wrist over knuckle-to-wrist).
 - ``detection``: hands found by the embedded MediaPipe on real photos and video frames, with and
   without the padded low-confidence second pass: ``hands.jpg``, ``pose.jpg``, every 5th frame of
   ``asl_hand.25fps.mp4``, and close-ups cut from those frames (the reference hand box shrunk by
@@ -24,7 +26,7 @@ Sections (``--section``, default all):
   matched to hand-labelled persons/arms by the labelled wrist (nearest within 40 px), and the
   classifier's answers against the labels (pointing arms vs resting hands).
 
-Run: python benchmarks/bench_gesture.py [--section landmarks|selection|detection|cnn|realsense]
+Run: python benchmarks/bench_gesture.py [--section landmarks|selection|failures|detection|cnn|realsense]
 """
 
 from __future__ import annotations
@@ -72,15 +74,15 @@ CANDIDATES = {
     "... + v3 features": {**_COMBO, "shape_tilt_deg": 25.0, "features": "v3"},
     "... 128 hidden, weight decay 3e-4": {**_COMBO, "shape_tilt_deg": 25.0, "hidden": 128, "weight_decay": 3e-4},
     "... turns up to 70 deg, 3 copies": {**_COMBO, "shape_tilt_deg": 25.0, "tilt_deg": 70.0, "tilt_copies": 3},
-    "... 480 per shape (shipped before)": {**_COMBO, "shape_tilt_deg": 25.0, "per_shape": 480},
+    "... 480 per shape (shipped)": {**_COMBO, "shape_tilt_deg": 25.0, "per_shape": 480},
 }
-_SHIPPED_BEFORE = CANDIDATES["... 480 per shape (shipped before)"]
+_SHIPPED = CANDIDATES["... 480 per shape (shipped)"]
 CANDIDATES.update({
-    "torch trainer: class-balanced loss": {**_SHIPPED_BEFORE, "class_balance": True, "pointing_weight": 1.0},
-    "torch trainer: finger-spread features (v4)": {**_SHIPPED_BEFORE, "features": "v4"},
-    "torch trainer: shapes turned up to 45 deg": {**_SHIPPED_BEFORE, "shape_tilt_deg": 45.0},
-    "torch trainer: 3 turned copies": {**_SHIPPED_BEFORE, "tilt_copies": 3},
-    "torch trainer: wider edits still": {**_SHIPPED_BEFORE, "edits": "wider"},
+    "torch trainer: class-balanced loss": {**_SHIPPED, "class_balance": True, "pointing_weight": 1.0},
+    "torch trainer: finger-spread features (v4)": {**_SHIPPED, "features": "v4"},
+    "torch trainer: shapes turned up to 45 deg": {**_SHIPPED, "shape_tilt_deg": 45.0},
+    "torch trainer: 3 turned copies": {**_SHIPPED, "tilt_copies": 3},
+    "torch trainer: wider edits still": {**_SHIPPED, "edits": "wider"},
 })
 
 
@@ -154,6 +156,40 @@ def section_selection(only: list[str] | None = None, seed: int = 0) -> None:
         print(f"| {name} | {pct(m[0])} | {pct(m[1])} | {pct(m[2])} | {weak} {pct(float(np.mean(per_shape[weak])))} | "
               f"{100 * float(np.mean(m)):.2f} |")
     print("\n(score: the mean of the three; the same candidate with seed 1 moves it by about 0.2)\n")
+
+
+def _runs(flags: np.ndarray) -> list[tuple[int, int]]:
+    """(first, last) positions of each run of True."""
+    edges = np.diff(np.concatenate([[0], flags.astype(int), [0]]))
+    return list(zip(np.flatnonzero(edges == 1).tolist(), (np.flatnonzero(edges == -1) - 1).tolist(), strict=True))
+
+
+def section_failures() -> None:
+    """Which real rows of the last block the shipped model gets wrong, by class, as runs of
+    consecutive CSV lines (read after the recipe was fixed; nothing was relabelled)."""
+    from deixis.perception.gesture import LandmarkGestureClassifier
+    from deixis.perception.hand_shape import align_hand
+    from deixis.training.landmarks import block_split, load_keypoint_csv
+
+    lm, labels = load_keypoint_csv(CSV)
+    test = block_split(labels)["test"]
+    p = LandmarkGestureClassifier().predict_landmarks(lm[test])
+    wrong = (p >= 0.5) != (labels[test] == 2)
+    q = align_hand(lm[test])
+    reach = np.linalg.norm(q[:, 8], axis=1) / np.linalg.norm(q[:, 5], axis=1)
+    print(f"## The last block's errors (shipped model): {int(wrong.sum())} of {len(test)} rows wrong at 0.5, "
+          f"{int(((p > 0.3) & (p < 0.7)).sum())} in the abstain band\n")
+    print("| class | rows | wrong | runs of wrong rows (CSV lines) | P(pointing) of the wrong rows (median) | "
+          "index reach, right / wrong rows (median) |")
+    print("|---|---|---|---|---|---|")
+    for c, name in ((0, "open"), (1, "fist"), (2, "pointer")):
+        m = labels[test] == c
+        w, lines = wrong[m], test[m] + 1
+        runs = ", ".join(f"{lines[a]}" if a == b else f"{lines[a]}-{lines[b]}" for a, b in _runs(w))
+        med = f"{np.median(p[m][w]):.2f}" if w.any() else "-"
+        rw = f"{np.median(reach[m][w]):.2f}" if w.any() else "-"
+        print(f"| {name} | {int(m.sum())} | {int(w.sum())} | {runs or '-'} | {med} | {np.median(reach[m][~w]):.2f} / {rw} |")
+    print()
 
 
 def _frames(path: Path, stride: int) -> list[tuple[int, np.ndarray]]:
@@ -330,7 +366,8 @@ def section_realsense(max_px: float = 40.0) -> None:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--section", choices=["all", "landmarks", "selection", "detection", "cnn", "realsense"], default="all")
+    ap.add_argument("--section", choices=["all", "landmarks", "selection", "failures", "detection", "cnn", "realsense"],
+                    default="all")
     ap.add_argument("--seed", type=int, default=0, help="selection: the training seed (default 0)")
     ap.add_argument("--only", action="append", help="selection: run only the candidates whose name "
                     "contains this (repeatable)")
@@ -340,6 +377,8 @@ def main() -> int:
         section_landmarks()
     if args.section == "selection":
         section_selection(args.only, args.seed)
+    if args.section in ("all", "failures"):
+        section_failures()
     if args.section in ("all", "detection"):
         section_detection()
     if args.section in ("all", "cnn"):
