@@ -91,11 +91,13 @@ def pct(x: float | None) -> str:
 
 
 def table_iv(table: dict) -> list[str]:
-    out = ["| split | pointing | accuracy | non-pointing | accuracy | total | accuracy | unclear (abstained) |",
-           "|---|---|---|---|---|---|---|---|"]
+    out = ["| split | pointing | accuracy | non-pointing | accuracy | total | accuracy | unclear (abstained) | "
+           "answered right (abstain = wrong) |",
+           "|---|---|---|---|---|---|---|---|---|"]
     for name, r in table.items():
         out.append(f"| {name} | {r['pointing']} | {pct(r['pointing_accuracy'])} | {r['non_pointing']} | "
-                   f"{pct(r['non_pointing_accuracy'])} | {r['total']} | {pct(r['accuracy'])} | {pct(r['abstained'])} |")
+                   f"{pct(r['non_pointing_accuracy'])} | {r['total']} | {pct(r['accuracy'])} | {pct(r.get('abstained'))} | "
+                   f"{pct(r.get('accuracy_abstain_wrong'))} |")
     return out
 
 
