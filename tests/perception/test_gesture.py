@@ -50,7 +50,8 @@ def trained(csv_path):
 
 
 def test_features_are_invariant_to_rotation_scale_and_mirror(keypoints):
-    lm = keypoints[0][:50]
+    all_lm, labels = keypoints
+    lm = all_lm[:50]
     f = hand_features(lm)
     assert f.shape == (50, N_FEATURES)
     th = 1.1
@@ -63,6 +64,12 @@ def test_features_are_invariant_to_rotation_scale_and_mirror(keypoints):
     v3 = hand_features(lm, "v3")
     assert v3.shape == (50, 2 * N_FEATURES) and np.allclose(v3[:, :N_FEATURES], f)
     assert np.allclose(hand_features(mirrored @ r.T * 3.0 + 7.0, "v3"), v3, atol=1e-9)
+    v4 = hand_features(lm, "v4")  # v2 and the spread between neighbouring fingers
+    assert v4.shape == (50, N_FEATURES + 8) and np.allclose(v4[:, :N_FEATURES], f)
+    assert np.allclose(hand_features(mirrored @ r.T * 3.0 + 7.0, "v4"), v4, atol=1e-9)
+    opened, fist = all_lm[labels == 0][:50], all_lm[labels == 1][:50]
+    # index-middle tips lie further apart on open hands than on fists
+    assert np.median(hand_features(opened, "v4")[:, N_FEATURES + 3]) > np.median(hand_features(fist, "v4")[:, N_FEATURES + 3])
     with pytest.raises(InputError, match="unknown hand feature set 'v9'"):
         hand_features(lm, "v9")
 
