@@ -79,6 +79,10 @@ def test_without_torch_training_says_how_to_install_and_classifying_still_works(
     monkeypatch.setitem(sys.modules, "torch", None)  # what an environment without torch sees
     with pytest.raises(MissingDependencyError, match=r"pip install 'deixis\[train\]'"):
         train_mlp(x, y, x, y)
+    from deixis.training.landmarks import train_landmark_classifier
+
+    with pytest.raises(MissingDependencyError, match=r"pip install 'deixis\[train\]'"):
+        train_landmark_classifier("any.csv")  # said before any file is read
     # the shipped classifier needs numpy only: run it where importing torch fails
     code = ("import sys; sys.modules['torch'] = None\n"
             "import numpy as np\n"

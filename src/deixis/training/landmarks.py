@@ -47,6 +47,7 @@ from typing import Any
 
 import numpy as np
 
+from deixis._deps import require
 from deixis.errors import InputError
 from deixis.perception.gesture import Ensemble, hand_features
 from deixis.perception.hand_shape import align_hand
@@ -233,6 +234,7 @@ def train_landmark_classifier(csv_path: str | Path, *, seed: int = 0, test_start
     if unknown:
         raise InputError(f"unknown training settings {sorted(unknown)}; expected some of {sorted(RECIPE)}")
     r = {**RECIPE, **recipe}
+    require("torch", "train")  # before any work: the MLPs are trained with torch
     lm, labels = load_keypoint_csv(csv_path)
     if within < 1.0:  # cross-validation inside the rows before the test block
         keep = inside(labels, within)
