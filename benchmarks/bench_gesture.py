@@ -83,6 +83,9 @@ CANDIDATES.update({
     "torch trainer: shapes turned up to 45 deg": {**_SHIPPED, "shape_tilt_deg": 45.0},
     "torch trainer: 3 turned copies": {**_SHIPPED, "tilt_copies": 3},
     "torch trainer: wider edits still": {**_SHIPPED, "edits": "wider"},
+    "torch trainer: v4 + class-balanced loss": {**_SHIPPED, "features": "v4", "class_balance": True,
+                                                "pointing_weight": 1.0},
+    "torch trainer: v4, 128 hidden": {**_SHIPPED, "features": "v4", "hidden": 128},
 })
 
 
