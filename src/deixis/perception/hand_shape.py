@@ -19,8 +19,12 @@ how the palm happens to be turned, which drifts during a recording).
 Feature set ``"v3"`` adds the same per-finger features computed in the palm's affine frame
 (:func:`palm_frame`: wrist, index and little-finger knuckles mapped onto a canonical triangle),
 which also undoes the compression of a palm turned out of the image plane. In the recipe's
-blocked cross-validation it tied with ``"v2"`` (within seed noise), so the shipped model uses
-``"v2"`` (``hand_features``' default; the classifier uses its model's set).
+blocked cross-validation it tied with ``"v2"`` (within seed noise). Feature set ``"v4"`` adds to
+``"v2"`` the spread between neighbouring fingers (the signed angle between their base -> tip
+directions and the distance between their tips); with 128 hidden units it led that
+cross-validation by less than the seed noise and called resting hands on the real RGB-D
+recording pointing (see the README), so the shipped model uses ``"v2"`` (``hand_features``'
+default; the classifier uses its model's set).
 
 The training data of the shipped model are 2D image landmarks of hands that mostly face the
 camera, so the features are computed on 2D landmarks. Where the backend gives 3D world landmarks

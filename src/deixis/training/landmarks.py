@@ -62,9 +62,9 @@ log = logging.getLogger(__name__)
 POINTING_LABELS = {2}
 ABSTAIN = (0.3, 0.7)
 #: the shipped recipe (``deixis train-gesture --model landmarks`` uses it as is)
-RECIPE = {"hidden": 128, "epochs": 200, "lr": 2e-3, "weight_decay": 1e-3, "patience": 20,
+RECIPE = {"hidden": 96, "epochs": 200, "lr": 2e-3, "weight_decay": 1e-3, "patience": 20,
           "per_shape": 480, "test_per_shape": 200, "gap": 15, "noise": 0.02, "tilt_deg": 65.0,
-          "members": 5, "pointing_weight": 1.5, "features": "v4", "tilt_copies": 2,
+          "members": 5, "pointing_weight": 1.5, "features": "v2", "tilt_copies": 2,
           "edits": "wide", "shape_tilt_deg": 25.0, "class_balance": False}
 TEST_ONLY_FLAT = "flat hand, a fist's tucked thumb (test only)"
 
