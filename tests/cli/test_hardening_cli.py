@@ -49,6 +49,19 @@ def test_internal_errors_exit_1_with_a_debug_note(monkeypatch, capsys):
         assert err.count("\n") == 1 and "Traceback" not in err
 
 
+def test_a_missing_extra_exits_2_naming_what_to_install(monkeypatch, capsys):
+    from deixis._deps import require
+
+    def needs_it(args):
+        require("deixis_no_such_module", "train", package="torch")
+
+    run, build, text = cli._COMMANDS["synth"]
+    monkeypatch.setitem(cli._COMMANDS, "synth", (needs_it, build, text))
+    assert main(["synth", "x"]) == 2
+    err = capsys.readouterr().err
+    assert "missing extra" in err and "pip install 'deixis[train]'" in err and "--debug" not in err
+
+
 def test_one_header_bomb_frame_is_skipped_and_the_run_goes_on(tmp_path, capsys):
     f = folder(tmp_path, frames=3)
     (f / "color" / "f1.png").write_bytes(png_header(100_000, 100_000))

@@ -95,9 +95,11 @@ def _split_globals(argv: list[str]) -> tuple[list[str], dict[str, bool]]:
 
 def _classify(exc: BaseException) -> tuple[int, str]:
     """Exit status and message prefix of an exception that reached the command line."""
-    from deixis.errors import OutputWriteError
+    from deixis.errors import MissingDependencyError, OutputWriteError
 
     name = type(exc).__name__
+    if isinstance(exc, MissingDependencyError):
+        return 2, "missing extra"  # the message says what to install; no traceback to ask for
     if isinstance(exc, OutputWriteError):
         return 1, "write failed"
     if isinstance(exc, OSError) and exc.errno in _WRITE_ERRNOS:
