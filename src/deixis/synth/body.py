@@ -56,11 +56,13 @@ def rotate(v: np.ndarray, axis: np.ndarray, angle_rad: float) -> np.ndarray:
     k = k / nk
     v = np.asarray(v, float)
     c, s = np.cos(angle_rad), np.sin(angle_rad)
-    return v * c + np.cross(k, v) * s + k * (k @ v) * (1 - c)
+    out: np.ndarray = v * c + np.cross(k, v) * s + k * (k @ v) * (1 - c)
+    return out
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
-    return np.asarray(v, float) / np.linalg.norm(v)
+    out: np.ndarray = np.asarray(v, float) / np.linalg.norm(v)
+    return out
 
 
 def _perpendicular(v: np.ndarray, hint: np.ndarray) -> np.ndarray:
@@ -136,6 +138,17 @@ class ArmPose:
     tip: np.ndarray | None = None
     finger_direction: np.ndarray | None = None
     forearm_direction: np.ndarray | None = None
+
+    def pointing(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(mcp, tip, finger_direction)`` of a pointing arm: (3,) world frame, metres.
+
+        Raises:
+            ValueError: the arm hangs relaxed (it has no pointing finger).
+        """
+        if self.mcp is None or self.tip is None or self.finger_direction is None:
+            raise ValueError("ArmPose.pointing: the arm is not pointing (a relaxed arm has no "
+                             "index knuckle, fingertip or finger direction)")
+        return self.mcp, self.tip, self.finger_direction
 
 
 @dataclass(eq=False)
@@ -374,7 +387,8 @@ def _reachable(shoulder: np.ndarray, wrist: np.ndarray, max_len: float) -> np.nd
     v = wrist - shoulder
     dist = np.linalg.norm(v)
     if dist > 0.999 * max_len:
-        return shoulder + v / dist * 0.999 * max_len
+        out: np.ndarray = shoulder + v / dist * 0.999 * max_len
+        return out
     return wrist
 
 
@@ -382,11 +396,12 @@ def _two_link_elbow(shoulder: np.ndarray, wrist: np.ndarray, l1: float, l2: floa
                     pole: np.ndarray) -> np.ndarray:
     """Elbow of a two-link arm reaching ``wrist``, bent toward ``pole`` (e.g. down)."""
     v = wrist - shoulder
-    dist = max(np.linalg.norm(v), 1e-6)
+    dist = max(float(np.linalg.norm(v)), 1e-6)
     w = v / dist
     dist = min(dist, l1 + l2 - 1e-6)
     x = (l1 * l1 - l2 * l2 + dist * dist) / (2 * dist)
     hgt = np.sqrt(max(l1 * l1 - x * x, 0.0))
     side = pole - (pole @ w) * w
     side = side / np.linalg.norm(side) if np.linalg.norm(side) > 1e-9 else _perpendicular(w, pole)
-    return shoulder + w * x + side * hgt
+    elbow: np.ndarray = shoulder + w * x + side * hgt
+    return elbow

@@ -55,14 +55,14 @@ def iter_synth_samples(count: int | None = None, seed: int = 0,
     """
     if family is None:
         for i, band in enumerate(band_plan(count, mix)):
-            yield render_pointing_scene(seed=[seed, i], band=band, **scene_kwargs)  # type: ignore[arg-type]
+            yield render_pointing_scene(seed=[seed, i], band=band, **scene_kwargs)
         return
     from deixis.synth.variation import FAMILIES, get_family
 
     var = get_family(family)
     fam_idx = list(FAMILIES).index(var.name) + 1 if var.name in FAMILIES else 99
     for i, band in enumerate(band_plan(count, mix)):
-        yield render_pointing_scene(seed=[seed, fam_idx, i], band=band, variation=var,  # type: ignore[arg-type]
+        yield render_pointing_scene(seed=[seed, fam_idx, i], band=band, variation=var,
                                     **scene_kwargs)
 
 
@@ -115,6 +115,8 @@ def write_synth_dataset(out: str | Path, count: int | None = None, seed: int = 0
     plan = band_plan(count)
     for i, sample in enumerate(iter_synth_samples(count, seed, family=family)):
         h = sample.truth.hand
+        if h.hand_box is None:  # render_pointing_scene only returns frames whose hands show
+            raise RuntimeError(f"synthetic sample {i} has no visible pointing hand (no hand box)")
         write_isl_sample(folder, i, sample.frame, h.hand_point, h.direction, h.hand_box,
                          sample_meta(sample), overwrite=overwrite)
         if progress:

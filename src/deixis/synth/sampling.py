@@ -191,17 +191,17 @@ def sample_scene(
                 lateral = (pid - (n_people - 1) / 2) * 1.4 * half_fov / max(n_people, 2) + rng.uniform(-0.05, 0.05)
             dir_xy = np.array([np.cos(lateral), np.sin(lateral)])
             cam_pos = cam2world[:3, 3]
-            pos = _solve_position(probe.arms[main_arm].mcp, dir_xy, cam_pos, target)
+            pos = _solve_position(probe.arms[main_arm].pointing()[0], dir_xy, cam_pos, target)
             if pos is not None and var is not None and rng.random() < var.near_los_p:
                 # point near the camera: aim the finger a few degrees off the line of sight,
                 # re-pose and re-place (the hand moves a little with the arm)
                 for _ in range(3):
-                    d = toward_camera(rng, probe.arms[main_arm].mcp + np.r_[pos, 0.0], cam_pos,
+                    d = toward_camera(rng, probe.arms[main_arm].pointing()[0] + np.r_[pos, 0.0], cam_pos,
                                       var.near_los_deg)
                     arms[main_arm] = replace(arms[main_arm], direction=d)
                     probe = build_person(pid, np.zeros(2), facing_yaw, arms, scale=scale,
                                          rng=np.random.default_rng(pid))
-                    pos = _solve_position(probe.arms[main_arm].mcp, dir_xy, cam_pos, target)
+                    pos = _solve_position(probe.arms[main_arm].pointing()[0], dir_xy, cam_pos, target)
                     if pos is None:
                         break
             if pos is None:
@@ -209,9 +209,9 @@ def sample_scene(
             if any(np.linalg.norm(pos - p.position) < 0.8 for p in people):
                 continue
             spec = PersonSpec(pid, pos, facing_yaw, arms, scale,
-                              tuple(float(x) for x in rng.uniform(0.1, 0.8, 3)))
+                              _rgb(rng, 0.1, 0.8))
             # the pointing hand must be in view and in front
-            mcp_cam = transform_points(probe.arms[main_arm].mcp + np.r_[pos, 0.0], world2cam)
+            mcp_cam = transform_points(probe.arms[main_arm].pointing()[0] + np.r_[pos, 0.0], world2cam)
             uv = project_points(mcp_cam[None], intrinsics)[0]
             if mcp_cam[2] <= 0.3 or not (15 < uv[0] < intrinsics.width - 15 and 15 < uv[1] < intrinsics.height - 15):
                 continue
@@ -222,7 +222,7 @@ def sample_scene(
     far = max(float(np.linalg.norm(p.position)) for p in people)
     wall_x = far + float(rng.uniform(0.8, 3.0))
     n_clutter = int(rng.integers(0, 9)) if clutter is None else int(clutter)
-    items = []
+    items: list[tuple[str, np.ndarray, np.ndarray, np.ndarray, tuple[float, float, float]]] = []
     kinds = ["box", "ellipsoid", "sphere"] if var is None else list(var.clutter_kinds)
     for _ in range(n_clutter):
         kind = str(rng.choice(kinds))
@@ -234,7 +234,7 @@ def sample_scene(
         center = np.array([x, y, size[2] / 2 if kind != "sphere" else size[0] / 2])
         yaw = rng.uniform(0, np.pi)
         rot = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1.0]])
-        items.append((kind, center, rot, size / 2, tuple(float(c) for c in rng.uniform(0.1, 0.9, 3))))
+        items.append((kind, center, rot, size / 2, _rgb(rng, 0.1, 0.9)))
     occluder = "none"
     if var is not None:
         if rng.random() < var.occlusion_p:
@@ -253,7 +253,7 @@ def sample_scene(
         people=tuple(people),
         wall_x_m=wall_x,
         clutter=tuple(items),
-        wall_color=tuple(float(c) for c in rng.uniform(0.55, 0.9, 3)),
+        wall_color=_rgb(rng, 0.55, 0.9),
         artefacts=artefacts or SensorArtefacts(),
         noise_seed=int(rng.integers(0, 2**31 - 1)),
         side_wall_y_m=float(rng.uniform(2.0, 4.0)) if rng.random() < 0.5 else None,
@@ -261,6 +261,12 @@ def sample_scene(
         family="seed" if var is None else var.name,
         occluder=occluder,
     )
+
+
+def _rgb(rng: np.random.Generator, low: float, high: float) -> tuple[float, float, float]:
+    """An RGB albedo, each channel uniform in [low, high) (three draws of ``rng``)."""
+    r, g, b = (float(c) for c in rng.uniform(low, high, 3))
+    return (r, g, b)
 
 
 def _solve_position(hand_off: np.ndarray, dir_xy: np.ndarray, cam_pos: np.ndarray,
@@ -277,4 +283,5 @@ def _solve_position(hand_off: np.ndarray, dir_xy: np.ndarray, cam_pos: np.ndarra
     fdist = -b + np.sqrt(disc)
     if fdist < 0.3:
         return None
-    return dir_xy * fdist
+    result: np.ndarray = dir_xy * fdist
+    return result

@@ -15,6 +15,7 @@ Example:
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
@@ -51,7 +52,8 @@ __all__ = [
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
-    return v / np.linalg.norm(v)
+    result: np.ndarray = v / np.linalg.norm(v)
+    return result
 
 
 def _world_shapes(spec: SceneSpec) -> tuple[list[tuple[Shape, str, tuple[float, float, float]]], list[PersonModel]]:
@@ -75,7 +77,7 @@ def _world_shapes(spec: SceneSpec) -> tuple[list[tuple[Shape, str, tuple[float, 
     shapes.append((Plane3(np.array([spec.wall_x_m, 0, 0]), np.array([-1.0, 0, 0])), "wall", spec.wall_color))
     if spec.side_wall_y_m is not None:
         shapes.append((Plane3(np.array([0, spec.side_wall_y_m, 0]), np.array([0, -1.0, 0])), "wall",
-                       tuple(c * 0.9 for c in spec.wall_color)))
+                       (spec.wall_color[0] * 0.9, spec.wall_color[1] * 0.9, spec.wall_color[2] * 0.9)))
     return shapes, models
 
 
@@ -154,25 +156,24 @@ def render(spec: SceneSpec, *, noise: bool = True) -> SynthSample:
         pmask = owner == pid
         kp_cam = {k: transform_points(v, world2cam) for k, v in model.keypoints.items()}
         kp_px = {k: project_points(v[None], intr)[0] for k, v in kp_cam.items()}
-        vis = {}
-        for k, v in kp_cam.items():
-            u, vv = kp_px[k]
+        vis: dict[str, bool] = {}
+        for kp_name, v in kp_cam.items():
+            u, vv = kp_px[kp_name]
             ok = v[2] > 0 and 0 <= u < intr.width and 0 <= vv < intr.height
             if ok:
                 iu, iv = int(u), int(vv)
                 ok = bool(pmask[iv, iu]) and abs(float(hit.depth[iv, iu]) - v[2]) < 0.08
-            vis[k] = bool(ok)
+            vis[kp_name] = bool(ok)
         people.append(PersonTruth(
             pid, _bbox(pmask), transform_points(model.center, world2cam), model.center,
             dict(model.keypoints), kp_cam, kp_px, vis, tuple(sorted(model.forms)),
         ))
         for arm, form in model.forms.items():
-            pose = model.arms[arm]
+            mcp_w, tip_w, d_world = model.arms[arm].pointing()
             hmask = hand_of == hand_keys.index((pid, arm))
-            d_world = pose.finger_direction
             d_cam = transform_directions(d_world, world2cam)
-            mcp_c = transform_points(pose.mcp, world2cam)
-            tip_c = transform_points(pose.tip, world2cam)
+            mcp_c = transform_points(mcp_w, world2cam)
+            tip_c = transform_points(tip_w, world2cam)
             center = (mcp_c + tip_c) / 2
             n_vis = int(hmask.sum())
             if n_vis:
@@ -194,7 +195,7 @@ def render(spec: SceneSpec, *, noise: bool = True) -> SynthSample:
 
 
 def render_pointing_scene(seed: int | list[int] = 0, *, min_visible_px: int = 40, noise: bool = True,
-                          **kwargs: object) -> SynthSample:
+                          **kwargs: Any) -> SynthSample:
     """Sample and render one scene from a seed, redrawing until every pointing hand shows.
 
     Args:
@@ -207,7 +208,7 @@ def render_pointing_scene(seed: int | list[int] = 0, *, min_visible_px: int = 40
     """
     rng = np.random.default_rng(seed)
     for _ in range(100):
-        sample = render(sample_scene(rng, **kwargs), noise=noise)  # type: ignore[arg-type]
+        sample = render(sample_scene(rng, **kwargs), noise=noise)
         if all(h.visible_pixels >= min_visible_px and h.hand_box is not None
                for h in sample.truth.hands):
             return sample

@@ -44,7 +44,7 @@ def _erfinv_grid(n: int) -> np.ndarray:
     """``erfinv(2 q - 1)`` at the midpoints ``q = (i + 0.5) / n``: quantiles of N(0, 1/2)."""
     from scipy.special import erfinv
 
-    out = erfinv(2.0 * (np.arange(n) + 0.5) / n - 1.0)
+    out: np.ndarray = erfinv(2.0 * (np.arange(n) + 0.5) / n - 1.0)
     out.setflags(write=False)
     return out
 

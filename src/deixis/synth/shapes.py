@@ -14,6 +14,7 @@ Example:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
@@ -79,7 +80,8 @@ class Sphere(Shape):
         return _sphere_t(rays, np.asarray(self.center, float), float(self.radius))
 
     def normals(self, points: np.ndarray) -> np.ndarray:
-        return (points - np.asarray(self.center, float)) / float(self.radius)
+        result: np.ndarray = (points - np.asarray(self.center, float)) / float(self.radius)
+        return result
 
 
 @dataclass(frozen=True, eq=False)
@@ -147,7 +149,8 @@ class Capsule(Shape):
         ba = b - a
         baba = max(float(ba @ ba), 1e-18)
         s = np.clip((points - a) @ ba / baba, 0.0, 1.0)
-        return (points - (a + np.outer(s, ba))) / float(self.radius)
+        result: np.ndarray = (points - (a + np.outer(s, ba))) / float(self.radius)
+        return result
 
 
 @dataclass(frozen=True, eq=False)
@@ -164,7 +167,8 @@ class _Oriented(Shape):
 
     def _local_points(self, points: np.ndarray) -> np.ndarray:
         """(K, 3) camera-frame points in the shape's local frame."""
-        return (points - np.asarray(self.center, float)) @ np.asarray(self.rotation, float)
+        result: np.ndarray = (points - np.asarray(self.center, float)) @ np.asarray(self.rotation, float)
+        return result
 
 
 @dataclass(frozen=True, eq=False)
@@ -185,7 +189,8 @@ class Ellipsoid(_Oriented):
     def normals(self, points: np.ndarray) -> np.ndarray:
         s = np.asarray(self.semi_axes, float)
         n = (self._local_points(points) / (s * s)) @ np.asarray(self.rotation, float).T
-        return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+        result: np.ndarray = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+        return result
 
 
 @dataclass(frozen=True, eq=False)
@@ -225,7 +230,8 @@ class Box3(_Oriented):
         n_local = np.zeros_like(local)
         rows = np.arange(len(local))
         n_local[rows, k] = np.sign(local[rows, k])
-        return n_local @ r.T
+        result: np.ndarray = n_local @ r.T
+        return result
 
 
 @dataclass(frozen=True, eq=False)
@@ -241,7 +247,8 @@ class Plane3(Shape):
     def _facing_normal(self) -> np.ndarray:
         n = np.asarray(self.normal, float)
         n = n / np.linalg.norm(n)
-        return -n if float(np.asarray(self.point, float) @ n) > 0 else n
+        result: np.ndarray = -n if float(np.asarray(self.point, float) @ n) > 0 else n
+        return result
 
     def intersect(self, rays: np.ndarray) -> np.ndarray:
         n = self._facing_normal()
@@ -255,7 +262,8 @@ class Plane3(Shape):
 
 
 
-def _sphere_window(center: np.ndarray, radius: float, intr: Intrinsics) -> tuple[int, int, int, int] | str:
+def _sphere_window(center: np.ndarray, radius: float,
+                   intr: Intrinsics) -> tuple[int, int, int, int] | Literal["behind", "full"]:
     """Unclipped conservative pixel window of a sphere, ``"behind"`` or ``"full"``."""
     cz = float(center[2])
     if cz + radius <= 1e-3:
@@ -272,12 +280,13 @@ def _sphere_window(center: np.ndarray, radius: float, intr: Intrinsics) -> tuple
             int(np.ceil(us.max())) + 2, int(np.ceil(vs.max())) + 2)
 
 
-def _clip_window(win: tuple[int, int, int, int] | str, intr: Intrinsics) -> tuple[int, int, int, int] | None:
-    if win == "behind":
-        return None
-    if win == "full":
-        return (0, 0, intr.width, intr.height)
-    u0, v0, u1, v1 = win  # type: ignore[misc]
+def _clip_window(win: tuple[int, int, int, int] | Literal["behind", "full"],
+                 intr: Intrinsics) -> tuple[int, int, int, int] | None:
+    if isinstance(win, str):
+        if win not in ("behind", "full"):
+            raise ValueError(f"pixel window must be a (u0, v0, u1, v1) tuple, 'behind' or 'full', got {win!r}")
+        return None if win == "behind" else (0, 0, intr.width, intr.height)
+    u0, v0, u1, v1 = win
     u0, v0 = max(u0, 0), max(v0, 0)
     u1, v1 = min(u1, intr.width), min(v1, intr.height)
     if u1 <= u0 or v1 <= v0:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -51,7 +51,7 @@ class HandTruth:
     distance_m: float
     band: str
     angle_to_los_deg: float = float("nan")
-    factors: dict = field(default_factory=dict)
+    factors: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True, eq=False)

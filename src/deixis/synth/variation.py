@@ -189,11 +189,12 @@ def occluder_item(rng: np.random.Generator, hand_world: np.ndarray, cam_world: n
     if kind == "other_hand":
         half = np.array([0.085, 0.045, 0.022]) * hand_scale
         return ("occluder_ellipsoid", center, rot, half, (0.86, 0.66, 0.55))
-    color = tuple(float(c) for c in rng.uniform(0.1, 0.9, 3))
+    cr, cg, cb = (float(c) for c in rng.uniform(0.1, 0.9, 3))
+    color = (cr, cg, cb)
     r = float(rng.uniform(0.025, 0.05))
     if rng.random() < 0.5:
-        return ("occluder_sphere", center, rot, np.array([r, r, r]), color)  # type: ignore[return-value]
-    return ("occluder_box", center, rot, np.array([r, r * 0.8, r * 1.4]), color)  # type: ignore[return-value]
+        return ("occluder_sphere", center, rot, np.array([r, r, r]), color)
+    return ("occluder_box", center, rot, np.array([r, r * 0.8, r * 1.4]), color)
 
 
 def hand_factors(spec: Any, pid: int, arm: str, los_deg: float) -> dict[str, Any]:
