@@ -46,6 +46,9 @@ def _camera_entry(data: dict[str, Any], purpose: str, where: str) -> dict[str, A
     except (KeyError, TypeError):
         raise InputError(f"{where}: missing CalibrationInformation.Cameras") from None
     for c in cams:
+        if not isinstance(c, dict):
+            raise InputError(f"{where}: CalibrationInformation.Cameras entries must be objects, "
+                             f"got {type(c).__name__}")
         if c.get("Purpose") == purpose:
             return c
     raise InputError(f"{where}: no camera with Purpose {purpose}")

@@ -14,6 +14,7 @@ from __future__ import annotations
 import os
 import struct
 from pathlib import Path
+from typing import BinaryIO
 
 from deixis.errors import InputError
 
@@ -33,7 +34,7 @@ def max_pixels() -> int:
     return n if n > 0 else DEFAULT_MAX_PIXELS
 
 
-def _jpeg_size(fh) -> tuple[int, int] | None:  # noqa: ANN001 - a binary file
+def _jpeg_size(fh: BinaryIO) -> tuple[int, int] | None:
     fh.seek(2)
     while True:
         b = fh.read(1)
@@ -61,7 +62,7 @@ def _jpeg_size(fh) -> tuple[int, int] | None:  # noqa: ANN001 - a binary file
         fh.seek(length - 2, os.SEEK_CUR)
 
 
-def _tiff_size(fh, head: bytes) -> tuple[int, int] | None:  # noqa: ANN001
+def _tiff_size(fh: BinaryIO, head: bytes) -> tuple[int, int] | None:
     order = "<" if head[:2] == b"II" else ">"
     if struct.unpack(order + "H", head[2:4])[0] != 42:
         return None

@@ -52,6 +52,7 @@ import json
 import logging
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -200,7 +201,8 @@ class FoxgloveSink(Sink):
                             type(result).__name__)
                 return
             t_ns = ns(result.timestamp)
-            parts = [("events", lambda: self._log_events(result.events, t_ns))]
+            parts: list[tuple[str, Callable[[], None]]] = [
+                ("events", lambda: self._log_events(result.events, t_ns))]
             if result.frame is not None:
                 frame = result.frame
                 parts += [("tf", lambda: self._log_camera(frame, t_ns)),

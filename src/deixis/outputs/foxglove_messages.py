@@ -146,6 +146,17 @@ _POINT_DTYPE = np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4"),
                          ("red", "u1"), ("green", "u1"), ("blue", "u1"), ("alpha", "u1")])
 
 
+def _field_offsets(dtype: np.dtype[np.void]) -> tuple[tuple[str, int], ...]:
+    """``(name, byte offset)`` of each field of a structured dtype, in order."""
+    if dtype.names is None or dtype.fields is None:
+        raise TypeError(f"expected a structured dtype with named fields, got {dtype}")
+    return tuple((n, int(dtype.fields[n][1])) for n in dtype.names)
+
+
+#: (name, byte offset) of the packed point record's fields.
+_POINT_FIELDS = _field_offsets(_POINT_DTYPE)
+
+
 def _world_points(frame: RGBDFrame, stride: int) -> np.ndarray:
     """Every ``stride``-th valid depth pixel as a packed (N,) record array in the world frame."""
     cam = frame.camera
@@ -211,9 +222,9 @@ def point_cloud(m: Any, frame: RGBDFrame, stride: int, t_ns: int | None) -> Any:
     """Every ``stride``-th depth pixel as a coloured ``PointCloud`` in the world frame."""
     rec = _world_points(frame, stride)
     num = m.PackedElementFieldNumericType
-    fields = [m.PackedElementField(name=n, offset=int(_POINT_DTYPE.fields[n][1]),
+    fields = [m.PackedElementField(name=n, offset=offset,
                                    type=num.Float32 if n in ("x", "y", "z") else num.Uint8)
-              for n in _POINT_DTYPE.names]
+              for n, offset in _POINT_FIELDS]
     return m.PointCloud(timestamp=_stamp(m, t_ns), frame_id=WORLD_FRAME, pose=_pose(m, np.zeros(3)),
                         point_stride=_POINT_DTYPE.itemsize, fields=fields, data=rec.tobytes())
 

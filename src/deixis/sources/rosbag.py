@@ -127,7 +127,7 @@ class RosbagSource(FrameSource):
         typesys = require("rosbags.typesys", "ros")
         ros2 = self._bag.suffix != ".bag"
         store = typesys.get_typestore(typesys.Stores.ROS2_HUMBLE if ros2 else typesys.Stores.ROS1_NOETIC)
-        reader = self._highlevel.AnyReader([self._bag], default_typestore=store)
+        reader: AnyReader = self._highlevel.AnyReader([self._bag], default_typestore=store)
         try:
             reader.open()
         except (self._highlevel.AnyReaderError, OSError) as exc:
@@ -280,10 +280,11 @@ class RosbagSource(FrameSource):
     def close(self) -> None:
         """Close the bag (idempotent); a running iteration ends."""
         self._closed = True
-        if getattr(self, "_tmp", None):
+        tmp = getattr(self, "_tmp", None)  # None too when __init__ failed before setting it
+        if tmp:
             import shutil
 
-            shutil.rmtree(self._tmp, ignore_errors=True)
+            shutil.rmtree(tmp, ignore_errors=True)
             self._tmp = None
         readers, self._readers = self._readers, []
         for reader in readers:

@@ -12,6 +12,7 @@ Example:
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -86,7 +87,8 @@ def _first_kind(reader: AnyReader, topic: str, reader_error: type[Exception]) ->
     try:
         for conn, _, raw in gen:
             msg = reader.deserialize(raw, conn.msgtype)
-            return str(msg.encoding if conn.msgtype == IMAGE else msg.format)
+            # rosbags builds message classes at run time: read the field by name
+            return str(getattr(msg, "encoding" if conn.msgtype == IMAGE else "format"))
     except reader_error:
         return ""
     finally:
@@ -94,7 +96,7 @@ def _first_kind(reader: AnyReader, topic: str, reader_error: type[Exception]) ->
     return ""
 
 
-def _pick(path: Path, role: str, scored: dict[str, tuple[int, ...]], arg: str,
+def _pick(path: Path, role: str, scored: Mapping[str, tuple[int, ...]], arg: str,
           topics: dict[str, Any], expected: str) -> str:
     if not scored:
         raise InputError(f"rosbag {path} has no {role} topic ({expected}); topics found: {found(topics)}")

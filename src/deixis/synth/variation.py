@@ -37,7 +37,7 @@ Example:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -79,18 +79,19 @@ class Variation:
     one_finger_p: float = 0.65
 
 
-_A = dict(hand_scale=(0.8, 1.05), finger_radius_scale=(0.8, 1.1), thumbs=("tucked", "out"),
-          sleeves=("none", "cuff"), occluders=("object",), clutter_kinds=("box", "sphere"),
-          person_scale=(0.85, 1.0))
-_B = dict(hand_scale=(0.95, 1.2), finger_radius_scale=(1.0, 1.3), thumbs=("tucked", "up"),
-          sleeves=("sleeve", "none"), occluders=("other_hand",), clutter_kinds=("ellipsoid", "box"),
-          person_scale=(1.0, 1.12))
+# the two person variants; a family is one of them on one sensor
+_A = Variation(hand_scale=(0.8, 1.05), finger_radius_scale=(0.8, 1.1), thumbs=("tucked", "out"),
+               sleeves=("none", "cuff"), occluders=("object",), clutter_kinds=("box", "sphere"),
+               person_scale=(0.85, 1.0))
+_B = Variation(hand_scale=(0.95, 1.2), finger_radius_scale=(1.0, 1.3), thumbs=("tucked", "up"),
+               sleeves=("sleeve", "none"), occluders=("other_hand",), clutter_kinds=("ellipsoid", "box"),
+               person_scale=(1.0, 1.12))
 
 #: The evaluation families: sensor x person variant.
 FAMILIES: dict[str, Variation] = {
-    f"{sensor}-{v}": Variation(name=f"{sensor}-{v}", sensor=sensor, **kw)  # type: ignore[arg-type]
+    f"{sensor}-{v}": replace(variant, name=f"{sensor}-{v}", sensor=sensor)
     for sensor in ("kinect_v1", "realsense_d435", "azure_kinect")
-    for v, kw in (("a", _A), ("b", _B))
+    for v, variant in (("a", _A), ("b", _B))
 }
 #: Families every choice (method, parameters, sigma calibration) was made on.
 TUNING_FAMILIES: tuple[str, ...] = ("kinect_v1-a",)
@@ -119,7 +120,7 @@ def sample_wide_arm(rng: np.random.Generator, direction: np.ndarray, form: str |
     """A pointing arm with the wide ranges; the finger-forearm angle stays within the maximum."""
     form = form or (HAND_FORMS[0] if rng.random() < var.one_finger_p else HAND_FORMS[1])
     bent = rng.random() < 0.35
-    common = dict(
+    base = PointingArm(
         direction=direction, form=form,
         elbow_flex_deg=float(rng.uniform(30, 75)) if bent else float(rng.uniform(0, 10)),
         finger_bend_deg=float(rng.uniform(0, 12) if rng.random() < 0.7 else rng.uniform(12, 30)),
@@ -139,9 +140,9 @@ def sample_wide_arm(rng: np.random.Generator, direction: np.ndarray, form: str |
     azimuth = float(rng.uniform(0, 2 * np.pi))
 
     def arm_at(k: float) -> PointingArm:
-        return PointingArm(**common, hand_dev_deg=hand_dev * k, wrist_dev_deg=wrist_dev * k,  # type: ignore[arg-type]
-                           dev_azimuth_rad=azimuth,
-                           wrist_flex_deg=float(np.clip(flex * k, -var.wrist_flex_deg, var.wrist_flex_deg)))
+        return replace(base, hand_dev_deg=hand_dev * k, wrist_dev_deg=wrist_dev * k,
+                       dev_azimuth_rad=azimuth,
+                       wrist_flex_deg=float(np.clip(flex * k, -var.wrist_flex_deg, var.wrist_flex_deg)))
 
     k = target
     for _ in range(3):
