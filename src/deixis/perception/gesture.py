@@ -61,14 +61,14 @@ class MLP:
     def logits(self, x: np.ndarray) -> np.ndarray:
         z = (x - self.mean) / self.std
         h = np.maximum(z @ self.w1 + self.b1, 0.0)
-        return h @ self.w2 + self.b2
+        return np.asarray(h @ self.w2 + self.b2)
 
     def proba(self, x: np.ndarray) -> np.ndarray:
         """(N, 2) class probabilities: column 1 is *pointing*."""
         lg = self.logits(x)
         lg = lg - lg.max(axis=1, keepdims=True)
         e = np.exp(lg)
-        return e / e.sum(axis=1, keepdims=True)
+        return np.asarray(e / e.sum(axis=1, keepdims=True))
 
     def to_json(self) -> dict[str, Any]:
         return {k: np.asarray(getattr(self, k)).round(6).tolist()
@@ -90,7 +90,7 @@ class Ensemble:
 
     def proba(self, x: np.ndarray) -> np.ndarray:
         """(N, 2) class probabilities: column 1 is *pointing*."""
-        return np.mean([m.proba(x) for m in self.members], axis=0)
+        return np.asarray(np.mean([m.proba(x) for m in self.members], axis=0))
 
     def to_json(self) -> list[dict[str, Any]]:
         return [m.to_json() for m in self.members]

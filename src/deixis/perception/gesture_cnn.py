@@ -32,7 +32,7 @@ def crop_hand(image: np.ndarray, box: object, margin: float = 0.0) -> np.ndarray
     """The (h, w, 3) RGB crop of a hand box (clipped to the image; at least 1 x 1)."""
     from deixis.frame import Box
 
-    b = box if isinstance(box, Box) else Box.from_xyxy(box)  # type: ignore[arg-type]
+    b = box if isinstance(box, Box) else Box.from_xyxy(box)
     if margin:
         b = b.expand(margin)
     h, w = image.shape[:2]
@@ -86,7 +86,7 @@ class CnnGestureClassifier:
         if np.all(out >= 0) and np.allclose(out.sum(axis=1), 1.0, atol=1e-3):
             return out[:, 1]
         e = np.exp(out - out.max(axis=1, keepdims=True))
-        return e[:, 1] / e.sum(axis=1)
+        return np.asarray(e[:, 1] / e.sum(axis=1))
 
     def __call__(self, image: np.ndarray | None, hand: HandDetection) -> GestureResult:
         if image is None:

@@ -98,7 +98,7 @@ def palm_frame(lm: np.ndarray, min_ratio: float = 0.25) -> np.ndarray:
     sv = np.maximum(sv, min_ratio * sv[:, :1] + 1e-12)
     inv = np.transpose(vt, (0, 2, 1)) @ (np.transpose(u, (0, 2, 1)) / sv[:, :, None])  # clamped a^-1
     m = c[None] @ inv  # (N, 2, 2): image -> canonical palm
-    return np.einsum("nij,nkj->nki", m, p)
+    return np.asarray(np.einsum("nij,nkj->nki", m, p))
 
 
 def frontal_from_world(world: np.ndarray) -> np.ndarray | None:
@@ -126,7 +126,7 @@ def frontal_from_world(world: np.ndarray) -> np.ndarray | None:
 
 
 def _norm(v: np.ndarray) -> np.ndarray:
-    return np.linalg.norm(v, axis=-1)
+    return np.asarray(np.linalg.norm(v, axis=-1))
 
 
 def _finger_features(q: np.ndarray) -> np.ndarray:

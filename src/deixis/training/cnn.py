@@ -69,7 +69,7 @@ def _augment(x: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         m = cv2.getRotationMatrix2D((CROP_SIZE / 2, CROP_SIZE / 2), ang, rng.uniform(0.9, 1.1))
         out[i, 0] = cv2.warpAffine(out[i, 0], m, (CROP_SIZE, CROP_SIZE), borderMode=cv2.BORDER_REFLECT)
     out *= rng.uniform(0.7, 1.3, (len(out), 1, 1, 1)).astype(np.float32)
-    return np.clip(out, 0.0, 1.0)
+    return np.asarray(np.clip(out, 0.0, 1.0))
 
 
 def train_gesture_cnn(data_dir: str | Path, out_path: str | Path, *, epochs: int = 20,

@@ -119,7 +119,7 @@ def _rot(v: np.ndarray, ang: np.ndarray) -> np.ndarray:
 
 
 def _angle(v: np.ndarray) -> np.ndarray:
-    return np.arctan2(v[..., 1], v[..., 0])
+    return np.asarray(np.arctan2(v[..., 1], v[..., 0]))
 
 
 def _pick(pool: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
@@ -173,7 +173,7 @@ def _touch(out: np.ndarray, rng: np.random.Generator) -> None:
 def _finger_reach(q: np.ndarray, f: int) -> np.ndarray:
     """How far finger ``f`` reaches: tip-to-wrist over base-knuckle-to-wrist distance, (N,)."""
     base, tip = FINGERS[f][0], FINGERS[f][3]
-    return np.linalg.norm(q[:, tip], axis=1) / (np.linalg.norm(q[:, base], axis=1) + 1e-9)
+    return np.asarray(np.linalg.norm(q[:, tip], axis=1) / (np.linalg.norm(q[:, base], axis=1) + 1e-9))
 
 
 def _clean(pool: np.ndarray, f: int, state: str, keep: float = 0.7) -> np.ndarray:
@@ -273,7 +273,7 @@ def tilt(q: np.ndarray, rng: np.random.Generator, max_deg: float = 50.0) -> np.n
     c = np.cos(np.radians(rng.uniform(0, max_deg, n)))
     u = np.stack([np.cos(axis), np.sin(axis)], axis=1)[:, None, :]
     along = (q * u).sum(-1, keepdims=True)
-    return q - (1 - c)[:, None, None] * along * u
+    return np.asarray(q - (1 - c)[:, None, None] * along * u)
 
 
 def close_fingers(lm: np.ndarray, rng: np.random.Generator) -> np.ndarray:
