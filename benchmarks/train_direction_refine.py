@@ -1,14 +1,26 @@
-"""Train the ``keypoint_refined`` model on the tuning family only, settings by cross-validation.
+"""Train ``keypoint_refined`` on all six families; estimate its generalisation leave-one-out.
 
-Rows: ``keypoint_line`` on ``kinect_v1-a`` (the tuning family) frames of the training seeds
-(1-10 by default: never the benchmark's seed 20261214 nor the sigma seeds 11 and 12), two
-simulated detector-keypoint draws per frame. Settings (hidden units, weight decay) are chosen
-by the mean axis error out of fold, the folds grouping whole seeds (captures). The chosen
-setting is refitted on every training row and written to ``deixis/direction/refine_model.json``.
-No held-out family is read. About 10 minutes of row collection on 2 loaded cores (cached with
-``--rows``), then under a minute of training.
+Rows: ``keypoint_line`` on the frames of training seeds (1-3 by default: never the
+benchmark's seed 20261214 nor the check set's seed 7) of every family of
+``deixis.synth.variation``, two simulated detector-keypoint draws per frame; and the
+benchmark's rows (seed 20261214, the keypoints ``bench_accuracy.py`` draws). Rows are cached
+per family and seed under ``--rows`` (/tmp).
 
-Run: nice -n 10 python benchmarks/train_direction_refine.py [--rows /tmp/deixis-refine-rows.pkl]
+1. **Leave one family out** (6 folds) and **leave one sensor out** (3 folds: train on the four
+   families of the other two sensors). Inside each fold's training families only: the setting
+   (hidden units, weight decay) is chosen by cross-validation leaving one training family out
+   (one training sensor out in the sensor folds), the
+   sigma model is fitted on that setting's out-of-fold corrections, and the model is refitted on
+   every training row. The held-out families' benchmark rows judge it; the folds are pooled.
+2. **The shipped model**: the same procedure on all six families (the setting by
+   leave-one-family-out CV, the sigma weights from its out-of-fold corrections), written to
+   ``deixis/direction/refine_model.json``; its sigma weights are printed for
+   ``deixis.direction.uncertainty.SIGMA_WEIGHTS``.
+
+The figure of the shipped model's generalisation is the leave-one-out estimate of part 1, not
+its score on families it has seen.
+
+Run: nice -n 10 python benchmarks/train_direction_refine.py [--write-readme] [--from-json F]
 """
 
 from __future__ import annotations
@@ -22,63 +34,158 @@ import json  # noqa: E402
 import pickle  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
-
-import numpy as np  # noqa: E402
+from typing import Any  # noqa: E402
 
 from _common import machine  # noqa: E402
 from deixis.direction.refine import MODEL_PATH  # noqa: E402
-from deixis.synth.variation import TUNING_FAMILIES  # noqa: E402
-from deixis.training.direction_refine import (  # noqa: E402
-    collect_rows,
-    cross_validate,
-    fit_refine_model,
-    training_arrays,
-)
+from deixis.evaluation.families import near_camera  # noqa: E402
+from deixis.evaluation.runner import summarise_rows  # noqa: E402
+from deixis.synth.variation import FAMILIES  # noqa: E402
+from deixis.training.direction_refine import collect_rows  # noqa: E402
+from deixis.training.refine_lofo import GRID, FoldFitter, evaluate_rows, run_fold  # noqa: E402
 
-GRID = [(h, wd) for h in (32, 64, 128) for wd in (0.003, 0.01, 0.03)]
+BENCH_SEED = 20261214
+README = Path(__file__).resolve().parents[1] / "README.md"
+BLOCKS = ("lofo", "lofo-factors")
+
+
+def load_rows(family: str, seed: int, folder: Path, bench: bool = False) -> list[dict[str, Any]]:
+    p = folder / f"{family}-{seed}{'-bench' if bench else ''}.pkl"
+    if p.exists():
+        rows: list[dict[str, Any]] = pickle.loads(p.read_bytes())
+        return rows
+    rows = collect_rows(family, [seed], draws=1 if bench else 2, benchmark=bench)
+    p.write_bytes(pickle.dumps(rows))
+    return rows
+
+
+def _f(x: float | None) -> str:
+    return "-" if x is None else f"{x:.2f}°"
+
+
+def _p(x: float | None) -> str:
+    return "-" if x is None else f"{100 * x:.1f}%"
+
+
+def summary_line(name: str, rows: list[dict[str, Any]], extra: str = "") -> str:
+    s, nc = summarise_rows(rows), near_camera(rows)
+    rel, pb = s["reliability"], s["per_band"]
+    return (f"| {name} | {s['count']} | {_f(s['mean_axis_error_deg'])} | {_f(s['median_axis_error_deg'])} | "
+            f"{_p(s['accuracy_axis']['20'])} | {_f(nc['mean_axis_error_deg'])} | "
+            f"{_f(pb['close']['mean_axis_error_deg'])} / {_f(pb['far']['mean_axis_error_deg'])} / "
+            f"{_f(pb['distant']['mean_axis_error_deg'])} | {_p(rel['within_1sigma'])} / "
+            f"{_p(rel['within_2sigma'])} | {_p(rel.get('uncertain'))} | {extra} |")
+
+
+def tables(res: dict[str, Any]) -> dict[str, str]:
+    head = ["| held out (folds pooled) | samples | **mean axis err** | median | ≤20° | near camera (15-30°) | "
+            "close / far / distant | within 1σ / 2σ | flagged uncertain | setting chosen inside the fold |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
+    lofo = [r for f in res["lofo"].values() for r in f["rows"]]
+    loso = [r for f in res["loso"].values() for r in f["rows"]]
+    lines = [f"Training seeds {res['seeds']} of every family, two keypoint draws per frame; held-out "
+             f"rows: the benchmark's seed {BENCH_SEED} (184 frames per family). "
+             f"Settings searched: {', '.join(f'{h} hidden / {w}' for h, w in res['grid'])}.", "", *head,
+             summary_line("`keypoint_line` (no learning), all six families", res["baseline_rows"]),
+             summary_line("**leave one family out** (6 folds)", lofo),
+             summary_line("**leave one sensor out** (3 folds)", loso)]
+
+    def setting(f: dict[str, Any]) -> str:
+        return f"{f['setting'][0]} / {f['setting'][1]}"
+    lines += [summary_line(f"family `{k}` (trained on the other five)", f["rows"], setting(f))
+              for k, f in res["lofo"].items()]
+    lines += [summary_line(f"sensor `{k}` (trained on the other two sensors)", f["rows"], setting(f))
+              for k, f in res["loso"].items()]
+    labels = {"los": "angle to line of sight", "band": "distance band", "form": "hand form",
+              "forearm": "finger-forearm angle", "sensor": "sensor", "family": "family"}
+    sl, sx = summarise_rows(lofo)["by_factor"], summarise_rows(loso)["by_factor"]
+    fac: list[str] = []
+    for key, label in labels.items():
+        fac += ["", f"| {label} | samples | leave one family out: mean | ≤20° | leave one sensor out: mean | ≤20° |",
+                "|---|---|---|---|---|---|"]
+        fac += [f"| {v} | {t['count']} | {_f(t['mean_axis_error_deg'])} | {_p(t['within_20'])} | "
+                f"{_f(sx[key][v]['mean_axis_error_deg'])} | {_p(sx[key][v]['within_20'])} |"
+                for v, t in sl[key].items()]
+    return {"lofo": "\n".join(lines), "lofo-factors": "\n".join(fac[1:])}
+
+
+def _fold(fitter: FoldFitter, train: set[str], inner: list[set[str]], test: list[dict[str, Any]]) -> dict[str, Any]:
+    t0 = time.perf_counter()
+    out = run_fold(fitter, frozenset(train), [frozenset(g) for g in inner], test, grid=GRID)
+    print(f"  setting {out['setting']}, inner CV " + ", ".join(
+        f"{t['hidden']}/{t['weight_decay']}: {t['mean_deg']:.2f}°" for t in out["cv"]) +
+        f" ({time.perf_counter() - t0:.0f} s)", flush=True)
+    return out
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", default="1-10", help="training seeds of the tuning family, e.g. 1-10")
-    ap.add_argument("--draws", type=int, default=2, help="keypoint-noise draws per frame")
-    ap.add_argument("--folds", type=int, default=5)
+    ap.add_argument("--seeds", default="1-3", help="training seeds of every family, e.g. 1-3")
     ap.add_argument("--epochs", type=int, default=800)
-    ap.add_argument("--rows", type=Path, default=Path("/tmp/deixis-refine-rows.pkl"),
-                    help="cache of the collected rows (read when present)")
+    ap.add_argument("--rows", type=Path, default=Path("/tmp/dir2-rows"), help="row cache folder")
     ap.add_argument("--out", type=Path, default=MODEL_PATH)
+    ap.add_argument("--json", type=Path, default=Path("/tmp/dir2-lofo.json"), help="results (for --from-json)")
+    ap.add_argument("--from-json", type=Path, default=None, help="print/write the tables of a saved run")
+    ap.add_argument("--skip-ship", action="store_true", help="do not train and write the shipped model")
+    ap.add_argument("--write-readme", action="store_true")
     args = ap.parse_args()
+    print(f"machine: {machine()}")
+    if args.from_json is not None:
+        res = json.loads(args.from_json.read_text())
+    else:
+        res = run_all(args)
+    blocks = tables(res)
+    for b in BLOCKS:
+        print(f"\n{blocks[b]}")
+    if args.write_readme:
+        from bench_accuracy import replace_block
+
+        text = README.read_text()
+        for name, body in blocks.items():
+            text = replace_block(text, name, body)
+        README.write_text(text)
+        print(f"README.md: replaced {', '.join(blocks)}")
+
+
+def run_all(args: argparse.Namespace) -> dict[str, Any]:
     lo, _, hi = args.seeds.partition("-")
     seeds = list(range(int(lo), int(hi or lo) + 1))
-    print(f"machine: {machine()}")
+    args.rows.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    if args.rows.exists():
-        rows = pickle.loads(args.rows.read_bytes())
-        rows = [r for r in rows if r["seed"] in seeds]
-    else:
-        rows = collect_rows(TUNING_FAMILIES[0], seeds, draws=args.draws)
-        args.rows.write_bytes(pickle.dumps(rows))
-    x, y, g, kept = training_arrays(rows)
-    print(f"{len(kept)} rows from {TUNING_FAMILIES[0]} seeds {seeds} ({time.perf_counter() - t0:.0f} s)")
-    print("\n| hidden | weight decay | out-of-fold mean axis err | ≤20° |")
-    print("|---|---|---|---|")
-    best = None
-    for hidden, wd in GRID:
-        cv = cross_validate(x, y, g, kept, folds=args.folds, hidden=hidden, weight_decay=wd, epochs=args.epochs)
-        print(f"| {hidden} | {wd} | {cv['base_mean_deg']:.2f}° -> {cv['mean_deg']:.2f}° | "
-              f"{100 * cv['base_within_20']:.1f}% -> {100 * cv['within_20']:.1f}% |", flush=True)
-        if best is None or cv["mean_deg"] < best[0]:
-            best = (cv["mean_deg"], hidden, wd, cv["base_mean_deg"])
-    assert best is not None
-    _, hidden, wd, base = best
-    model = fit_refine_model(x, y, hidden=hidden, weight_decay=wd, epochs=args.epochs,
-                             meta={"family": TUNING_FAMILIES[0], "seeds": seeds, "draws": args.draws,
-                                   "cv_mean_axis_error_deg": round(best[0], 3),
-                                   "cv_keypoint_line_deg": round(base, 3)})
-    args.out.write_text(json.dumps(model.to_json(), separators=(",", ":")) + "\n")
-    print(f"\nchosen: hidden {hidden}, weight decay {wd} (out of fold {base:.2f}° -> {best[0]:.2f}°); "
-          f"wrote {args.out} ({args.out.stat().st_size} bytes; {time.perf_counter() - t0:.0f} s in all)")
-    print("train |correction| mean (deg): " + ", ".join(f"{v:.2f}" for v in np.abs(model.predict(x)).mean(axis=0)))
+    train = {f: [r for s in seeds for r in load_rows(f, s, args.rows)] for f in FAMILIES}
+    bench = {f: load_rows(f, BENCH_SEED, args.rows, bench=True) for f in FAMILIES}
+    print(f"rows: {sum(map(len, train.values()))} training, {sum(map(len, bench.values()))} benchmark "
+          f"({time.perf_counter() - t0:.0f} s)", flush=True)
+    res: dict[str, Any] = {"seeds": seeds, "grid": list(GRID), "lofo": {}, "loso": {},
+                           "baseline_rows": evaluate_rows([r for f in FAMILIES for r in bench[f]], None, None)}
+    fitter = FoldFitter([r for f in FAMILIES for r in train[f]], epochs=args.epochs)
+    slim = ("setting", "cv", "sigma_weights", "rows")
+    sensors = {s: {f for f, v in FAMILIES.items() if v.sensor == s} for s in sorted({v.sensor for v in FAMILIES.values()})}
+    for fam in FAMILIES:
+        print(f"leave out family {fam}", flush=True)
+        rest = set(FAMILIES) - {fam}
+        out = _fold(fitter, rest, [{f} for f in sorted(rest)], bench[fam])
+        res["lofo"][fam] = {k: out[k] for k in slim}
+    for sensor, held in sensors.items():
+        print(f"leave out sensor {sensor} ({', '.join(sorted(held))})", flush=True)
+        rest = set(FAMILIES) - held
+        # inside the fold, the setting is chosen leaving one of the two training sensors out
+        out = _fold(fitter, rest, [g for s, g in sensors.items() if s != sensor],
+                    [r for f in sorted(held) for r in bench[f]])
+        res["loso"][sensor] = {k: out[k] for k in slim}
+    if not args.skip_ship:
+        print("shipped model: all six families", flush=True)
+        out = _fold(fitter, set(FAMILIES), [{f} for f in FAMILIES], [])
+        model = out["model"]
+        model.meta.update({"draws": 2, "setting_by": "leave-one-family-out CV",
+                           "sigma_weights": [round(w, 4) for w in out["sigma_weights"]]})
+        args.out.write_text(json.dumps(model.to_json(), separators=(",", ":")) + "\n")
+        print(f"wrote {args.out} ({args.out.stat().st_size} bytes); sigma weights for SIGMA_WEIGHTS"
+              f"['keypoint_refined']: ({', '.join(f'{w:.4f}' for w in out['sigma_weights'])})")
+        res["shipped"] = {k: out[k] for k in ("setting", "cv", "sigma_weights")}
+    args.json.write_text(json.dumps(res, default=str))
+    print(f"wrote {args.json} ({time.perf_counter() - t0:.0f} s in all)")
+    return res
 
 
 if __name__ == "__main__":

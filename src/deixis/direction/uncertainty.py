@@ -105,13 +105,14 @@ def sigma_features(*, direction: np.ndarray, origin: np.ndarray, points_used: in
 
 def predict_sigma(method: str, *, direction: np.ndarray, origin: np.ndarray, points_used: int,
                   n_points: int, bound_deg: float | None, notes: Sequence[str],
-                  info: dict[str, Any]) -> SigmaPrediction:
-    """``sigma_deg`` and the ``uncertain`` flag of one estimate."""
+                  info: dict[str, Any], weights: Sequence[float] | None = None) -> SigmaPrediction:
+    """``sigma_deg`` and the ``uncertain`` flag of one estimate (``weights`` instead of the
+    method's :data:`SIGMA_WEIGHTS`, e.g. those fitted inside a cross-validation fold)."""
     f = sigma_features(direction=direction, origin=origin, points_used=points_used, n_points=n_points,
                        bound_deg=bound_deg, notes=notes, info=info)
     if method in ("keypoint_line", "keypoint_refined") and info.get("length_px") is None:
         method = "distal_line"  # it fell back to distal_line
-    w = np.asarray(SIGMA_WEIGHTS.get(method, _GENERIC))
+    w = np.asarray(SIGMA_WEIGHTS.get(method, _GENERIC) if weights is None else weights, dtype=np.float64)
     sigma = float(np.clip(np.exp(float(f @ w)), 0.5, 90.0))
     los = _los_angle(direction, origin)
     reasons = []

@@ -28,13 +28,19 @@ __all__ = ["axis_errors_deg", "collect_rows", "cross_validate", "fit_refine_mode
 
 
 def collect_rows(family: str, seeds: Sequence[int], draws: int = 2, count: int = 184,
-                 cache: str | Path | None = None) -> list[dict[str, Any]]:
-    """``keypoint_line`` on every frame of a family's seeds, ``draws`` keypoint-noise draws each
-    (rows: info, direction, truth, keypoints, intrinsics, seed, id)."""
-    from deixis.estimate import estimate_hand_direction
-    from deixis.evaluation.factors import SENSOR_NOISE, simulate_detector_keypoints
+                 cache: str | Path | None = None, benchmark: bool = False) -> list[dict[str, Any]]:
+    """``keypoint_line`` on every frame of a family's seeds, ``draws`` keypoint-noise draws each.
+
+    Rows: info, direction, truth, keypoints, intrinsics, seed, family, id, the sigma model's
+    inputs (origin, points used, bound, notes) and the sample's factors. With ``benchmark`` the
+    keypoints are drawn exactly as :func:`deixis.evaluation.evaluate_isl` draws them (one draw),
+    so a model applied to these rows gives that evaluation's figures.
+    """
+    from deixis.estimate import _ideal_pixels, estimate_hand_direction
+    from deixis.evaluation.factors import SENSOR_NOISE, forearm_bin, los_bin, simulate_detector_keypoints
     from deixis.evaluation.families import DEFAULT_CACHE, family_dataset
     from deixis.io.isl import list_isl_ids, read_isl_sample
+    from deixis.synth.scene import distance_band
 
     rows: list[dict[str, Any]] = []
     for seed in seeds:
@@ -44,20 +50,31 @@ def collect_rows(family: str, seeds: Sequence[int], draws: int = 2, count: int =
             m, t = s.meta.get("index_mcp_px"), s.meta.get("index_tip_px")
             if m is None or t is None:
                 continue
-            sensor = (s.meta.get("factors") or {}).get("sensor", "kinect_v1")
+            fac = dict(s.meta.get("factors") or {})
+            sensor = fac.get("sensor", "kinect_v1")
+            los = s.meta.get("angle_to_los_deg")
+            dist = float(np.linalg.norm(s.hand_point))
+            factors = {"sensor": sensor, "family": family, "los": los_bin(los), "angle_to_los_deg": los,
+                       "band": s.meta.get("band") or distance_band(dist), "distance_m": dist,
+                       "form": s.meta.get("form", "unknown"),
+                       "forearm": forearm_bin(fac.get("finger_forearm_deg"))}
             intr = s.frame.camera.intrinsics
             for k in range(draws):
-                mm, tt = simulate_detector_keypoints(np.asarray(m, float), np.asarray(t, float),
-                                                     np.random.default_rng([seed, i, 100 + k]))
+                rng = np.random.default_rng([i, 2026] if benchmark else [seed, i, 100 + k])
+                mm, tt = simulate_detector_keypoints(np.asarray(m, float), np.asarray(t, float), rng)
                 est = estimate_hand_direction(s.frame, s.hand_box, human_box=s.person_box,
                                               noise=SENSOR_NOISE.get(sensor, "kinect"),
                                               index_mcp_px=mm, index_tip_px=tt,
                                               method="keypoint_line").estimate
-                if not est.ok:
+                if not est.ok or est.direction is None or est.origin is None:
                     continue
-                rows.append({"seed": seed, "id": i, "info": dict(est.info), "direction": est.direction,
-                             "truth": np.asarray(s.direction, float), "mcp": mm, "tip": tt,
-                             "intrinsics": intr})
+                # the keypoints as the method saw them: with the lens distortion removed
+                ideal = _ideal_pixels(np.stack([mm, tt]), intr)
+                rows.append({"seed": seed, "family": family, "id": i, "info": dict(est.info),
+                             "direction": est.direction, "truth": np.asarray(s.direction, float),
+                             "mcp": ideal[0], "tip": ideal[1], "intrinsics": intr, "origin": est.origin,
+                             "points_used": est.points_used, "n_points": est.n_points,
+                             "bound_deg": est.bound_deg, "notes": list(est.notes), **factors})
     return rows
 
 
