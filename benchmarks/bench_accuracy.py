@@ -65,9 +65,6 @@ SEED_CONFIGS = [
 ]
 #: The sigma fit pools the benchmark's seed with these (the tuning family's development set).
 FIT_EXTRA_SEEDS = (1,)
-#: ... and for ``keypoint_refined`` with these, which its model was not trained on (it was
-#: trained on seeds 1-10: see benchmarks/train_direction_refine.py).
-FIT_EXTRA_SEEDS_REFINED = (11, 12)
 #: The staleness test's fixed set: a held-out family, few frames, its own seed.
 CHECK = {"family": "realsense_d435-b", "count": 12, "seed": 7}
 
@@ -89,9 +86,12 @@ def fit_sigma(args: argparse.Namespace) -> None:
     print(f"fitting sigma weights on the tuning families {TUNING_FAMILIES} only\n")
     out = {}
     methods = args.fit_methods.split(",") if args.fit_methods else \
-        ["keypoint_refined", "keypoint_line", "distal_line", "pca", "plane_sweep", "plane_sweep_ref"]
+        ["keypoint_line", "distal_line", "pca", "plane_sweep", "plane_sweep_ref"]
+    if "keypoint_refined" in methods:
+        raise SystemExit("keypoint_refined's sigma weights are fitted with its model, inside the "
+                         "training families: benchmarks/train_direction_refine.py")
     for method in methods:
-        seeds = (args.seed, *(FIT_EXTRA_SEEDS_REFINED if method == "keypoint_refined" else FIT_EXTRA_SEEDS))
+        seeds = (args.seed, *FIT_EXTRA_SEEDS)
         print(f"{method}: seeds {seeds} pooled")
         rows = []
         for seed in seeds:
@@ -139,6 +139,9 @@ def main() -> None:
                     help="replace the <!-- bench_accuracy ... --> blocks of README.md")
     ap.add_argument("--from-json", type=Path, default=None,
                     help="the tables of a saved run (--json FILE) instead of a new run")
+    ap.add_argument("--rerun", default="",
+                    help="with --from-json: evaluate again only the rows of these methods (comma-"
+                         "separated, e.g. keypoint_refined after retraining it); the rest is the saved run's")
     args = ap.parse_args()
     print(f"machine: {machine()}")
     if args.fit_sigma:
@@ -151,6 +154,9 @@ def main() -> None:
     if args.from_json is not None:
         saved = json.loads(args.from_json.read_text())
         results, check, seed_mix = saved["results"], saved.get("check_deg"), saved.get("seed_mix")
+        if args.rerun:
+            results, check, seed_mix = rerun(args, results, seed_mix)
+            args.from_json = None  # a new run: time it, save it
     else:
         results, check, seed_mix = {}, None, None
         if not args.skip_families:
@@ -181,6 +187,19 @@ def main() -> None:
         print(f"README.md: replaced {', '.join(blocks)}")
 
 
+def rerun(args: argparse.Namespace, results: dict, seed_mix: str | None) -> tuple[dict, float, str | None]:
+    """The saved run with the rows of the ``--rerun`` methods evaluated again (part 1, the
+    check figure and, unless skipped, their rows of part 2)."""
+    again = set(args.rerun.split(","))
+    for name, method, params, kp in METHODS:
+        if method in again:
+            results[name] = evaluate_families(None, count=args.count, seed=args.seed, method=method,
+                                              method_params=params, keypoints=kp, cache=args.cache)
+    if seed_mix and not args.skip_seed_mix:
+        seed_mix = part2(args, [c for c in SEED_CONFIGS if c[1] in again], seed_mix)
+    return results, check_figure(args.cache), seed_mix
+
+
 def check_line(figure: float | None) -> str:
     return (f"fixed check set ({CHECK['count']} frames of {CHECK['family']}, seed {CHECK['seed']}): "
             f"default mean axis error **{figure:.2f}°**.")
@@ -191,7 +210,9 @@ def part1_blocks(results: dict, args: argparse.Namespace, check: float | None) -
     first = next(iter(results.values()))
     lines = [f"Families: {', '.join(FAMILIES)}; tuning: {', '.join(TUNING_FAMILIES)}; the rest held out "
              f"({args.count} frames per family, seed {args.seed}; held out = the "
-             f"{len(first['held_out'])} families pooled).", "",
+             f"{len(first['held_out'])} families pooled). **`keypoint_refined`'s model was trained on "
+             "all six families** (other seeds): its rows here are on families it has seen; its "
+             "generalisation figure is the leave-one-out table above.", "",
              "| method | tuning family: mean | **held out: mean axis err** | median | ≤20° | near camera (15-30°) | "
              "close | far | distant | within 1σ / 2σ |",
              "|---|---|---|---|---|---|---|---|---|---|"]
@@ -242,12 +263,18 @@ def part1_blocks(results: dict, args: argparse.Namespace, check: float | None) -
     return out
 
 
-def part2(args: argparse.Namespace) -> str:
+def part2(args: argparse.Namespace, configs: list | None = None, saved: str | None = None) -> str:
+    """Part 2's table; with ``saved`` (a previous table) only the rows of ``configs`` are new."""
     out = Path(tempfile.mkdtemp(prefix="deixis-acc-"))
     write_synth_dataset(out, seed=args.seed, overwrite=True)
     lines = ["| configuration | mean axis err | ≤10° | ≤15° | ≤20° | mean signed err | signed ≤20° | "
              "close | far | distant |", "|---|---|---|---|---|---|---|---|---|---|"]
+    old = {ln.split(" | ")[0][2:]: ln for ln in (saved or "").splitlines() if ln.startswith("| ")}
+    names = {c[0] for c in (configs if configs is not None else SEED_CONFIGS)}
     for name, method, params, kp in SEED_CONFIGS:
+        if saved is not None and name not in names and name in old:
+            lines.append(old[name])
+            continue
         rep = evaluate_isl(out, method=method, method_params=params, keypoints=kp)
         a, pb = rep["accuracy_axis"], rep["per_band"]
         lines.append(

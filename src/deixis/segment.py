@@ -175,10 +175,10 @@ def segment_box(
         if m.shape != depth.shape:
             raise InputError(f"mask must be (H, W) = {depth.shape}, got {m.shape}")
         valid &= m[y0:y1:stride, x0:x1:stride]
-    n_valid = int(valid.sum())
+    zv = z[valid]  # the valid depths in row-major order (the order of every per-pixel result)
+    n_valid = len(zv)
     if min_points == "auto":
-        mp = auto_min_points(float(np.median(z[valid])) if n_valid else float("nan"), intr,
-                             object_area_m2)
+        mp = auto_min_points(float(np.median(zv)) if n_valid else float("nan"), intr, object_area_m2)
         mp = max(1, round(mp / (stride * stride)))
     else:
         if isinstance(min_points, bool) or not isinstance(min_points, int) or min_points < 1:
@@ -189,7 +189,6 @@ def segment_box(
     labels, n = _label_components(z, valid, threshold_m)
     flat = labels[valid]
     counts = np.bincount(flat, minlength=n)
-    scores = np.bincount(flat, weights=1.0 / z[valid], minlength=n)
     counts[0] = 0
     eligible = counts >= mp
     n_cand = int(eligible.sum())
@@ -200,19 +199,25 @@ def segment_box(
         )
     if score == "nearest":
         # mean depth per label (O(N) with bincount); the nearest eligible segment wins
-        zsum = np.bincount(flat, weights=z[valid], minlength=n)
+        zsum = np.bincount(flat, weights=zv, minlength=n)
         mean_z = np.where(eligible, zsum / np.maximum(counts, 1), np.inf)
         best = int(np.argmin(mean_z))
     else:
+        scores = np.bincount(flat, weights=1.0 / zv, minlength=n)
         best = int(np.argmax(np.where(eligible, scores, -np.inf)))
-    rows, cols = np.nonzero(labels == best)
-    zz = z[rows, cols].astype(np.float64)
+    # the winner's pixels from the valid ones (no second pass over the box)
+    sel = flat == best
+    rows, cols = np.divmod(np.flatnonzero(valid)[sel], valid.shape[1])
+    zb = zv[sel]
+    # its score summed in the same order as the per-label sums
+    best_score = float(np.bincount(np.zeros(len(zb), np.intp), weights=1.0 / zb)[0])
+    zz = zb.astype(np.float64)
     u = cols * stride + x0
     v = rows * stride + y0
     return Segment(
         points_cam=backproject(np.stack([u, v], axis=1).astype(np.float64), zz, intr),
         pixels_uv=np.stack([u, v], axis=1),
-        score=float(scores[best]),
+        score=best_score,
         n_candidates=n_cand,
         min_points=mp,
         box=b,
