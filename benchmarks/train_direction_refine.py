@@ -122,6 +122,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", default="1-3", help="training seeds of every family, e.g. 1-3")
     ap.add_argument("--epochs", type=int, default=800)
+    ap.add_argument("--workers", type=int, default=2, help="processes for the fits")
     ap.add_argument("--rows", type=Path, default=Path("/tmp/dir2-rows"), help="row cache folder")
     ap.add_argument("--out", type=Path, default=MODEL_PATH)
     ap.add_argument("--json", type=Path, default=Path("/tmp/dir2-lofo.json"), help="results (for --from-json)")
@@ -159,6 +160,14 @@ def run_all(args: argparse.Namespace) -> dict[str, Any]:
     res: dict[str, Any] = {"seeds": seeds, "grid": list(GRID), "lofo": {}, "loso": {},
                            "baseline_rows": evaluate_rows([r for f in FAMILIES for r in bench[f]], None, None)}
     fitter = FoldFitter([r for f in FAMILIES for r in train[f]], epochs=args.epochs)
+    everything = frozenset(FAMILIES)
+    sensor_sets = [frozenset(f for f, v in FAMILIES.items() if v.sensor == s) for s in {v.sensor for v in FAMILIES.values()}]
+    # every training set the folds' inner CV and fold models use, fitted ahead in parallel
+    sets = {everything - {a} for a in FAMILIES} | {everything - {a, b} for a in FAMILIES for b in FAMILIES if a != b}
+    sets |= {everything - s - t for s in sensor_sets for t in sensor_sets if s != t}
+    t1 = time.perf_counter()
+    fitter.prefit([(fs, h, w) for fs in sorted(sets, key=sorted) for h, w in GRID], workers=args.workers)
+    print(f"{len(sets) * len(GRID)} fits ({time.perf_counter() - t1:.0f} s)", flush=True)
     slim = ("setting", "cv", "sigma_weights", "rows")
     sensors = {s: {f for f, v in FAMILIES.items() if v.sensor == s} for s in sorted({v.sensor for v in FAMILIES.values()})}
     for fam in FAMILIES:

@@ -16,7 +16,9 @@ from deixis.direction.refine import (
     refine_features,
     wrap_axis_deg,
 )
+from deixis.direction.uncertainty import SIGMA_WEIGHTS
 from deixis.errors import InputError
+from deixis.synth.variation import FAMILIES
 
 from .test_keypoints import INTR, _err, _hand, _project
 
@@ -57,8 +59,11 @@ def test_refine_features_from_keypoint_line_info():
 
 def test_shipped_model_loads_and_refined_method_runs():
     m = load_model()
-    assert m.w1.shape[0] == len(REFINE_FEATURES) and m.meta["family"] == "kinect_v1-a"
-    assert 20261214 not in m.meta["seeds"]  # never the benchmark's seed
+    assert m.w1.shape[0] == len(REFINE_FEATURES)
+    assert m.meta["families"] == sorted(FAMILIES)  # the shipped model saw every family ...
+    assert 20261214 not in m.meta["seeds"] and 7 not in m.meta["seeds"]  # ... never the benchmark's or check seed
+    # its sigma weights are the ones fitted with it (out-of-fold corrections)
+    assert tuple(m.meta["sigma_weights"]) == pytest.approx(SIGMA_WEIGHTS["keypoint_refined"], abs=1e-4)
     d = np.array([1.0, 0.2, -0.3]) / np.linalg.norm([1.0, 0.2, -0.3])
     pts, uv, mcp_px, tip_px = _hand(np.random.default_rng(2), d)
     kw = {"pixels_uv": uv, "index_mcp_px": mcp_px, "index_tip_px": tip_px, "intrinsics": INTR}

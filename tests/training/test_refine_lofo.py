@@ -65,3 +65,13 @@ def test_folds_never_fit_on_held_out_families_and_share_fits(rows):
     assert len(fold["rows"]) == 12 and all(r["sigma_deg"] > 0 for r in fold["rows"])
     with pytest.raises(ValueError, match="two inner groups"):
         family_cv(fitter, train, [frozenset({"a1"})])
+
+
+def test_prefit_in_processes_gives_the_serial_fits(rows):
+    keys = [(frozenset({"a1"}), 4, 0.01), (frozenset({"b1", "c1"}), 4, 0.01)]
+    serial = FoldFitter([r for f in rows.values() for r in f], epochs=20)
+    parallel = FoldFitter([r for f in rows.values() for r in f], epochs=20)
+    parallel.prefit(keys, workers=2)
+    for k in keys:
+        a, b = serial.fit(*k), parallel.fit(*k)
+        assert np.allclose(a.w1, b.w1) and np.allclose(a.b2, b.b2) and a.meta == b.meta

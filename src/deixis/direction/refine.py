@@ -10,10 +10,13 @@ weights in ``refine_model.json`` next to this module) reads those angles and the
 statistics (2D finger length, how side-on it looks, depth, point counts, the fits' sigmas)
 and predicts the correction of ``keypoint_line``'s ``(theta, phi)``.
 
-The model was trained only on the tuning family (``kinect_v1-a`` of
-:mod:`deixis.synth.variation`, seeds other than the benchmark's) with simulated detector
-keypoints; its size and regularisation were chosen by cross-validation by seed inside that
-family (``benchmarks/train_direction_refine.py``). The held-out families judge it.
+The shipped model was trained on all six families of :mod:`deixis.synth.variation` (seeds
+other than the benchmark's and the check set's) with simulated detector keypoints; its size and
+regularisation were chosen by leave-one-family-out cross-validation, and its sigma weights
+(:data:`deixis.direction.uncertainty.SIGMA_WEIGHTS`) fitted on the out-of-fold corrections
+(``benchmarks/train_direction_refine.py``, :mod:`deixis.training.refine_lofo`). What it does on
+a family it never saw is estimated by the same procedure with one family (or one sensor's two
+families) held out of every step: the README's leave-one-out table.
 
 Without keypoints (or when ``keypoint_line`` falls back to ``distal_line``) it returns
 ``keypoint_line``'s answer unchanged.

@@ -63,6 +63,31 @@ class FoldFitter:
                                                                      zip(self.kept, sel, strict=True) if s})})
         return self._cache[key]
 
+    def prefit(self, keys: Sequence[tuple[frozenset[str], int, float]], workers: int = 1) -> None:
+        """Fit these (families, hidden, weight decay) models ahead, ``workers`` processes at a
+        time (the results are those :meth:`fit` would give: each fit is seeded)."""
+        todo = [k for k in dict.fromkeys(keys) if k not in self._cache]
+        if workers <= 1 or len(todo) < 2:
+            for k in todo:
+                self.fit(*k)
+            return
+        from concurrent.futures import ProcessPoolExecutor
+
+        tasks = []
+        for fams, hidden, wd in todo:
+            sel = np.isin(self.families, sorted(fams))
+            seeds = sorted({int(r["seed"]) for r, s in zip(self.kept, sel, strict=True) if s})
+            tasks.append((self.x[sel], self.y[sel], hidden, wd, self.epochs,
+                          {"families": sorted(fams), "seeds": seeds}))
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            for k, model in zip(todo, pool.map(_fit_task, tasks), strict=True):
+                self._cache[k] = model
+
+
+def _fit_task(task: tuple[Any, ...]) -> RefineModel:
+    x, y, hidden, wd, epochs, meta = task
+    return fit_refine_model(x, y, hidden=hidden, weight_decay=wd, epochs=epochs, meta=meta)
+
 
 def family_cv(fitter: FoldFitter, train: frozenset[str], inner: Sequence[frozenset[str]],
               grid: Sequence[tuple[int, float]] = GRID
