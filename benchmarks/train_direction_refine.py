@@ -77,10 +77,34 @@ def summary_line(name: str, rows: list[dict[str, Any]], extra: str = "") -> str:
             f"{_p(rel['within_2sigma'])} | {_p(rel.get('uncertain'))} | {extra} |")
 
 
+def with_failures(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """``rows`` plus a failed row for each benchmark frame of their families that has none (where
+    ``keypoint_line``, and so ``keypoint_refined``, gave no direction): as ``bench_accuracy``
+    counts them, in the count and as misses, not in the mean."""
+    from deixis.evaluation.families import family_dataset
+    from deixis.io.isl import list_isl_ids, read_isl_sample
+    from deixis.training.direction_refine import sample_factors
+
+    out = list(rows)
+    for fam in dict.fromkeys(r["family"] for r in rows):
+        folder = family_dataset(fam, 184, BENCH_SEED)
+        seen = {r["id"] for r in rows if r["family"] == fam}
+        for i in list_isl_ids(folder):
+            if i not in seen:
+                s = read_isl_sample(folder, i)
+                out.append({"id": i, "direction": None, "truth": s.direction.tolist(), "error_deg": None,
+                            "axis_error_deg": None, "time_ms": None, "bound_deg": None, "status": "failed",
+                            "reason": "no direction", **sample_factors(s, fam)})
+    return out
+
+
 def tables(res: dict[str, Any]) -> dict[str, str]:
     head = ["| held out (folds pooled) | samples | **mean axis err** | median | ≤20° | near camera (15-30°) | "
             "close / far / distant | within 1σ / 2σ | flagged uncertain | setting chosen inside the fold |",
             "|---|---|---|---|---|---|---|---|---|---|"]
+    for fold in (*res["lofo"].values(), *res["loso"].values()):
+        fold["rows"] = with_failures(fold["rows"])
+    res["baseline_rows"] = with_failures(res["baseline_rows"])
     lofo = [r for f in res["lofo"].values() for r in f["rows"]]
     loso = [r for f in res["loso"].values() for r in f["rows"]]
     lines = [f"Training seeds {res['seeds']} of every family, two keypoint draws per frame; held-out "

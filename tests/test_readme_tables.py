@@ -52,3 +52,22 @@ def test_the_accuracy_tables_are_marked_blocks():
     rows = [r for r in methods.splitlines() if r.startswith("| ") and not r.startswith("| method")]
     assert rows[0].startswith("| **`keypoint_refined` (default)**")
     assert bench.replace_block(text, "check", "x").count("<!-- bench_accuracy check -->\nx\n<!-- /bench") == 1
+
+
+def test_the_leave_one_out_tables_are_marked_blocks():
+    """``train_direction_refine.py --write-readme`` writes the default's generalisation figure:
+    leave one family out and leave one sensor out, pooled, lead its table."""
+    import sys
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    spec = importlib.util.spec_from_file_location("train_direction_refine",
+                                                  ROOT / "benchmarks" / "train_direction_refine.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    text = (ROOT / "README.md").read_text()
+    for name in mod.BLOCKS:
+        assert f"<!-- bench_accuracy {name} -->" in text and f"<!-- /bench_accuracy {name} -->" in text
+    lofo = text.split("<!-- bench_accuracy lofo -->")[1].split("<!-- /bench_accuracy lofo -->")[0]
+    rows = [r for r in lofo.splitlines() if r.startswith("| ") and not r.startswith("| held out")]
+    assert rows[1].startswith("| **leave one family out** (6 folds) | 1100 |")
+    assert rows[2].startswith("| **leave one sensor out** (3 folds) | 1100 |")

@@ -24,7 +24,8 @@ import numpy as np
 from deixis.direction.keypoints import frame_angles, keypoint_frame
 from deixis.direction.refine import RefineModel, apply_correction, refine_features, wrap_axis_deg
 
-__all__ = ["axis_errors_deg", "collect_rows", "cross_validate", "fit_refine_model", "training_arrays"]
+__all__ = ["axis_errors_deg", "collect_rows", "cross_validate", "fit_refine_model", "sample_factors",
+           "training_arrays"]
 
 
 def collect_rows(family: str, seeds: Sequence[int], draws: int = 2, count: int = 184,
@@ -37,10 +38,9 @@ def collect_rows(family: str, seeds: Sequence[int], draws: int = 2, count: int =
     so a model applied to these rows gives that evaluation's figures.
     """
     from deixis.estimate import _ideal_pixels, estimate_hand_direction
-    from deixis.evaluation.factors import SENSOR_NOISE, forearm_bin, los_bin, simulate_detector_keypoints
+    from deixis.evaluation.factors import SENSOR_NOISE, simulate_detector_keypoints
     from deixis.evaluation.families import DEFAULT_CACHE, family_dataset
     from deixis.io.isl import list_isl_ids, read_isl_sample
-    from deixis.synth.scene import distance_band
 
     rows: list[dict[str, Any]] = []
     for seed in seeds:
@@ -50,14 +50,8 @@ def collect_rows(family: str, seeds: Sequence[int], draws: int = 2, count: int =
             m, t = s.meta.get("index_mcp_px"), s.meta.get("index_tip_px")
             if m is None or t is None:
                 continue
-            fac = dict(s.meta.get("factors") or {})
-            sensor = fac.get("sensor", "kinect_v1")
-            los = s.meta.get("angle_to_los_deg")
-            dist = float(np.linalg.norm(s.hand_point))
-            factors = {"sensor": sensor, "family": family, "los": los_bin(los), "angle_to_los_deg": los,
-                       "band": s.meta.get("band") or distance_band(dist), "distance_m": dist,
-                       "form": s.meta.get("form", "unknown"),
-                       "forearm": forearm_bin(fac.get("finger_forearm_deg"))}
+            factors = sample_factors(s, family)
+            sensor = factors["sensor"]
             intr = s.frame.camera.intrinsics
             for k in range(draws):
                 rng = np.random.default_rng([i, 2026] if benchmark else [seed, i, 100 + k])
@@ -76,6 +70,21 @@ def collect_rows(family: str, seeds: Sequence[int], draws: int = 2, count: int =
                              "points_used": est.points_used, "n_points": est.n_points,
                              "bound_deg": est.bound_deg, "notes": list(est.notes), **factors})
     return rows
+
+
+def sample_factors(sample: Any, family: str) -> dict[str, Any]:
+    """The factors of a family's sample the evaluation tables group by (sensor, family, angle to
+    the line of sight, distance band, hand form, finger-forearm angle)."""
+    from deixis.evaluation.factors import forearm_bin, los_bin
+    from deixis.synth.scene import distance_band
+
+    fac = dict(sample.meta.get("factors") or {})
+    los = sample.meta.get("angle_to_los_deg")
+    dist = float(np.linalg.norm(sample.hand_point))
+    return {"sensor": fac.get("sensor", "kinect_v1"), "family": family, "los": los_bin(los),
+            "angle_to_los_deg": los, "band": sample.meta.get("band") or distance_band(dist),
+            "distance_m": dist, "form": sample.meta.get("form", "unknown"),
+            "forearm": forearm_bin(fac.get("finger_forearm_deg"))}
 
 
 def training_arrays(rows: Sequence[dict[str, Any]]) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[Any]]:
