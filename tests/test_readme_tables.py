@@ -69,5 +69,5 @@ def test_the_leave_one_out_tables_are_marked_blocks():
         assert f"<!-- bench_accuracy {name} -->" in text and f"<!-- /bench_accuracy {name} -->" in text
     lofo = text.split("<!-- bench_accuracy lofo -->")[1].split("<!-- /bench_accuracy lofo -->")[0]
     rows = [r for r in lofo.splitlines() if r.startswith("| ") and not r.startswith("| held out")]
-    assert rows[1].startswith("| **leave one family out** (6 folds) | 1100 |")
-    assert rows[2].startswith("| **leave one sensor out** (3 folds) | 1100 |")
+    assert rows[1].startswith("| **leave one family out** (6 folds) | 1104 |")
+    assert rows[2].startswith("| **leave one sensor out** (3 folds) | 1104 |")

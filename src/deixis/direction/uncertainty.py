@@ -13,11 +13,13 @@ features every estimate has:
 with one weight vector per method (:data:`SIGMA_WEIGHTS`), fitted by least squares of the log
 error on the *tuning* family only (``kinect_v1-a`` of :mod:`deixis.synth.variation`, the
 benchmark's seed and the development seed 1 pooled; the fit is
-``fit_sigma_weights``, run by ``benchmarks/bench_accuracy.py --fit-sigma``), then spread (its
+``fit_sigma_weights``, run by ``benchmarks/bench_accuracy.py --fit-sigma``) — except for
+``keypoint_refined``, whose weights are fitted with its model on all six families' training
+seeds, on out-of-fold corrections (``benchmarks/train_direction_refine.py``) — then spread (its
 non-constant weights scaled) and shifted so 68% of that family's errors fall within 1 sigma and
 about 95% within 2 (chosen over the plain shift by cross-validation by capture inside the tuning
 family). The reliability tables of the README check it on the
-held-out families.
+held-out families (for ``keypoint_refined``: on the left-out family of each leave-one-out fold).
 
 An estimate is ``uncertain`` when the finger is near end-on (estimated axis within 15 deg of
 the line of sight: depth sees a blob), when fewer than 15 points carry the axis, or when
@@ -50,9 +52,10 @@ MAX_TRUSTED_SIGMA_DEG = 25.0
 #: Fitted weights per method (see the module docstring); a method without weights gets
 #: ``_GENERIC`` (a constant 10 deg).
 SIGMA_WEIGHTS: dict[str, tuple[float, ...]] = {
-    # python benchmarks/bench_accuracy.py --fit-sigma --fit-methods keypoint_refined
-    # (kinect_v1-a, seeds 20261214, 11 and 12 pooled: none of them trained its model)
-    "keypoint_refined": (-0.2468, 0.0658, 0.0493, -0.0356, 0.1829, 0.0000, -0.0055, 0.1870, 0.0000, 0.3657, 0.1245),
+    # nice -n 10 python benchmarks/train_direction_refine.py (all six families, seeds 1-3,
+    # fitted on the leave-one-family-out corrections of the shipped model's setting: no row's
+    # correction came from a model that trained on it)
+    "keypoint_refined": (-0.2830, 0.0766, 0.1824, -0.1780, 0.1824, 0.0000, -0.1036, 0.1811, 0.0000, 0.4038, 0.2463),
     # python benchmarks/bench_accuracy.py --fit-sigma (kinect_v1-a, 184 frames each of seeds
     # 20261214 and 1, pooled)
     "keypoint_line": (-0.0256, 0.0722, 0.1451, 0.3712, 0.1278, 0.0000, 0.1255, 0.0256, 0.0000, 0.3706, 0.0000),
