@@ -120,6 +120,12 @@ def tables(res: dict[str, Any]) -> dict[str, str]:
               for k, f in res["lofo"].items()]
     lines += [summary_line(f"sensor `{k}` (trained on the other two sensors)", f["rows"], setting(f))
               for k, f in res["loso"].items()]
+    for name, rows in (("leave one family out", lofo), ("leave one sensor out", loso)):
+        rel = summarise_rows(rows)["reliability"]
+        lines += ["", f"Sigma, {name}: mean error of trusted / `uncertain` estimates "
+                  f"{_f(rel.get('mean_error_trusted_deg'))} / {_f(rel.get('mean_error_uncertain_deg'))}; by sigma "
+                  "quartile: " + "; ".join(f"σ≈{q['median_sigma_deg']:.1f}°: mean err {q['mean_error_deg']:.1f}°, "
+                                           f"{100 * q['within_1sigma']:.0f}% within 1σ" for q in rel["by_sigma_quartile"]) + "."]
     labels = {"los": "angle to line of sight", "band": "distance band", "form": "hand form",
               "forearm": "finger-forearm angle", "sensor": "sensor", "family": "family"}
     sl, sx = summarise_rows(lofo)["by_factor"], summarise_rows(loso)["by_factor"]
