@@ -6,13 +6,17 @@ distance mix (seed ``--seed``, 20261214 by default, used by no test) and cached 
 ``--cache`` (/tmp). Every method is evaluated on every family with simulated detector
 keypoints (3 px Gaussian, 5% outliers of 8-25 px) where it uses them. The tuning family
 (``kinect_v1-a``) is the only one any choice was made on; the other five are pooled as
-*held out*. Printed: the method comparison, the default's error by angle to the line of sight,
+*held out*. ``keypoint_refined``'s learned model was trained on all six families (other
+seeds; ``train_direction_refine.py``), so its rows here are on families it has seen; its
+held-out figure is that script's leave-one-out table. Printed: the method comparison, the default's error by angle to the line of sight,
 distance band, hand form, finger-forearm angle, sensor and family, and the sigma reliability.
 
 Part 2: the seed's configurations on the original generator's seed mix (184 frames), as before.
 
 ``--fit-sigma`` fits the sigma model's weights on the tuning family and prints them (they go
-into ``deixis.direction.uncertainty.SIGMA_WEIGHTS``). ``--check`` prints the figure of the
+into ``deixis.direction.uncertainty.SIGMA_WEIGHTS``; ``keypoint_refined``'s come with its
+model). ``--from-json FILE --rerun keypoint_refined`` evaluates only that method again (after
+retraining it) and keeps the saved run's other rows. ``--check`` prints the figure of the
 small fixed set the staleness test recomputes.
 
 Run: python benchmarks/bench_accuracy.py [--count 184] [--seed S] [--json FILE] [--fit-sigma]

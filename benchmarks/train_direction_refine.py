@@ -120,6 +120,12 @@ def tables(res: dict[str, Any]) -> dict[str, str]:
               for k, f in res["lofo"].items()]
     lines += [summary_line(f"sensor `{k}` (trained on the other two sensors)", f["rows"], setting(f))
               for k, f in res["loso"].items()]
+    cov = [f["train_coverage"] for f in (*res["lofo"].values(), *res["loso"].values())]
+    lines += ["", "Sigma on the folds' own training rows (out-of-fold corrections, where it was fitted): "
+              f"{100 * min(c[0] for c in cov):.1f}-{100 * max(c[0] for c in cov):.1f}% within 1σ, "
+              f"{100 * min(c[1] for c in cov):.1f}-{100 * max(c[1] for c in cov):.1f}% within 2σ"
+              + (f"; the shipped weights {100 * res['shipped']['train_coverage'][0]:.1f}% / "
+                 f"{100 * res['shipped']['train_coverage'][1]:.1f}%" if "shipped" in res else "") + "."]
     for name, rows in (("leave one family out", lofo), ("leave one sensor out", loso)):
         rel = summarise_rows(rows)["reliability"]
         lines += ["", f"Sigma, {name}: mean error of trusted / `uncertain` estimates "
@@ -198,7 +204,7 @@ def run_all(args: argparse.Namespace) -> dict[str, Any]:
     t1 = time.perf_counter()
     fitter.prefit([(fs, h, w) for fs in sorted(sets, key=sorted) for h, w in GRID], workers=args.workers)
     print(f"{len(sets) * len(GRID)} fits ({time.perf_counter() - t1:.0f} s)", flush=True)
-    slim = ("setting", "cv", "sigma_weights", "rows")
+    slim = ("setting", "cv", "sigma_weights", "train_coverage", "rows")
     sensors = {s: {f for f, v in FAMILIES.items() if v.sensor == s} for s in sorted({v.sensor for v in FAMILIES.values()})}
     for fam in FAMILIES:
         print(f"leave out family {fam}", flush=True)
@@ -221,7 +227,7 @@ def run_all(args: argparse.Namespace) -> dict[str, Any]:
         args.out.write_text(json.dumps(model.to_json(), separators=(",", ":")) + "\n")
         print(f"wrote {args.out} ({args.out.stat().st_size} bytes); sigma weights for SIGMA_WEIGHTS"
               f"['keypoint_refined']: ({', '.join(f'{w:.4f}' for w in out['sigma_weights'])})")
-        res["shipped"] = {k: out[k] for k in ("setting", "cv", "sigma_weights")}
+        res["shipped"] = {k: out[k] for k in ("setting", "cv", "sigma_weights", "train_coverage")}
     args.json.write_text(json.dumps(res, default=str))
     print(f"wrote {args.json} ({time.perf_counter() - t0:.0f} s in all)")
     return res

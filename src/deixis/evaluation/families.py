@@ -1,8 +1,11 @@
 """Leave-families-out evaluation on the wide-randomised generator.
 
-Every choice (the default method, its parameters, the sigma model's weights) is made on the
-tuning families (:data:`deixis.synth.variation.TUNING_FAMILIES`, ``kinect_v1-a``); figures
-that count are pooled over the held-out ones (every other sensor x person variant). Each family
+Every hand-made choice (the default method, its parameters, the sigma weights of the methods
+without a learned part) is made on the tuning families
+(:data:`deixis.synth.variation.TUNING_FAMILIES`, ``kinect_v1-a``); their figures are pooled
+over the held-out ones (every other sensor x person variant). The default's learned refinement
+is trained on every family (other seeds): its held-out figure comes from leaving one family out
+of its training (:mod:`deixis.training.refine_lofo`). Each family
 is a data set in the seed's layout written once to a cache folder (``/tmp`` by default, never
 the repository) and read back like any user data set.
 

@@ -26,8 +26,11 @@ occluders, clutter and sensor artefacts it has not seen:
   sleeves or bare forearms, the other hand as occluder, ellipsoid and box clutter, people
   1.0-1.12x.
 
-``kinect_v1-a`` is the *tuning* family (:data:`TUNING_FAMILIES`): every parameter choice and
-the sigma calibration use it alone; the other five are held out (:data:`HELD_OUT_FAMILIES`).
+``kinect_v1-a`` is the *tuning* family (:data:`TUNING_FAMILIES`): every hand-made parameter
+choice and the sigma calibration of the methods without a learned part use it alone; the other
+five are held out from those (:data:`HELD_OUT_FAMILIES`). The learned refinement of the
+default is trained on all six (other seeds than the benchmark's) and judged leaving one family,
+or one sensor, out (:mod:`deixis.training.refine_lofo`).
 
 Example:
     >>> v = FAMILIES["realsense_d435-b"]

@@ -143,9 +143,10 @@ def _sigma_inputs(row: dict[str, Any], d: np.ndarray, info: dict[str, Any]) -> d
             "n_points": row["n_points"], "bound_deg": row["bound_deg"], "notes": row["notes"], "info": info}
 
 
-def sigma_fit(kept: Sequence[dict[str, Any]], delta_deg: np.ndarray) -> tuple[float, ...]:
+def sigma_fit(kept: Sequence[dict[str, Any]], delta_deg: np.ndarray) -> tuple[tuple[float, ...], tuple[float, float]]:
     """Sigma weights of ``keypoint_refined`` fitted on rows corrected by out-of-fold ``delta_deg``
-    (rows with keypoint information only, as the shipped weights)."""
+    (rows with keypoint information only, as the shipped weights), and the shares of those rows'
+    errors within 1 and 2 of the fitted sigmas."""
     feats, errs = [], []
     for r, dl in zip(kept, delta_deg, strict=True):
         d, info = corrected(r, dl)
@@ -153,7 +154,10 @@ def sigma_fit(kept: Sequence[dict[str, Any]], delta_deg: np.ndarray) -> tuple[fl
             continue
         feats.append(sigma_features(**_sigma_inputs(r, d, info)))
         errs.append(np.degrees(np.arccos(min(1.0, abs(float(d @ r["truth"]))))))
-    return fit_sigma_weights(np.array(feats), np.array(errs), coverage_2sigma=0.95)
+    f, e = np.array(feats), np.array(errs)
+    w = fit_sigma_weights(f, e, coverage_2sigma=0.95)
+    sig = np.clip(np.exp(f @ np.asarray(w)), 0.5, 90.0)
+    return w, (float(np.mean(e <= sig)), float(np.mean(e <= 2 * sig)))
 
 
 def evaluate_rows(rows: Sequence[dict[str, Any]], model: RefineModel | None,
@@ -187,7 +191,8 @@ def run_fold(fitter: FoldFitter, train: frozenset[str], inner: Sequence[frozense
     the evaluated rows."""
     setting, oof, table, sel = family_cv(fitter, train, inner, grid)
     kept = [r for r, s in zip(fitter.kept, sel, strict=True) if s]
-    weights = sigma_fit(kept, oof)
+    weights, coverage = sigma_fit(kept, oof)
     model = fitter.fit(train, *setting)
     return {"setting": setting, "cv": table, "model": model, "sigma_weights": weights,
+            "train_coverage": coverage,
             "rows": evaluate_rows(test_rows, model, weights) if test_rows else []}
