@@ -24,14 +24,20 @@ import numpy as np
 from deixis.direction.keypoints import frame_angles, keypoint_frame
 from deixis.direction.refine import RefineModel, apply_correction, refine_features, wrap_axis_deg
 
-__all__ = ["axis_errors_deg", "collect_rows", "cross_validate", "fit_refine_model", "training_arrays"]
+__all__ = ["axis_errors_deg", "collect_rows", "cross_validate", "fit_refine_model", "sample_factors",
+           "training_arrays"]
 
 
 def collect_rows(family: str, seeds: Sequence[int], draws: int = 2, count: int = 184,
-                 cache: str | Path | None = None) -> list[dict[str, Any]]:
-    """``keypoint_line`` on every frame of a family's seeds, ``draws`` keypoint-noise draws each
-    (rows: info, direction, truth, keypoints, intrinsics, seed, id)."""
-    from deixis.estimate import estimate_hand_direction
+                 cache: str | Path | None = None, benchmark: bool = False) -> list[dict[str, Any]]:
+    """``keypoint_line`` on every frame of a family's seeds, ``draws`` keypoint-noise draws each.
+
+    Rows: info, direction, truth, keypoints, intrinsics, seed, family, id, the sigma model's
+    inputs (origin, points used, bound, notes) and the sample's factors. With ``benchmark`` the
+    keypoints are drawn exactly as :func:`deixis.evaluation.evaluate_isl` draws them (one draw),
+    so a model applied to these rows gives that evaluation's figures.
+    """
+    from deixis.estimate import _ideal_pixels, estimate_hand_direction
     from deixis.evaluation.factors import SENSOR_NOISE, simulate_detector_keypoints
     from deixis.evaluation.families import DEFAULT_CACHE, family_dataset
     from deixis.io.isl import list_isl_ids, read_isl_sample
@@ -44,21 +50,41 @@ def collect_rows(family: str, seeds: Sequence[int], draws: int = 2, count: int =
             m, t = s.meta.get("index_mcp_px"), s.meta.get("index_tip_px")
             if m is None or t is None:
                 continue
-            sensor = (s.meta.get("factors") or {}).get("sensor", "kinect_v1")
+            factors = sample_factors(s, family)
+            sensor = factors["sensor"]
             intr = s.frame.camera.intrinsics
             for k in range(draws):
-                mm, tt = simulate_detector_keypoints(np.asarray(m, float), np.asarray(t, float),
-                                                     np.random.default_rng([seed, i, 100 + k]))
+                rng = np.random.default_rng([i, 2026] if benchmark else [seed, i, 100 + k])
+                mm, tt = simulate_detector_keypoints(np.asarray(m, float), np.asarray(t, float), rng)
                 est = estimate_hand_direction(s.frame, s.hand_box, human_box=s.person_box,
                                               noise=SENSOR_NOISE.get(sensor, "kinect"),
                                               index_mcp_px=mm, index_tip_px=tt,
                                               method="keypoint_line").estimate
-                if not est.ok:
+                if not est.ok or est.direction is None or est.origin is None:
                     continue
-                rows.append({"seed": seed, "id": i, "info": dict(est.info), "direction": est.direction,
-                             "truth": np.asarray(s.direction, float), "mcp": mm, "tip": tt,
-                             "intrinsics": intr})
+                # the keypoints as the method saw them: with the lens distortion removed
+                ideal = _ideal_pixels(np.stack([mm, tt]), intr)
+                rows.append({"seed": seed, "family": family, "id": i, "info": dict(est.info),
+                             "direction": est.direction, "truth": np.asarray(s.direction, float),
+                             "mcp": ideal[0], "tip": ideal[1], "intrinsics": intr, "origin": est.origin,
+                             "points_used": est.points_used, "n_points": est.n_points,
+                             "bound_deg": est.bound_deg, "notes": list(est.notes), **factors})
     return rows
+
+
+def sample_factors(sample: Any, family: str) -> dict[str, Any]:
+    """The factors of a family's sample the evaluation tables group by (sensor, family, angle to
+    the line of sight, distance band, hand form, finger-forearm angle)."""
+    from deixis.evaluation.factors import forearm_bin, los_bin
+    from deixis.synth.scene import distance_band
+
+    fac = dict(sample.meta.get("factors") or {})
+    los = sample.meta.get("angle_to_los_deg")
+    dist = float(np.linalg.norm(sample.hand_point))
+    return {"sensor": fac.get("sensor", "kinect_v1"), "family": family, "los": los_bin(los),
+            "angle_to_los_deg": los, "band": sample.meta.get("band") or distance_band(dist),
+            "distance_m": dist, "form": sample.meta.get("form", "unknown"),
+            "forearm": forearm_bin(fac.get("finger_forearm_deg"))}
 
 
 def training_arrays(rows: Sequence[dict[str, Any]]) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[Any]]:
