@@ -144,3 +144,10 @@ def test_core_imports_nothing_from_io_perception_pipeline_or_cli():
     bad = {m: sorted(x for x in _reachable(graph, m) if any(_in(x, o) for o in OUTSIDE_CORE))
            for m in core}
     assert {m: v for m, v in bad.items() if v} == {}
+
+
+def test_no_module_is_over_400_lines():
+    """One concept a module: a module that grows past 400 lines is split by concept."""
+    sizes = {str(p.relative_to(ROOT)): len(p.read_text().splitlines()) for p in ROOT.rglob("*.py")}
+    assert len(sizes) > 100
+    assert {name: n for name, n in sizes.items() if n > 400} == {}

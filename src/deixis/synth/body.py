@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from deixis.synth.kinematics import perpendicular, reachable, rotate, two_link_elbow, unit
 from deixis.synth.primitives import Capsule, Ellipsoid, Shape, Sphere
 
 __all__ = [
@@ -45,31 +46,6 @@ KEYPOINT_NAMES = (
     "left_index_mcp", "right_index_mcp", "left_index_tip", "right_index_tip",
     "left_hip", "right_hip",
 )
-
-
-def rotate(v: np.ndarray, axis: np.ndarray, angle_rad: float) -> np.ndarray:
-    """Rotate ``v`` about ``axis`` by ``angle_rad`` (Rodrigues)."""
-    k = np.asarray(axis, float)
-    nk = np.linalg.norm(k)
-    if nk < 1e-12 or angle_rad == 0.0:
-        return np.asarray(v, float).copy()
-    k = k / nk
-    v = np.asarray(v, float)
-    c, s = np.cos(angle_rad), np.sin(angle_rad)
-    out: np.ndarray = v * c + np.cross(k, v) * s + k * (k @ v) * (1 - c)
-    return out
-
-
-def _unit(v: np.ndarray) -> np.ndarray:
-    out: np.ndarray = np.asarray(v, float) / np.linalg.norm(v)
-    return out
-
-
-def _perpendicular(v: np.ndarray, hint: np.ndarray) -> np.ndarray:
-    p = np.cross(v, hint)
-    if np.linalg.norm(p) < 1e-6:
-        p = np.cross(v, np.array([1.0, 0.0, 0.0]) if abs(v[0]) < 0.9 else np.array([0, 1.0, 0]))
-    return _unit(p)
 
 
 @dataclass(frozen=True)
@@ -172,7 +148,7 @@ def _thumb(wrist: np.ndarray, a: np.ndarray, n: np.ndarray, s: np.ndarray, k: fl
         p0, p1 = default
     else:
         p0 = wrist + a * 0.035 * k + s * 0.040 * k
-        way = _unit(0.55 * a + 0.85 * s) if kind == "out" else _unit(0.45 * a + 0.3 * s + 0.85 * n)
+        way = unit(0.55 * a + 0.85 * s) if kind == "out" else unit(0.45 * a + 0.3 * s + 0.85 * n)
         p1 = p0 + way * 0.055 * k
     return BodyPart(Capsule(p0, p1, 0.0105 * k), f"{pre}_thumb", person, SKIN)
 
@@ -205,12 +181,12 @@ def _hand_parts(wrist: np.ndarray, a: np.ndarray, n: np.ndarray, s: np.ndarray, 
         radii = np.array([0.0095, 0.0085, 0.0075]) * k * radius_scale
         # curl toward the palm; the chord from MCP to tip is kept along d
         bend = np.radians(bend_deg)
-        curl_axis = _perpendicular(d, n) if abs(d @ n) < 0.99 else s
+        curl_axis = perpendicular(d, n) if abs(d @ n) < 0.99 else s
         angles = np.array([-0.5, 0.0, 0.5]) * bend
         dirs = [rotate(d, curl_axis, float(ang)) for ang in angles]
         chord = sum(L * u for L, u in zip(lengths, dirs, strict=True))
         # rotate all phalanges so that the chord is exactly along d
-        fix_axis = np.cross(_unit(chord), d)
+        fix_axis = np.cross(unit(chord), d)
         fix_ang = float(np.arcsin(np.clip(np.linalg.norm(fix_axis), -1, 1)))
         dirs = [rotate(u, fix_axis, fix_ang) for u in dirs]
         p = mcp.copy()
@@ -249,16 +225,16 @@ def hand_frame(spec: PointingArm, side: str, up: np.ndarray | None = None,
     and forearm direction of a pointing arm (world frame), from its deviations and roll."""
     up = np.array([0.0, 0.0, 1.0]) if up is None else up
     forward = np.array([1.0, 0.0, 0.0]) if forward is None else forward
-    d = _unit(spec.direction)
+    d = unit(spec.direction)
     # the deviations: finger vs hand axis, hand axis vs forearm, around a common azimuth
-    perp0 = _perpendicular(d, up)
+    perp0 = perpendicular(d, up)
     dev_axis = rotate(perp0, d, spec.dev_azimuth_rad)
     a = rotate(d, dev_axis, np.radians(spec.hand_dev_deg))
     fore = rotate(a, dev_axis, np.radians(spec.wrist_dev_deg))
     # back of the hand: "up" around the hand axis, then rolled
-    n0 = _unit(up - (up @ a) * a) if abs(a @ up) < 0.98 else _perpendicular(a, forward)
+    n0 = unit(up - (up @ a) * a) if abs(a @ up) < 0.98 else perpendicular(a, forward)
     n = rotate(n0, a, np.radians(spec.roll_deg))
-    s_dir = _unit(np.cross(n, a) * (1.0 if side == "right" else -1.0))  # toward the thumb
+    s_dir = unit(np.cross(n, a) * (1.0 if side == "right" else -1.0))  # toward the thumb
     if spec.wrist_flex_deg:
         # flexion bends the hand toward the palm (-n): the forearm turns the other way
         fore = rotate(fore, np.cross(a, n), -np.radians(spec.wrist_flex_deg))
@@ -328,14 +304,14 @@ def build_person(person: int, position: np.ndarray, yaw_rad: float,
             # relaxed arm hanging slightly outward and forward
             out = rng.uniform(0.05, 0.2)
             fwd = rng.uniform(-0.05, 0.25)
-            u = _unit(-up + left * sgn * out + f * fwd * 0.5)
+            u = unit(-up + left * sgn * out + f * fwd * 0.5)
             elbow = shoulder + u * L_up
-            fdir = _unit(-up + f * fwd + left * sgn * out * 0.5)
+            fdir = unit(-up + f * fwd + left * sgn * out * 0.5)
             wrist = elbow + fdir * L_fore
             parts.append(BodyPart(Capsule(shoulder, elbow, 0.042 * k), f"{side}_upper_arm",
                                   person, shirt))
             parts.append(BodyPart(Capsule(elbow, wrist, 0.032 * k), f"{side}_forearm", person, SKIN))
-            hand_rot = np.stack([fdir, _perpendicular(fdir, f), np.cross(fdir, _perpendicular(fdir, f))], 1)
+            hand_rot = np.stack([fdir, perpendicular(fdir, f), np.cross(fdir, perpendicular(fdir, f))], 1)
             parts.append(BodyPart(Ellipsoid(wrist + fdir * 0.075 * k, hand_rot,
                                             np.array([0.08, 0.045, 0.02]) * k),
                                   f"{side}_hand_relaxed", person, SKIN))
@@ -350,12 +326,12 @@ def build_person(person: int, position: np.ndarray, yaw_rad: float,
             # place the wrist so the tip lands on the target, elbow solved by two-link IK
             hand_len = 0.19 * k
             wrist = np.asarray(spec.fingertip_target, float) - d * hand_len
-            wrist = _reachable(shoulder, wrist, L_up + L_fore)
-            elbow = _two_link_elbow(shoulder, wrist, L_up, L_fore, -up)
-            fore = _unit(wrist - elbow)
+            wrist = reachable(shoulder, wrist, L_up + L_fore)
+            elbow = two_link_elbow(shoulder, wrist, L_up, L_fore, -up)
+            fore = unit(wrist - elbow)
         else:
             if flex > 1e-6:
-                bend_axis = _perpendicular(fore, -up)
+                bend_axis = perpendicular(fore, -up)
                 u_dir = rotate(fore, bend_axis, -flex)
                 if u_dir @ up > (fore @ up):  # make sure the elbow drops below the line
                     u_dir = rotate(fore, bend_axis, flex)
@@ -378,30 +354,6 @@ def build_person(person: int, position: np.ndarray, yaw_rad: float,
         parts.extend(hand_parts)
         kp[f"{side}_elbow"], kp[f"{side}_wrist"] = elbow, wrist
         kp[f"{side}_index_mcp"], kp[f"{side}_index_tip"] = mcp, tip
-        arm_poses[side] = ArmPose(shoulder, elbow, wrist, mcp, tip, _unit(tip - mcp), fore)
+        arm_poses[side] = ArmPose(shoulder, elbow, wrist, mcp, tip, unit(tip - mcp), fore)
         forms[side] = spec.form
     return PersonModel(person, parts, kp, torso_c, arm_poses, forms)
-
-
-def _reachable(shoulder: np.ndarray, wrist: np.ndarray, max_len: float) -> np.ndarray:
-    v = wrist - shoulder
-    dist = np.linalg.norm(v)
-    if dist > 0.999 * max_len:
-        out: np.ndarray = shoulder + v / dist * 0.999 * max_len
-        return out
-    return wrist
-
-
-def _two_link_elbow(shoulder: np.ndarray, wrist: np.ndarray, l1: float, l2: float,
-                    pole: np.ndarray) -> np.ndarray:
-    """Elbow of a two-link arm reaching ``wrist``, bent toward ``pole`` (e.g. down)."""
-    v = wrist - shoulder
-    dist = max(float(np.linalg.norm(v)), 1e-6)
-    w = v / dist
-    dist = min(dist, l1 + l2 - 1e-6)
-    x = (l1 * l1 - l2 * l2 + dist * dist) / (2 * dist)
-    hgt = np.sqrt(max(l1 * l1 - x * x, 0.0))
-    side = pole - (pole @ w) * w
-    side = side / np.linalg.norm(side) if np.linalg.norm(side) > 1e-9 else _perpendicular(w, pole)
-    elbow: np.ndarray = shoulder + w * x + side * hgt
-    return elbow
