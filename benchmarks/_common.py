@@ -7,6 +7,7 @@ import platform
 import statistics
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 
 def machine() -> str:
@@ -37,3 +38,22 @@ def median_ms(fn: Callable[[], object], repeat: int = 7, number: int = 20,
             fn()
         runs.append((clock() - t0) / number * 1e3)
     return statistics.median(runs), runs
+
+
+def replace_block(text: str, tag: str, name: str, body: str) -> str:
+    """``text`` with the lines between ``<!-- TAG NAME -->`` and ``<!-- /TAG NAME -->`` replaced
+    by ``body``."""
+    start, end = f"<!-- {tag} {name} -->", f"<!-- /{tag} {name} -->"
+    i, j = text.find(start), text.find(end)
+    if i < 0 or j < i:
+        raise SystemExit(f"README.md has no {start} ... {end} block")
+    return text[: i + len(start)] + "\n" + body.rstrip("\n") + "\n" + text[j:]
+
+
+def write_blocks(readme: Path, tag: str, blocks: dict[str, str]) -> None:
+    """Replace every ``<!-- TAG NAME -->`` block of ``readme`` by ``blocks[NAME]``, and say so."""
+    text = readme.read_text()
+    for name, body in blocks.items():
+        text = replace_block(text, tag, name, body)
+    readme.write_text(text)
+    print(f"{readme.name}: replaced {', '.join(blocks)}")

@@ -37,7 +37,8 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from _common import machine  # noqa: E402
+import _common  # noqa: E402
+from _common import machine, write_blocks  # noqa: E402
 from deixis.direction.uncertainty import fit_sigma_weights  # noqa: E402
 from deixis.evaluation import evaluate_isl  # noqa: E402
 from deixis.evaluation.factors import FACTOR_TABLES  # noqa: E402
@@ -119,13 +120,8 @@ BLOCKS = ("methods", "factors", "reliability", "check", "seed-mix")
 
 
 def replace_block(text: str, name: str, body: str) -> str:
-    """``text`` with the lines between ``<!-- bench_accuracy NAME -->`` and its end marker
-    replaced by ``body``."""
-    start, end = f"<!-- bench_accuracy {name} -->", f"<!-- /bench_accuracy {name} -->"
-    i, j = text.find(start), text.find(end)
-    if i < 0 or j < i:
-        raise SystemExit(f"README.md has no {start} ... {end} block")
-    return text[: i + len(start)] + "\n" + body.rstrip("\n") + "\n" + text[j:]
+    """``text`` with its ``<!-- bench_accuracy NAME -->`` block replaced by ``body``."""
+    return _common.replace_block(text, "bench_accuracy", name, body)
 
 
 def main() -> None:
@@ -184,11 +180,7 @@ def main() -> None:
                                          "check_deg": check, "seed_mix": seed_mix}, indent=1, default=str))
         print(f"\nwrote {args.json}")
     if args.write_readme:
-        text = README.read_text()
-        for name, body in blocks.items():
-            text = replace_block(text, name, body)
-        README.write_text(text)
-        print(f"README.md: replaced {', '.join(blocks)}")
+        write_blocks(README, "bench_accuracy", blocks)
 
 
 def rerun(args: argparse.Namespace, results: dict, seed_mix: str | None) -> tuple[dict, float, str | None]:

@@ -37,10 +37,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
-from deixis.evaluation.real import angle_deg, load_labels, manual_rays  # noqa: E402
+from deixis.evaluation.real import angle_deg, finger_line, load_labels, manual_rays  # noqa: E402
 from deixis.io.cameras import load_camera  # noqa: E402
 from deixis.io.images import read_depth  # noqa: E402
-from deixis.lift import depth_candidates  # noqa: E402
 
 BAND_M = 0.06  # the hand layer: as manual_rays
 
@@ -49,15 +48,11 @@ def finger_coverage(kp: dict, wrist: np.ndarray | None, depth_z: np.ndarray, fx:
     """The coverage figures of one labelled finger (see the module docstring), or None when the
     MCP has no depth layer near the wrist."""
     (u0, v0), (u1, v1) = kp["index_mcp"], kp["index_tip"]
-    cands = depth_candidates(depth_z, u0, v0, radius=3)
-    if wrist is not None:
-        cands = [z for z in cands if abs(z - wrist[2]) < 0.2]
-    if not cands:
+    line = finger_line(kp, wrist, depth_z)
+    if line is None:
         return None
-    z_mcp = cands[0]
+    z_mcp, ts, us, vs = line
     length_px = math.hypot(u1 - u0, v1 - v0)
-    ts = np.linspace(0.0, 1.0, max(int(length_px), 2) + 1)
-    us, vs = u0 + ts * (u1 - u0), v0 + ts * (v1 - v0)
     h, w = depth_z.shape
 
     def along(du: int, dv: int) -> np.ndarray:

@@ -175,13 +175,9 @@ def main() -> None:
     for b in BLOCKS:
         print(f"\n{blocks[b]}")
     if args.write_readme:
-        from bench_accuracy import replace_block
+        from _common import write_blocks
 
-        text = README.read_text()
-        for name, body in blocks.items():
-            text = replace_block(text, name, body)
-        README.write_text(text)
-        print(f"README.md: replaced {', '.join(blocks)}")
+        write_blocks(README, "bench_accuracy", blocks)
 
 
 def run_all(args: argparse.Namespace) -> dict[str, Any]:

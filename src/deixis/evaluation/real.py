@@ -38,7 +38,7 @@ from deixis.errors import InputError
 from deixis.frame import Box
 from deixis.lift import depth_candidates, lift_keypoints
 
-__all__ = ["PersonLabel", "angle_deg", "load_labels", "manual_rays", "match_people"]
+__all__ = ["PersonLabel", "angle_deg", "finger_line", "load_labels", "manual_rays", "match_people"]
 
 
 @dataclass(frozen=True)
@@ -94,21 +94,33 @@ def angle_deg(a: np.ndarray, b: np.ndarray) -> float:
     return math.degrees(math.acos(max(-1.0, min(1.0, float(a @ b) / max(na * nb, 1e-12)))))
 
 
-def _finger_ray(kp: dict[str, tuple[float, float]], wrist: np.ndarray | None, depth_z: np.ndarray,
-                cam: Camera) -> tuple[np.ndarray, np.ndarray] | None:
-    if "index_mcp" not in kp or "index_tip" not in kp:
-        return None
-    intr = cam.intrinsics
+def finger_line(kp: dict[str, tuple[float, float]], wrist: np.ndarray | None,
+                depth_z: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, np.ndarray] | None:
+    """A labelled finger's knuckle depth (metres: the nearest depth layer at the index MCP within
+    0.2 m of the lifted wrist, camera frame) and its knuckle -> tip line sampled once a pixel:
+    ``(z_mcp, ts, us, vs)`` with ``ts`` from 0 (knuckle) to 1 (tip). None when the knuckle has
+    no depth near the wrist."""
     (u0, v0), (u1, v1) = kp["index_mcp"], kp["index_tip"]
     cands = depth_candidates(depth_z, u0, v0, radius=3)
     if wrist is not None:
         cands = [z for z in cands if abs(z - wrist[2]) < 0.2]
     if not cands:
         return None
-    z_mcp = cands[0]
     n = max(int(math.hypot(u1 - u0, v1 - v0)), 2)
     ts = np.linspace(0.0, 1.0, n + 1)
-    us, vs = u0 + ts * (u1 - u0), v0 + ts * (v1 - v0)
+    return float(cands[0]), ts, u0 + ts * (u1 - u0), v0 + ts * (v1 - v0)
+
+
+def _finger_ray(kp: dict[str, tuple[float, float]], wrist: np.ndarray | None, depth_z: np.ndarray,
+                cam: Camera) -> tuple[np.ndarray, np.ndarray] | None:
+    if "index_mcp" not in kp or "index_tip" not in kp:
+        return None
+    intr = cam.intrinsics
+    (u0, v0), (u1, v1) = kp["index_mcp"], kp["index_tip"]
+    line = finger_line(kp, wrist, depth_z)
+    if line is None:
+        return None
+    z_mcp, ts, us, vs = line
     h, w = depth_z.shape
     t_all, z_all = [], []
     for du in (-1, 0, 1):
