@@ -71,6 +71,7 @@ class FoldFitter:
             for k in todo:
                 self.fit(*k)
             return
+        import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
 
         tasks = []
@@ -79,7 +80,9 @@ class FoldFitter:
             seeds = sorted({int(r["seed"]) for r, s in zip(self.kept, sel, strict=True) if s})
             tasks.append((self.x[sel], self.y[sel], hidden, wd, self.epochs,
                           {"families": sorted(fams), "seeds": seeds}))
-        with ProcessPoolExecutor(max_workers=workers) as pool:
+        # spawned, not forked: a fork of a process with running threads (torch, a Ray client,
+        # MediaPipe) can deadlock in the child
+        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
             for k, model in zip(todo, pool.map(_fit_task, tasks), strict=True):
                 self._cache[k] = model
 
