@@ -10,11 +10,20 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _bench():
-    spec = importlib.util.spec_from_file_location("bench_experiments", ROOT / "benchmarks" / "bench_experiments.py")
+def _load(name: str):
+    """A benchmark script as a module (its folder on the path: the scripts import _common)."""
+    import sys
+
+    if str(ROOT / "benchmarks") not in sys.path:
+        sys.path.insert(0, str(ROOT / "benchmarks"))
+    spec = importlib.util.spec_from_file_location(name, ROOT / "benchmarks" / f"{name}.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
+
+
+def _bench():
+    return _load("bench_experiments")
 
 
 def test_the_e1_table_is_a_marked_block():
@@ -32,13 +41,12 @@ def test_the_e1_table_is_not_stale():
 
 
 def _accuracy_bench():
-    import sys
+    return _load("bench_accuracy")
 
-    sys.path.insert(0, str(ROOT / "benchmarks"))  # bench_accuracy imports its _common helper
-    spec = importlib.util.spec_from_file_location("bench_accuracy", ROOT / "benchmarks" / "bench_accuracy.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+
+def _assert_blocks(text: str, names) -> None:
+    for name in names:
+        assert f"<!-- bench_accuracy {name} -->" in text and f"<!-- /bench_accuracy {name} -->" in text
 
 
 def test_the_accuracy_tables_are_marked_blocks():
@@ -46,8 +54,7 @@ def test_the_accuracy_tables_are_marked_blocks():
     row leads the method table."""
     bench = _accuracy_bench()
     text = (ROOT / "README.md").read_text()
-    for name in bench.BLOCKS:
-        assert f"<!-- bench_accuracy {name} -->" in text and f"<!-- /bench_accuracy {name} -->" in text
+    _assert_blocks(text, bench.BLOCKS)
     methods = text.split("<!-- bench_accuracy methods -->")[1].split("<!-- /bench_accuracy methods -->")[0]
     rows = [r for r in methods.splitlines() if r.startswith("| ") and not r.startswith("| method")]
     assert rows[0].startswith("| **`keypoint_refined` (default)**")
@@ -57,16 +64,9 @@ def test_the_accuracy_tables_are_marked_blocks():
 def test_the_leave_one_out_tables_are_marked_blocks():
     """``train_direction_refine.py --write-readme`` writes the default's generalisation figure:
     leave one family out and leave one sensor out, pooled, lead its table."""
-    import sys
-
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    spec = importlib.util.spec_from_file_location("train_direction_refine",
-                                                  ROOT / "benchmarks" / "train_direction_refine.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = _load("train_direction_refine")
     text = (ROOT / "README.md").read_text()
-    for name in mod.BLOCKS:
-        assert f"<!-- bench_accuracy {name} -->" in text and f"<!-- /bench_accuracy {name} -->" in text
+    _assert_blocks(text, mod.BLOCKS)
     lofo = text.split("<!-- bench_accuracy lofo -->")[1].split("<!-- /bench_accuracy lofo -->")[0]
     rows = [r for r in lofo.splitlines() if r.startswith("| ") and not r.startswith("| held out")]
     assert rows[1].startswith("| **leave one family out** (6 folds) | 1104 |")
