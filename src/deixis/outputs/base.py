@@ -7,9 +7,11 @@ import logging
 from collections.abc import Iterable
 from typing import Any
 
+import numpy as np
+
 from deixis.closing import Closing
 
-__all__ = ["Sink", "write_to_sinks"]
+__all__ = ["Sink", "finite_vec3", "write_to_sinks"]
 
 log = logging.getLogger(__name__)
 
@@ -34,3 +36,12 @@ def write_to_sinks(result: Any, sinks: Iterable[Sink]) -> None:
             s.write(result)
         except Exception as exc:
             log.error("output %s failed on frame %d: %s", getattr(s, "name", s), getattr(result, "index", -1), exc)
+
+
+def finite_vec3(value: Any) -> np.ndarray | None:
+    """``value`` as a finite (3,) float64 vector, or None (missing, another size, or not
+    finite): what an output draws or writes of a point or direction."""
+    if value is None:
+        return None
+    v = np.asarray(value, dtype=np.float64).reshape(-1)
+    return v if v.shape == (3,) and bool(np.all(np.isfinite(v))) else None

@@ -22,6 +22,7 @@ import numpy as np
 from deixis.camera import points_from_depth, transform_points
 from deixis.errors import DeixisError
 from deixis.frame import RGBDFrame
+from deixis.outputs.base import finite_vec3
 from deixis.pipeline.types import PointingRay
 from deixis.targets import Scene
 from deixis.viz.overlay import draw_box, draw_direction
@@ -117,13 +118,6 @@ def _max_probabilities(rays: tuple[PointingRay, ...], scene: Scene) -> dict[str,
     return out
 
 
-def _finite3(a: Any) -> np.ndarray | None:
-    if a is None:
-        return None
-    v = np.asarray(a, dtype=np.float64).reshape(-1)
-    return v if v.size == 3 and np.all(np.isfinite(v)) else None
-
-
 def _overlay_jpeg(frame: RGBDFrame, rays: tuple[PointingRay, ...], quality: int = 85) -> bytes:
     """The colour image with hand boxes and projected rays, JPEG-encoded."""
     img = frame.color.copy()
@@ -132,7 +126,7 @@ def _overlay_jpeg(frame: RGBDFrame, rays: tuple[PointingRay, ...], quality: int 
         if ray.hand_box is not None:
             label = ray.target or ray.arm
             draw_box(img, ray.hand_box, (40, 255, 40), label)
-        o, d = _finite3(ray.origin_cam), _finite3(ray.direction_cam)
+        o, d = finite_vec3(ray.origin_cam), finite_vec3(ray.direction_cam)
         if o is not None and d is not None and np.linalg.norm(d) > 0:
             draw_direction(img, intr, o, d)
     ok, buf = cv2.imencode(".jpg", cv2.cvtColor(img, cv2.COLOR_RGB2BGR),
@@ -234,7 +228,7 @@ def scene_update(m: Any, rays: tuple[PointingRay, ...], scene: Scene | None, t_n
     stamp = _stamp(m, t_ns)
     arrows, hits = [], []
     for ray in rays:
-        o, d = _finite3(ray.origin), _finite3(ray.direction)
+        o, d = finite_vec3(ray.origin), finite_vec3(ray.direction)
         if o is None or d is None or np.linalg.norm(d) == 0:
             continue
         colour = _RAY_COLOURS.get(ray.model, (1.0, 0.5, 0.0))
@@ -242,7 +236,7 @@ def scene_update(m: Any, rays: tuple[PointingRay, ...], scene: Scene | None, t_n
         arrows.append(m.ArrowPrimitive(
             pose=_pose(m, o, _frame_with_x(d)), shaft_length=RAY_LENGTH_M - head,
             shaft_diameter=0.02, head_length=head, head_diameter=0.06, color=_color(m, colour)))
-        h = _finite3(ray.hit)
+        h = finite_vec3(ray.hit)
         if h is not None:
             hits.append(m.SpherePrimitive(pose=_pose(m, h), size=m.Vector3(x=0.08, y=0.08, z=0.08),
                                           color=_color(m, (1.0, 1.0, 0.2, 0.95))))

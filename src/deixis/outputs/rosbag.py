@@ -30,7 +30,7 @@ import numpy as np
 
 from deixis._deps import require
 from deixis.errors import InputError, OutputExistsError
-from deixis.outputs.base import Sink
+from deixis.outputs.base import Sink, finite_vec3
 from deixis.outputs.jsonl import finite_json
 from deixis.outputs.records import event_to_json
 
@@ -50,14 +50,6 @@ STORAGES = ("mcap", "sqlite3")
 _ARROW, _SPHERE, _ADD, _DELETEALL = 0, 2, 0, 3
 _RAY_RGBA = (1.0, 0.55, 0.0, 1.0)
 _TARGET_RGBA = (0.1, 0.9, 0.2, 0.9)
-
-
-def _vec3(value: Any) -> np.ndarray | None:
-    """A finite (3,) float64 vector, or None."""
-    if value is None:
-        return None
-    v = np.asarray(value, dtype=np.float64).reshape(-1)
-    return v if v.shape == (3,) and np.all(np.isfinite(v)) else None
 
 
 def _remove_existing(p: Path) -> None:
@@ -204,7 +196,7 @@ class Ros2BagSink(Sink):
                                 (0.0, 0.0, 0.0, 0.0), [])]
         hits: list[np.ndarray] = []
         for i, ray in enumerate(result.rays):
-            origin, direction = _vec3(ray.origin), _vec3(ray.direction)
+            origin, direction = finite_vec3(ray.origin), finite_vec3(ray.direction)
             if origin is None or direction is None:
                 log.warning("Ros2BagSink %s: result %s ray %d has no finite origin/direction; "
                             "left out", self.path, result.index, i)
@@ -213,7 +205,7 @@ class Ros2BagSink(Sink):
             markers.append(self._marker(header, "deixis/rays", i, _ARROW, _ADD, zero,
                                         (0.02, 0.04, 0.08), _RAY_RGBA,
                                         [self._point(origin), self._point(tip)]))
-            hit = _vec3(ray.hit)
+            hit = finite_vec3(ray.hit)
             if hit is None:
                 continue
             hits.append(hit)
