@@ -251,9 +251,16 @@ def pixel_rays(uv: np.ndarray, intr: Intrinsics, *, undistort: bool = True) -> n
             (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 20, 1e-6),
         )
         xy = np.asarray(und, dtype=np.float64).reshape(-1, 2)
+        rays = np.empty((len(xy), 3))
+        rays[:, :2] = xy
     else:
-        xy = np.stack([(flat[:, 0] - intr.cx) / intr.fx, (flat[:, 1] - intr.cy) / intr.fy], axis=1)
-    rays = np.concatenate([xy, np.ones((len(xy), 1))], axis=1)
+        # filled in place: a stack and a concatenate cost more than the arithmetic here
+        rays = np.empty((len(flat), 3))
+        np.subtract(flat[:, 0], intr.cx, out=rays[:, 0])
+        rays[:, 0] /= intr.fx
+        np.subtract(flat[:, 1], intr.cy, out=rays[:, 1])
+        rays[:, 1] /= intr.fy
+    rays[:, 2] = 1.0
     return rays.reshape(3) if q.ndim == 1 else rays
 
 
@@ -261,7 +268,11 @@ def backproject(uv: np.ndarray, z: np.ndarray | float, intr: Intrinsics, *, undi
     """Camera-frame points (m) of pixels at z depths: :func:`pixel_rays` times z."""
     rays = pixel_rays(uv, intr, undistort=undistort)
     zz = np.asarray(z, dtype=np.float64)
-    return rays * (zz[..., None] if zz.ndim else zz)
+    scale = zz[..., None] if zz.ndim else zz
+    if np.broadcast_shapes(rays.shape, scale.shape) != rays.shape:
+        return rays * scale  # more depths than pixels: a new, larger array
+    rays *= scale  # in place: the rays are this call's own array
+    return rays
 
 
 def z_from_range(depth_range_m: np.ndarray, intr: Intrinsics) -> np.ndarray:

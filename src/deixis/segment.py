@@ -92,6 +92,16 @@ def auto_min_points(median_z_m: float, intr: Intrinsics, area_m2: float = HAND_A
     return int(np.clip(round(0.1 * expected), 15, cap))
 
 
+def _median(x: np.ndarray) -> float:
+    """``np.median`` of a 1-D array without NaN, by partial sort (its checks cost as much again)."""
+    n = len(x)
+    k = n // 2
+    if n % 2:
+        return float(np.partition(x, k)[k])
+    part = np.partition(x, (k - 1, k))
+    return float(np.mean(part[k - 1 : k + 1]))  # as np.median: the mean in the array's dtype
+
+
 def _label_components(z: np.ndarray, valid: np.ndarray, threshold_m: float) -> tuple[np.ndarray, int]:
     """Label 4-connected components of valid pixels whose depth steps are below the threshold.
 
@@ -178,7 +188,7 @@ def segment_box(
     zv = z[valid]  # the valid depths in row-major order (the order of every per-pixel result)
     n_valid = len(zv)
     if min_points == "auto":
-        mp = auto_min_points(float(np.median(zv)) if n_valid else float("nan"), intr, object_area_m2)
+        mp = auto_min_points(_median(zv) if n_valid else float("nan"), intr, object_area_m2)
         mp = max(1, round(mp / (stride * stride)))
     else:
         if isinstance(min_points, bool) or not isinstance(min_points, int) or min_points < 1:
@@ -209,14 +219,17 @@ def segment_box(
     sel = flat == best
     rows, cols = np.divmod(np.flatnonzero(valid)[sel], valid.shape[1])
     zb = zv[sel]
-    # its score summed in the same order as the per-label sums
-    best_score = float(np.bincount(np.zeros(len(zb), np.intp), weights=1.0 / zb)[0])
-    zz = zb.astype(np.float64)
-    u = cols * stride + x0
-    v = rows * stride + y0
+    # its score summed in the same order as the per-label sums (bincount adds one by one, in
+    # float64: so does a float64 cumsum)
+    best_score = float(np.cumsum(1.0 / zb, dtype=np.float64)[-1])
+    uv = np.empty((len(zb), 2), np.int64)
+    np.multiply(cols, stride, out=uv[:, 0])
+    uv[:, 0] += x0
+    np.multiply(rows, stride, out=uv[:, 1])
+    uv[:, 1] += y0
     return Segment(
-        points_cam=backproject(np.stack([u, v], axis=1).astype(np.float64), zz, intr),
-        pixels_uv=np.stack([u, v], axis=1),
+        points_cam=backproject(uv, zb, intr),
+        pixels_uv=uv,
         score=best_score,
         n_candidates=n_cand,
         min_points=mp,
