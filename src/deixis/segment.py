@@ -28,6 +28,7 @@ from typing import Literal
 import cv2
 import numpy as np
 
+from deixis._numeric import median
 from deixis.camera import DEPTH_ENCODINGS, Intrinsics, backproject, pixel_ray_norms
 from deixis.errors import InputError
 from deixis.frame import Box, check_box
@@ -90,16 +91,6 @@ def auto_min_points(median_z_m: float, intr: Intrinsics, area_m2: float = HAND_A
     expected = area_m2 * intr.fx * intr.fy / (median_z_m * median_z_m)
     cap = 300 if area_m2 <= HAND_AREA_M2 else 3000
     return int(np.clip(round(0.1 * expected), 15, cap))
-
-
-def _median(x: np.ndarray) -> float:
-    """``np.median`` of a 1-D array without NaN, by partial sort (its checks cost as much again)."""
-    n = len(x)
-    k = n // 2
-    if n % 2:
-        return float(np.partition(x, k)[k])
-    part = np.partition(x, (k - 1, k))
-    return float(np.mean(part[k - 1 : k + 1]))  # as np.median: the mean in the array's dtype
 
 
 def _label_components(z: np.ndarray, valid: np.ndarray, threshold_m: float) -> tuple[np.ndarray, int]:
@@ -188,7 +179,7 @@ def segment_box(
     zv = z[valid]  # the valid depths in row-major order (the order of every per-pixel result)
     n_valid = len(zv)
     if min_points == "auto":
-        mp = auto_min_points(_median(zv) if n_valid else float("nan"), intr, object_area_m2)
+        mp = auto_min_points(median(zv) if n_valid else float("nan"), intr, object_area_m2)
         mp = max(1, round(mp / (stride * stride)))
     else:
         if isinstance(min_points, bool) or not isinstance(min_points, int) or min_points < 1:

@@ -7,7 +7,33 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["orient_direction", "pca_axis", "principal_axes", "thin_end_sign"]
+from deixis._numeric import median
+
+__all__ = ["eigh_sym", "mean_and_eigenvalues", "orient_direction", "pca_axis", "principal_axes", "thin_end_sign"]
+
+
+# ``np.linalg.eigh`` calls this LAPACK kernel after argument checks and inside an errstate
+# context that together cost more than solving a 3x3 system; called directly it gives the same
+# numbers (the same routine on the same matrix)
+_EIGH_LO = getattr(getattr(np.linalg, "_umath_linalg", None), "eigh_lo", None)
+
+
+_DESCENDING = [2, 1, 0]
+
+
+def eigh_sym(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``np.linalg.eigh`` of a finite real symmetric (3, 3) float64 matrix, faster.
+
+    Returns:
+        eigenvalues (3,) ascending and eigenvectors (3, 3) as columns, exactly as
+        ``np.linalg.eigh(a)`` (which is used, and raises, should LAPACK not converge).
+    """
+    if _EIGH_LO is not None:
+        w, v = _EIGH_LO(a, signature="d->dd")
+        if w[0] == w[0]:  # not NaN: converged
+            return w, v
+    w, v = np.linalg.eigh(a)
+    return w, v
 
 
 def principal_axes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -21,6 +47,17 @@ def principal_axes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarr
     Returns:
         mean (3,), eigenvalues (3,) m^2, eigenvectors (3, 3) with ``vecs[:, i]`` for ``v_{i+1}``.
     """
+    return _principal(points, True)
+
+
+def mean_and_eigenvalues(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The mean and eigenvalues of :func:`principal_axes`, without fixing the eigenvectors'
+    signs (which costs a pass over the points)."""
+    mean, vals, _ = _principal(points, False)
+    return mean, vals
+
+
+def _principal(points: np.ndarray, fix_signs: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     p = np.asarray(points, dtype=np.float64)
     n = p.shape[0]
     # sums as matrix products (BLAS): a column mean of (N, 3) is several times slower
@@ -28,16 +65,19 @@ def principal_axes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarr
     mean = ones @ p / n
     q = p - mean
     cov = q.T @ q / n
-    vals, vecs = np.linalg.eigh(cov)
-    order = np.argsort(vals)[::-1]
-    vecs = vecs[:, order]
-    # an eigenvector's sign is arbitrary; fix it by the sign of the third moment along it, so
-    # that everything built on the axes (plane sweeps, ties between planes) rotates with the
-    # points
-    t = q @ vecs
-    skew = ones @ (t * t * t)  # not ``t ** 3``: numpy's float power is ~30x slower
-    vecs = vecs * np.where(skew < 0, -1.0, 1.0)
-    return mean, np.maximum(vals[order], 0.0), vecs
+    vals, vecs = eigh_sym(cov)
+    # LAPACK's eigenvalues ascend: descending is the reverse (what a stable argsort gives)
+    vals, vecs = vals[::-1], vecs[:, _DESCENDING]
+    if fix_signs:
+        # an eigenvector's sign is arbitrary; fix it by the sign of the third moment along it,
+        # so that everything built on the axes (plane sweeps, ties between planes) rotates
+        # with the points
+        t = q @ vecs
+        t3 = t * t
+        t3 *= t  # not ``t ** 3``: numpy's float power is ~30x slower
+        skew = ones @ t3
+        vecs = vecs * np.where(skew < 0, -1.0, 1.0)
+    return mean, np.maximum(vals, 0.0), vecs
 
 
 def thin_end_sign(points: np.ndarray, axis: np.ndarray, center: np.ndarray) -> float:
@@ -53,8 +93,8 @@ def thin_end_sign(points: np.ndarray, axis: np.ndarray, center: np.ndarray) -> f
     k = max(n // 4, 1)
     order = np.argpartition(t, (k - 1, n - k))
     # medians of the squared radial distance at each end (same order as of the distance)
-    r_lo = float(np.sqrt(max(np.median(radial2[order[:k]]), 0.0)))
-    r_hi = float(np.sqrt(max(np.median(radial2[order[n - k:]]), 0.0)))
+    r_lo = float(np.sqrt(max(median(radial2[order[:k]]), 0.0)))
+    r_hi = float(np.sqrt(max(median(radial2[order[n - k:]]), 0.0)))
     if max(r_hi, r_lo) <= 0 or abs(r_hi - r_lo) < 0.1 * max(r_hi, r_lo):
         return 0.0
     return 1.0 if r_hi < r_lo else -1.0

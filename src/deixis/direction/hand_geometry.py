@@ -43,8 +43,15 @@ from typing import Any
 
 import numpy as np
 
+from deixis._numeric import norm3
 from deixis.camera import Intrinsics
-from deixis.direction.axes import orient_direction, pca_axis, principal_axes, thin_end_sign
+from deixis.direction.axes import (
+    mean_and_eigenvalues,
+    orient_direction,
+    pca_axis,
+    principal_axes,
+    thin_end_sign,
+)
 from deixis.direction.plane_sweep import plane_sweep_paper, plane_sweep_reference
 from deixis.direction.registry import (
     DEFAULT_METHOD,
@@ -166,12 +173,24 @@ def estimate_direction(
     mask, notes = out[0], list(out[1])
     method_direction = out[2] if len(out) > 2 else None
     info = dict(out[3]) if len(out) > 3 else {}
-    part = p[mask]
-    if len(part) < max(min_refined_points, 3):
+    if isinstance(mask, np.ndarray) and mask.dtype == bool and mask.shape == (len(p),):
+        n_part = int(np.count_nonzero(mask))
+        whole = n_part == len(p)  # the whole segment: its axes are known already
+        part = p if whole else p[mask]
+    else:  # a custom method's index array
+        part = p[mask]
+        n_part, whole = len(part), False
+    if n_part < max(min_refined_points, 3):
         notes.append(f"pointing part too small ({len(part)} points); used the whole segment")
-        part = p
+        part, whole = p, True
         method_direction = None
-    pmean, plam, paxes = principal_axes(part)
+    if whole:
+        pmean, plam, paxes = mean, lam, axes
+    elif method_direction is None:
+        pmean, plam, paxes = principal_axes(part)
+    else:  # the method's own line: the part's axes are not used, only its mean and spread
+        pmean, plam = mean_and_eigenvalues(part)
+        paxes = axes
     if method_direction is None and (
         plam[0] <= 1e-12 or (plam[0] - plam[1]) / plam[0] < MIN_RELATIVE_EIGENGAP
     ):
@@ -182,14 +201,14 @@ def estimate_direction(
     elif info.get("length_px") is not None:
         # the 2D keypoints give the sign (knuckle -> tip)
         direction = np.asarray(method_direction, dtype=np.float64)
-        direction = direction / np.linalg.norm(direction)
+        direction = direction / norm3(direction)
         resolved, source = True, "keypoints"
     else:
         # the method oriented its own line; report how the coarse axis' sign was decided
         direction = np.asarray(method_direction, dtype=np.float64)
-        direction = direction / np.linalg.norm(direction)
+        direction = direction / norm3(direction)
         _, resolved, source = orient_direction(axes[:, 0], mean, human_center, p, arm_point)
-    bad = [k for k, v in (("direction", direction), ("origin", pmean)) if not np.all(np.isfinite(v))]
+    bad = [k for k, v in (("direction", direction), ("origin", pmean)) if not np.isfinite(v).all()]
     if bad:  # no output holds NaN: a method's non-finite line is a failure with a reason
         return failed(f"the estimate's {' and '.join(bad)} is not finite (check the camera's focal "
                       f"length and the depth units)", eigenvalues_segment=lam)

@@ -1,0 +1,28 @@
+"""Exact, faster stand-ins for numpy reductions on the small arrays of the per-hand hot path.
+
+Each gives the same number as the numpy function it replaces (same operations in the same
+order); only the wrapper's checks and temporary arrays are saved.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["median", "norm3"]
+
+
+def median(x: np.ndarray) -> float:
+    """``np.median`` of a 1-D array without NaN, by partial sort (its checks cost as much again)."""
+    n = len(x)
+    k = n // 2
+    if n % 2:
+        return float(np.partition(x, k)[k])
+    part = np.partition(x, (k - 1, k))
+    return float(np.mean(part[k - 1 : k + 1]))  # as np.median: the mean in the array's dtype
+
+
+def norm3(v: np.ndarray) -> float:
+    """``np.linalg.norm`` of a 1-D float64 vector (it is ``sqrt(v @ v)``)."""
+    return math.sqrt(float(v @ v))
