@@ -26,16 +26,20 @@ The sign comes from the keypoints (MCP -> tip), so it is resolved without a huma
 
 from __future__ import annotations
 
+import inspect
+import math
 from typing import Any
 
 import numpy as np
 
-from deixis.camera import Intrinsics, pixel_rays
+from deixis._numeric import norm3
+from deixis.camera import Intrinsics
 from deixis.direction.axes import principal_axes
 from deixis.direction.distal import distal_line
 from deixis.noise import NoiseModel
 
-__all__ = ["CANDIDATES", "KEYPOINT_CONTEXT", "frame_angles", "frame_angles_many", "keypoint_frame", "keypoint_line"]
+__all__ = ["CANDIDATES", "KEYPOINT_CONTEXT", "frame_angles", "frame_angles_many", "keypoint_frame", "keypoint_line",
+           "keypoint_line_frame"]
 
 #: The candidate lines whose angles in the keypoint frame ``keypoint_line`` reports in its info
 #: (``th_<name>`` toward the camera, ``ph_<name>`` out of the interpretation plane, degrees).
@@ -98,6 +102,11 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
+def _clip_unit(x: float) -> float:
+    """``np.clip(x, -1, 1)`` of a float (NaN stays NaN)."""
+    return 1.0 if x > 1.0 else -1.0 if x < -1.0 else x
+
+
 def _line(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     c = p.mean(axis=0)
     q = p - c
@@ -116,9 +125,9 @@ def _depth_regression(uv: np.ndarray, z: np.ndarray, e0: np.ndarray, intr: Intri
     sp = q2 @ e
     keep = np.ones(len(z), bool)
     for _ in range(3):
-        # least squares of z on (1, sp), in closed form
+        # least squares of z on (1, sp), in closed form (means as ndarray.mean computes them)
         xk, yk = sp[keep], z[keep]
-        xm, ym = float(xk.mean()), float(yk.mean())
+        xm, ym = float(np.add.reduce(xk)) / len(xk), float(np.add.reduce(yk)) / len(yk)
         dx = xk - xm
         sxx = float(dx @ dx)
         slope = float(dx @ (yk - ym)) / sxx if sxx > 1e-12 else 0.0
@@ -126,24 +135,26 @@ def _depth_regression(uv: np.ndarray, z: np.ndarray, e0: np.ndarray, intr: Intri
         res = z - (coef[0] + coef[1] * sp)
         mad = _pct(np.abs(res[keep]), 50.0) * 1.4826 + 1e-4
         new = np.abs(res) <= 2.5 * mad
-        if new.sum() < 4 or np.array_equal(new, keep):
+        if np.count_nonzero(new) < 4 or (new == keep).all():
             break
         keep = new
     z0, b = float(coef[0]), float(coef[1])
-    ray0 = pixel_rays(c2, intr, undistort=False)
+    ray0 = np.array([(c2[0] - intr.cx) / intr.fx, (c2[1] - intr.cy) / intr.fy, 1.0])  # pixel_rays(c2)
     ray_e = np.array([e[0] / intr.fx, e[1] / intr.fy, 0.0])  # d ray / d pixel along e
     dp = ray_e * z0 + ray0 * b
-    nd = float(np.linalg.norm(dp))
+    nd = norm3(dp)
     if nd < 1e-12:
         return None, ray0 * z0, float(np.pi / 2)
-    n = int(keep.sum())
-    sd = float(np.std(sp[keep])) + 1e-6
+    n = int(np.count_nonzero(keep))
+    sk = sp[keep]
+    dk = sk - float(np.add.reduce(sk)) / n
+    sd = float(np.sqrt(float(np.add.reduce(dk * dk)) / n)) + 1e-6  # np.std(sk), its operations
     sigma_b = float(np.sqrt(float((res[keep] ** 2).sum()) / max(n - 2, 1)) / (sd * np.sqrt(n)))
-    sigma = float(np.arctan2(np.linalg.norm(ray0) * sigma_b, nd))
+    sigma = float(np.arctan2(norm3(ray0) * sigma_b, nd))
     return dp / nd, ray0 * z0, sigma
 
 
-def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
+def keypoint_line_frame(points: np.ndarray, axes: np.ndarray, *,
                   human_center: np.ndarray | None = None, arm_point: np.ndarray | None = None,
                   noise: str | NoiseModel = "kinect", focal_px: float = 525.0,
                   min_refined_points: int = 10,
@@ -159,7 +170,7 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
                   depth_sigma_deg: float = 6.0, max_disagree_deg: float = 90.0,
                   distal_points: int = 600, distal_candidates: int = 40, length_sigma_scale: float = 0.5,
                   max_points: int = 1500, plane_exact: bool = False,
-                  ) -> tuple[np.ndarray, list[str], np.ndarray | None, dict[str, float]]:
+                  ) -> tuple[np.ndarray, list[str], np.ndarray | None, dict[str, float], np.ndarray | None]:
     """Fit the index finger between two 2D keypoints (see the module docstring).
 
     Args:
@@ -181,17 +192,18 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
             about this many points (speed; the mask still covers the whole segment).
 
     Returns:
-        (mask of the finger points, notes, direction toward the tip or None, info) where info
-        holds ``length_px``, ``finger_points``, ``line_sigma_deg`` (the line fit's statistical
-        angular sigma) and ``plane_sigma_deg``.
+        (mask of the finger points, notes, direction toward the tip or None, info, frame) where
+        info holds ``length_px``, ``finger_points``, ``line_sigma_deg`` (the line fit's
+        statistical angular sigma) and ``plane_sigma_deg``, and frame is the
+        :func:`keypoint_frame` its angles are in (None when it has none: a fallback).
     """
 
     points_all = points
 
-    def fallback(why: str) -> tuple[np.ndarray, list[str], np.ndarray | None, dict[str, float]]:
+    def fallback(why: str) -> tuple[np.ndarray, list[str], np.ndarray | None, dict[str, float], None]:
         mask, notes, direction = distal_line(points_all, axes, human_center=human_center,
                                              arm_point=arm_point, noise=noise, focal_px=focal_px)
-        return mask, [why, *notes], direction, {}
+        return mask, [why, *notes], direction, {}, None
 
     if pixels_uv is None or index_mcp_px is None or index_tip_px is None or intrinsics is None:
         return fallback("no 2D index keypoints: distal_line")
@@ -202,10 +214,10 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
     fx = intrinsics.fx
     m = np.asarray(index_mcp_px, dtype=np.float64).reshape(2)
     t = np.asarray(index_tip_px, dtype=np.float64).reshape(2)
-    if not (np.all(np.isfinite(m)) and np.all(np.isfinite(t))):
+    if not all(math.isfinite(v) for v in (m[0], m[1], t[0], t[1])):
         return fallback("2D index keypoints not finite: distal_line")
     seg2 = t - m
-    length = float(np.linalg.norm(seg2))
+    length = norm3(seg2)
     # distal_line as a helper here: on fewer points and candidate lines than on its own
     fast: dict[str, Any] = {"max_points": distal_points, "candidates": distal_candidates, "score_points": 400}
     uv = np.asarray(pixels_uv, dtype=np.float64)
@@ -292,13 +304,15 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
     else:
         resid = np.sqrt(max(float((sv[1:] ** 2).sum()) / max(n - 2, 1), 1e-12))
         line_sigma = float(np.arctan2(resid, max(float(sv[0]), 1e-6)))
-    los = float(np.degrees(np.arccos(min(1.0, abs(float(d @ c)) / max(float(np.linalg.norm(c)), 1e-9)))))
+    los = float(np.degrees(np.arccos(min(1.0, abs(float(d @ c)) / max(norm3(c), 1e-9)))))
     # the line fit's own statistics, a floor for model error (a bent finger, the knuckle end),
     # growing as the finger turns end-on (depth then sees the finger's rounded front)
     line_sigma = float(np.hypot(line_sigma, np.radians(line_floor_deg)))
     line_sigma /= max(np.sin(np.radians(los)), 0.25)
     notes: list[str] = []
-    rays = pixel_rays(np.stack([m, t]), intrinsics, undistort=False)  # the pixels are ideal already
+    # the keypoints' viewing rays (pixel_rays without undistortion: the pixels are ideal already)
+    rays = np.array([[(m[0] - intrinsics.cx) / fx, (m[1] - intrinsics.cy) / intrinsics.fy, 1.0],
+                     [(t[0] - intrinsics.cx) / fx, (t[1] - intrinsics.cy) / intrinsics.fy, 1.0]])
     # 3. the finger lifted with a length prior: the tip where depth sees it, the knuckle on its
     # viewing ray one finger length away (behind the tip when depth says it points at us)
     near_tip = np.flatnonzero(np.hypot(uv[idx, 0] - t[0], uv[idx, 1] - t[1]) <= r_px + 1.0)
@@ -312,21 +326,21 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
         if disc > 0:
             z_m = (rp + np.sqrt(disc)) / rr if d[2] < 0 else (rp - np.sqrt(disc)) / rr
             d_len = p_tip - r * z_m
-            d_len /= np.linalg.norm(d_len)
+            d_len /= norm3(d_len)
             cand["len"] = d_len
-            lateral = float(np.linalg.norm(_cross(d_len, p_tip / np.linalg.norm(p_tip))))
+            lateral = norm3(_cross(d_len, p_tip / norm3(p_tip)))
             cos_t = float(np.sqrt(max(1.0 - lateral * lateral, 1e-4)))
             dl = np.sqrt(2.0) * keypoint_sigma_px * z_tip / fx / finger_length_m
             # the prior is trusted more for a finger near end-on (the case it is there for)
             len_sigma = float(np.hypot(dl / cos_t, 0.15 * lateral / cos_t)) * (1.0 if searched else length_sigma_scale)
             w_line, w_len = 1.0 / line_sigma**2, 1.0 / len_sigma**2
             d = (w_line * d + w_len * d_len * (1.0 if d_len @ d >= 0 else -1.0))
-            d /= np.linalg.norm(d)
+            d /= norm3(d)
             notes.append(f"length-prior weight {w_len / (w_line + w_len):.2f}")
     plane_sigma = float("inf")
     if use_plane and length > 1e-6:
         normal = _cross(rays[0], rays[1])
-        nn = float(np.linalg.norm(normal))
+        nn = norm3(normal)
         if nn > 1e-12:
             normal /= nn
             plane_sigma = float(np.arctan2(np.sqrt(2.0) * keypoint_sigma_px, length))
@@ -334,7 +348,7 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
             alpha = 0.0 if plane_exact else plane_sigma**2 / (plane_sigma**2 + comb**2)
             # shrink the out-of-plane part toward the plane by (1 - alpha)
             d = d - (1.0 - alpha) * float(d @ normal) * normal
-            d = d / np.linalg.norm(d)
+            d = d / norm3(d)
             notes.append(f"interpretation plane weight {1 - alpha:.2f}")
     cand["plane"] = d.copy()
     agree = float("nan")
@@ -346,13 +360,13 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
                                   **fast)
         if d_geo is not None:
             d_geo = d_geo if d_geo @ d >= 0 else -d_geo
-            agree = float(np.degrees(np.arccos(np.clip(d_geo @ d, -1.0, 1.0))))
+            agree = float(np.degrees(np.arccos(_clip_unit(float(d_geo @ d)))))
             cand["geo"] = d_geo
             comb = 1.0 / np.sqrt(1.0 / line_sigma**2 + 1.0 / len_sigma**2)
             wk, wg = 1.0 / comb**2, 1.0 / np.radians(depth_sigma_deg) ** 2
             if agree < max_disagree_deg:
                 d = wk * d + wg * d_geo
-                d /= np.linalg.norm(d)
+                d /= norm3(d)
                 notes.append(f"depth-geometry weight {wg / (wk + wg):.2f}")
     mask = np.zeros(n_all, bool)
     mask[idx * step] = True
@@ -367,4 +381,17 @@ def keypoint_line(points: np.ndarray, axes: np.ndarray, *,
             info[f"th_{key}"], info[f"ph_{key}"] = float(th[k]), float(ph[k])
         info.update(side_on=side_on, z_med_m=z_med, tip_points=float(near_tip.size),
                     segment_points=float(n_all), radius_px=r_px)
+    return mask, notes, d, info, frame
+
+
+def keypoint_line(points: np.ndarray, axes: np.ndarray, **params: Any,
+                  ) -> tuple[np.ndarray, list[str], np.ndarray | None, dict[str, float]]:
+    """Fit the index finger between two 2D keypoints: :func:`keypoint_line_frame` (its
+    parameters, the module docstring) without the frame."""
+    mask, notes, d, info, _ = keypoint_line_frame(points, axes, **params)
     return mask, notes, d, info
+
+
+# the registry reads a method's parameters from its signature
+keypoint_line.__signature__ = inspect.signature(keypoint_line_frame).replace(  # type: ignore[attr-defined]
+    return_annotation=inspect.signature(keypoint_line).return_annotation)

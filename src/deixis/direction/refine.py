@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from deixis.camera import Intrinsics
-from deixis.direction.keypoints import CANDIDATES, keypoint_frame, keypoint_line
+from deixis.direction.keypoints import CANDIDATES, keypoint_line, keypoint_line_frame
 from deixis.errors import InputError
 
 __all__ = ["MODEL_PATH", "REFINE_FEATURES", "RefineModel", "keypoint_refined", "load_model",
@@ -161,13 +161,12 @@ def keypoint_refined(points: np.ndarray, axes: np.ndarray, *,
         As ``keypoint_line``; ``info`` adds ``correction_deg`` (how far the model moved the
         line).
     """
-    mask, notes, d, info = keypoint_line(points, axes, index_mcp_px=index_mcp_px,
-                                         index_tip_px=index_tip_px, intrinsics=intrinsics, **kwargs)
+    mask, notes, d, info, frame = keypoint_line_frame(points, axes, index_mcp_px=index_mcp_px,
+                                                      index_tip_px=index_tip_px, intrinsics=intrinsics,
+                                                      **kwargs)
+    # keypoint_line reports its frame angles (the model's input) exactly when it has a frame
     x = refine_features(info)
-    if d is None or x is None or intrinsics is None or index_mcp_px is None or index_tip_px is None:
-        return mask, notes, d, info
-    frame = keypoint_frame(np.asarray(index_mcp_px), np.asarray(index_tip_px), intrinsics)
-    if frame is None:
+    if d is None or x is None or frame is None:
         return mask, notes, d, info
     m = load_model(model or MODEL_PATH)
     delta = np.clip(m.predict(x), -60.0, 60.0)
