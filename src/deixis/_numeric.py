@@ -24,5 +24,6 @@ def median(x: np.ndarray) -> float:
 
 
 def norm3(v: np.ndarray) -> float:
-    """``np.linalg.norm`` of a 1-D float64 vector (it is ``sqrt(v @ v)``)."""
-    return math.sqrt(float(v @ v))
+    """``np.linalg.norm`` of a 1-D vector (it is ``sqrt(v @ v)``, in the vector's precision)."""
+    sq = v @ v
+    return math.sqrt(sq) if type(sq) is np.float64 else float(np.sqrt(sq))

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from deixis._numeric import median
+from deixis._numeric import median, norm3
 
 __all__ = ["eigh_sym", "mean_and_eigenvalues", "orient_direction", "pca_axis", "principal_axes", "thin_end_sign"]
 
@@ -113,12 +113,12 @@ def orient_direction(direction: np.ndarray, hand_center: np.ndarray,
         (direction, sign_resolved, sign_source) with source ``"arm"``, ``"human"``,
         ``"thin_end"`` or ``"none"``; resolved is True for the first two.
     """
-    d = direction / np.linalg.norm(direction)
+    d = direction / norm3(direction)
     for ref, source in ((arm_point, "arm"), (human_center, "human")):
         if ref is None:
             continue
         h = hand_center - np.asarray(ref, dtype=np.float64)
-        if np.linalg.norm(h) > 1e-6 and abs(float(h @ d)) > 1e-9:
+        if norm3(h) > 1e-6 and abs(float(h @ d)) > 1e-9:
             return (d if h @ d > 0 else -d), True, source
     s = thin_end_sign(points, d, hand_center)
     if s != 0:

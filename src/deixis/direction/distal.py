@@ -23,7 +23,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from deixis.direction.axes import orient_direction
+from deixis._numeric import norm3
+from deixis.direction.axes import eigh_sym, orient_direction
 from deixis.noise import NoiseModel, get_noise_model
 
 __all__ = ["distal_line"]
@@ -36,7 +37,7 @@ def _noise_sigmas(points: np.ndarray, noise: str | NoiseModel) -> tuple[float, n
     model = get_noise_model(noise)
     # random noise and the sensor's quantisation step (step^2 / 12), from the noise model
     sigma_ax = float(model.effective_sigma(np.array([z]), np.array([0.0]))[0])
-    ray = center / max(np.linalg.norm(center), 1e-9)
+    ray = center / max(norm3(center), 1e-9)
     return sigma_ax, ray
 
 
@@ -44,7 +45,7 @@ def _eig(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Eigenvalues (descending) and eigenvectors (columns) of the covariance, signs arbitrary
     (every use here orients them; :func:`principal_axes` also fixes signs, which costs more)."""
     q = points - points.mean(axis=0)
-    vals, vecs = np.linalg.eigh(q.T @ q / len(points))
+    vals, vecs = eigh_sym(q.T @ q / len(points))
     return vals[::-1], vecs[:, ::-1]
 
 
@@ -70,7 +71,7 @@ def _lateral_width(points: np.ndarray, center: np.ndarray, axis: np.ndarray, ray
     """Width across ``axis`` in the image plane (depth noise does not inflate it)."""
     w = np.array([axis[1] * ray[2] - axis[2] * ray[1], axis[2] * ray[0] - axis[0] * ray[2],
                   axis[0] * ray[1] - axis[1] * ray[0]])  # the cross product (np.cross is slow)
-    nw = np.linalg.norm(w)
+    nw = norm3(w)
     if nw < 1e-6 or len(points) < 3:
         return float("nan")
     s = (points - center) @ (w / nw)
@@ -105,7 +106,8 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
     d0, _, _ = orient_direction(axes[:, 0], mean, human_center, points, arm_point)
     # 1. the hand without the forearm: points within a hand length of the tip
     tip = _tip(points, d0)
-    hand_idx = np.flatnonzero(np.linalg.norm(points - tip, axis=1) <= hand_length_m)
+    rel0 = points - tip
+    hand_idx = np.flatnonzero(np.sqrt(np.add.reduce(rel0 * rel0, axis=1)) <= hand_length_m)  # the norms
     if hand_idx.size < 8:
         notes.append("hand region too small; used the whole segment")
         return np.ones(len(full), bool), notes, None
@@ -132,7 +134,7 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
         return hand_mask, notes, a1
     # 3. the finger: a thin cylinder from the tip, within a cone around the hand axis
     rel = hand - tip
-    dist = np.linalg.norm(rel, axis=1)
+    dist = np.sqrt(np.add.reduce(rel * rel, axis=1))  # np.linalg.norm(rel, axis=1)
     r_in = finger_radius_m + 2.0 * sigma_ax
     ok_dir = (dist > 0.03) & (rel @ -a1 > np.cos(np.radians(cone_deg)) * dist)
     far = np.flatnonzero(ok_dir)

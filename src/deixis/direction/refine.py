@@ -71,7 +71,8 @@ def refine_features(info: dict[str, Any]) -> np.ndarray | None:
         if c == "final":
             continue
         if f"th_{c}" in info:
-            out += [float(wrap_axis_deg(float(info[f"th_{c}"]) - th0)) / 30.0,
+            # wrap_axis_deg of a float: Python's float modulo is numpy's (floor) remainder
+            out += [((float(info[f"th_{c}"]) - th0 + 90.0) % 180.0 - 90.0) / 30.0,
                     (float(info[f"ph_{c}"]) - ph0) / 30.0, 1.0]
         else:
             out += [0.0, 0.0, 0.0]

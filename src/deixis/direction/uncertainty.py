@@ -34,11 +34,15 @@ Example:
 
 from __future__ import annotations
 
+import math
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+
+from deixis._numeric import norm3
 
 __all__ = ["SIGMA_WEIGHTS", "SigmaPrediction", "fit_sigma_weights", "sigma_features", "predict_sigma"]
 
@@ -77,18 +81,29 @@ class SigmaPrediction:
 
 def _los_angle(direction: np.ndarray, origin: np.ndarray) -> float:
     o = np.asarray(origin, dtype=np.float64)
-    no = float(np.linalg.norm(o))
+    no = norm3(o)
     if no < 1e-9:
         return 90.0
     c = abs(float(np.asarray(direction, dtype=np.float64) @ o)) / no
     return float(np.degrees(np.arccos(min(c, 1.0))))
 
 
+def _finite_or_zero(x: float) -> float:
+    """``np.nan_to_num(x, nan=0.0)`` of a float."""
+    if x != x:
+        return 0.0
+    return x if abs(x) != float("inf") else math.copysign(sys.float_info.max, x)
+
+
 def sigma_features(*, direction: np.ndarray, origin: np.ndarray, points_used: int, n_points: int,
                    bound_deg: float | None, notes: Sequence[str], info: dict[str, Any]) -> np.ndarray:
     """The feature vector of the sigma model (see the module docstring)."""
-    los = _los_angle(direction, origin)
-    z = max(float(np.linalg.norm(origin)), 0.1)
+    return _features(_los_angle(direction, origin), origin, points_used, bound_deg, notes, info)
+
+
+def _features(los: float, origin: np.ndarray, points_used: int, bound_deg: float | None,
+              notes: Sequence[str], info: dict[str, Any]) -> np.ndarray:
+    z = max(norm3(np.asarray(origin, dtype=np.float64)), 0.1)
     flat = any(n.startswith("flat hand") for n in notes)
     has_kp = info.get("length_px") is not None
     return np.array([
@@ -101,7 +116,7 @@ def sigma_features(*, direction: np.ndarray, origin: np.ndarray, points_used: in
         np.log(float(info.get("length_px", 0.0)) + 1.0),
         np.log(float(info.get("line_sigma_deg", 0.0)) + 0.1),
         0.0 if has_kp else 1.0,
-        np.log(float(np.nan_to_num(info.get("disagree_deg", 0.0), nan=0.0)) + 1.0),
+        np.log(_finite_or_zero(float(info.get("disagree_deg", 0.0))) + 1.0),
         np.log(float(info.get("correction_deg", 0.0)) + 1.0),
     ])
 
@@ -111,13 +126,13 @@ def predict_sigma(method: str, *, direction: np.ndarray, origin: np.ndarray, poi
                   info: dict[str, Any], weights: Sequence[float] | None = None) -> SigmaPrediction:
     """``sigma_deg`` and the ``uncertain`` flag of one estimate (``weights`` instead of the
     method's :data:`SIGMA_WEIGHTS`, e.g. those fitted inside a cross-validation fold)."""
-    f = sigma_features(direction=direction, origin=origin, points_used=points_used, n_points=n_points,
-                       bound_deg=bound_deg, notes=notes, info=info)
+    los = _los_angle(direction, origin)
+    f = _features(los, origin, points_used, bound_deg, notes, info)
     if method in ("keypoint_line", "keypoint_refined") and info.get("length_px") is None:
         method = "distal_line"  # it fell back to distal_line
     w = np.asarray(SIGMA_WEIGHTS.get(method, _GENERIC) if weights is None else weights, dtype=np.float64)
-    sigma = float(np.clip(np.exp(float(f @ w)), 0.5, 90.0))
-    los = _los_angle(direction, origin)
+    sigma = float(np.exp(float(f @ w)))
+    sigma = min(max(sigma, 0.5), 90.0) if sigma == sigma else sigma  # np.clip (NaN stays NaN)
     reasons = []
     if los < END_ON_DEG:
         reasons.append(f"near end-on finger ({los:.0f} deg from the line of sight)")
