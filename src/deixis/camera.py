@@ -242,37 +242,43 @@ def pixel_rays(uv: np.ndarray, intr: Intrinsics, *, undistort: bool = True) -> n
     undistorted by OpenCV's model first, so that ``ray * z`` is the camera-frame point at depth z.
     """
     q = np.asarray(uv, dtype=np.float64)
-    flat = q.reshape(-1, 2)
+    rays = _rays_by_row(q.reshape(-1, 2), intr, undistort)
+    rays[2] = 1.0
+    return rays[:, 0] if q.ndim == 1 else np.ascontiguousarray(rays.T)
+
+
+def _rays_by_row(flat: np.ndarray, intr: Intrinsics, undistort: bool) -> np.ndarray:
+    """(3, N) rays of (N, 2) pixels, x' and y' filled (the last row is left to the caller):
+    whole rows are several times faster to compute than the columns of an (N, 3) array."""
+    out = np.empty((3, len(flat)))
     if intr.distortion and undistort:
         import cv2
 
         und = cv2.undistortPointsIter(  # type: ignore[call-overload]  # R, P None: normalised output
-            flat.reshape(-1, 1, 2), intr.K, np.asarray(intr.distortion), None, None,
+            np.ascontiguousarray(flat).reshape(-1, 1, 2), intr.K, np.asarray(intr.distortion), None, None,
             (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 20, 1e-6),
         )
-        xy = np.asarray(und, dtype=np.float64).reshape(-1, 2)
-        rays = np.empty((len(xy), 3))
-        rays[:, :2] = xy
+        out[:2] = np.asarray(und, dtype=np.float64).reshape(-1, 2).T
     else:
-        # filled in place: a stack and a concatenate cost more than the arithmetic here
-        rays = np.empty((len(flat), 3))
-        np.subtract(flat[:, 0], intr.cx, out=rays[:, 0])
-        rays[:, 0] /= intr.fx
-        np.subtract(flat[:, 1], intr.cy, out=rays[:, 1])
-        rays[:, 1] /= intr.fy
-    rays[:, 2] = 1.0
-    return rays.reshape(3) if q.ndim == 1 else rays
+        np.subtract(flat[:, 0], intr.cx, out=out[0])
+        out[0] /= intr.fx
+        np.subtract(flat[:, 1], intr.cy, out=out[1])
+        out[1] /= intr.fy
+    return out
 
 
 def backproject(uv: np.ndarray, z: np.ndarray | float, intr: Intrinsics, *, undistort: bool = True) -> np.ndarray:
     """Camera-frame points (m) of pixels at z depths: :func:`pixel_rays` times z."""
-    rays = pixel_rays(uv, intr, undistort=undistort)
+    q = np.asarray(uv, dtype=np.float64)
     zz = np.asarray(z, dtype=np.float64)
-    scale = zz[..., None] if zz.ndim else zz
-    if np.broadcast_shapes(rays.shape, scale.shape) != rays.shape:
-        return rays * scale  # more depths than pixels: a new, larger array
-    rays *= scale  # in place: the rays are this call's own array
-    return rays
+    if q.ndim != 2 or zz.shape not in ((), (len(q),)):  # one pixel, or depths to broadcast
+        rays = pixel_rays(q, intr, undistort=undistort)
+        return rays * (zz[..., None] if zz.ndim else zz)
+    out = _rays_by_row(q, intr, undistort)
+    out[0] *= zz
+    out[1] *= zz
+    out[2] = zz  # 1 * z
+    return np.ascontiguousarray(out.T)
 
 
 def z_from_range(depth_range_m: np.ndarray, intr: Intrinsics) -> np.ndarray:
