@@ -22,10 +22,10 @@ _DESCENDING = [2, 1, 0]
 
 
 def eigh_sym(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``np.linalg.eigh`` of a finite real symmetric (3, 3) float64 matrix, faster.
+    """``np.linalg.eigh`` of a finite real symmetric (M, M) float64 matrix, faster.
 
     Returns:
-        eigenvalues (3,) ascending and eigenvectors (3, 3) as columns, exactly as
+        eigenvalues (M,) ascending and eigenvectors (M, M) as columns, exactly as
         ``np.linalg.eigh(a)`` (which is used, and raises, should LAPACK not converge).
     """
     if _EIGH_LO is not None:

@@ -34,7 +34,7 @@ import numpy as np
 
 from deixis._numeric import norm3
 from deixis.camera import Intrinsics
-from deixis.direction.axes import principal_axes
+from deixis.direction.axes import eigh_sym, principal_axes
 from deixis.direction.distal import distal_line
 from deixis.noise import NoiseModel
 
@@ -108,10 +108,13 @@ def _clip_unit(x: float) -> float:
 
 
 def _line(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Centre, unit direction (sign arbitrary) and singular values (descending) of a 3D line
+    fit: the SVD of the centred points, from the eigen-decomposition of their 3x3 scatter
+    matrix (the same to ~1e-15; an SVD of the (N, 3) array costs several times more)."""
     c = p.mean(axis=0)
     q = p - c
-    _, sv, vt = np.linalg.svd(q, full_matrices=False)
-    return c, vt[0], sv
+    w, v = eigh_sym(q.T @ q)
+    return c, v[:, 2], np.sqrt(np.maximum(w[::-1], 0.0))
 
 
 def _depth_regression(uv: np.ndarray, z: np.ndarray, e0: np.ndarray, intr: Intrinsics,
@@ -120,8 +123,8 @@ def _depth_regression(uv: np.ndarray, z: np.ndarray, e0: np.ndarray, intr: Intri
     pixels and depths."""
     c2 = uv.mean(axis=0)
     q2 = uv - c2
-    _, _, vt = np.linalg.svd(q2, full_matrices=False)
-    e = (vt[0] if vt[0] @ e0 >= 0 else -vt[0]) if refine_2d else e0
+    v0 = eigh_sym(q2.T @ q2)[1][:, 1]  # the principal axis of the pixels (as vt[0] of their SVD)
+    e = (v0 if v0 @ e0 >= 0 else -v0) if refine_2d else e0
     sp = q2 @ e
     keep = np.ones(len(z), bool)
     for _ in range(3):
