@@ -104,9 +104,11 @@ class KinectNoise(NoiseModel):
         if z.dtype != np.float32:
             z = z.astype(np.float64)
         out = 0.0012 + 0.0019 * (z - 0.4) ** 2
-        th = np.broadcast_to(np.abs(np.asarray(theta_rad, dtype=z.dtype)), z.shape)
+        th = np.abs(np.asarray(theta_rad, dtype=z.dtype))
+        if th.shape != z.shape:
+            th = np.broadcast_to(th, z.shape)
         steep = th > math.radians(60.0)
-        if np.any(steep):
+        if steep.any():
             t = np.minimum(th[steep], math.radians(self.max_theta_deg))
             zs = np.maximum(np.broadcast_to(z, th.shape)[steep], 1e-6)
             out = np.array(np.broadcast_to(out, th.shape), copy=True)
@@ -220,10 +222,10 @@ def sigma_star(points_cam: np.ndarray, model: str | NoiseModel = "kinect",
         th = 0.0
         if normal is not None:
             n = np.asarray(normal, dtype=np.float64)
-            n = n / max(float(np.linalg.norm(n)), 1e-12)
-            cos = np.abs(p @ n) / np.maximum(np.linalg.norm(p, axis=1), 1e-12)
+            n = n / max(float(np.sqrt(n @ n)), 1e-12)  # np.linalg.norm, without its wrapper
+            cos = np.abs(p @ n) / np.maximum(np.sqrt(np.add.reduce(p * p, axis=1)), 1e-12)
             th = float(np.arccos(min(float(cos.min()), 1.0)))
-        return float(np.max(m.sigma(zs, np.array([th, th]))))
+        return float(m.sigma(zs, np.array([th, th])).max())
     theta = incidence_angles(p, normal) if normal is not None else np.zeros(p.shape[0])
     return float(np.max(m.sigma(p[:, 2], theta)))
 

@@ -84,7 +84,7 @@ def frame_angles_many(directions: np.ndarray, frame: np.ndarray) -> tuple[np.nda
     """:func:`frame_angles` of (M, 3) unit directions at once: (M,) theta and (M,) phi degrees."""
     abg = directions @ frame.T
     return (np.degrees(np.arctan2(abg[:, 1], abg[:, 0])),
-            np.degrees(np.arcsin(np.clip(abg[:, 2], -1.0, 1.0))))
+            np.degrees(np.arcsin(np.minimum(np.maximum(abg[:, 2], -1.0), 1.0))))  # np.clip
 
 
 def _pct(x: np.ndarray, q: float) -> float:

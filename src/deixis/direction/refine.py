@@ -170,9 +170,9 @@ def keypoint_refined(points: np.ndarray, axes: np.ndarray, *,
     if d is None or x is None or frame is None:
         return mask, notes, d, info
     m = load_model(model or MODEL_PATH)
-    delta = np.clip(m.predict(x), -60.0, 60.0)
+    delta = np.minimum(np.maximum(m.predict(x), -60.0), 60.0)  # np.clip, without its wrapper
     d_new = apply_correction(info, frame, delta)
-    corr = float(np.degrees(np.arccos(np.clip(abs(float(d_new @ d)), 0.0, 1.0))))
+    corr = float(np.degrees(np.arccos(min(abs(float(d_new @ d)), 1.0))))  # clipped to [0, 1]
     return mask, [*notes, f"learned correction {corr:.1f} deg"], d_new, {**info, "correction_deg": corr}
 
 
