@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-__all__ = ["median", "norm3"]
+__all__ = ["mean0", "median", "norm3"]
 
 
 def median(x: np.ndarray) -> float:
@@ -21,6 +21,12 @@ def median(x: np.ndarray) -> float:
         return float(np.partition(x, k)[k])
     part = np.partition(x, (k - 1, k))
     return float(np.mean(part[k - 1 : k + 1]))  # as np.median: the mean in the array's dtype
+
+
+def mean0(x: np.ndarray) -> np.ndarray:
+    """``x.mean(axis=0)`` of a non-empty float array: the same sum (``np.add.reduce``) and
+    division, without the wrapper (which costs ~4 us, more than the sum of a few hundred rows)."""
+    return np.add.reduce(x, axis=0) / len(x)  # type: ignore[no-any-return]
 
 
 def norm3(v: np.ndarray) -> float:

@@ -23,16 +23,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from deixis._numeric import norm3
+from deixis._numeric import mean0, norm3
 from deixis.direction.axes import eigh_sym, orient_direction
 from deixis.noise import NoiseModel, get_noise_model
 
 __all__ = ["distal_line"]
 
 
-def _noise_sigmas(points: np.ndarray, noise: str | NoiseModel) -> tuple[float, np.ndarray]:
-    """The sensor's axial noise sigma (m) at the points' depth and their unit viewing ray."""
-    center = points.mean(axis=0)
+def _noise_sigmas(center: np.ndarray, noise: str | NoiseModel) -> tuple[float, np.ndarray]:
+    """The sensor's axial noise sigma (m) at the depth of the points' ``center`` and their unit
+    viewing ray."""
     z = float(max(center[2], 0.1))
     model = get_noise_model(noise)
     # random noise and the sensor's quantisation step (step^2 / 12), from the noise model
@@ -41,10 +41,11 @@ def _noise_sigmas(points: np.ndarray, noise: str | NoiseModel) -> tuple[float, n
     return sigma_ax, ray
 
 
-def _eig(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _eig(points: np.ndarray, mean: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Eigenvalues (descending) and eigenvectors (columns) of the covariance, signs arbitrary
-    (every use here orients them; :func:`principal_axes` also fixes signs, which costs more)."""
-    q = points - points.mean(axis=0)
+    (every use here orients them; :func:`principal_axes` also fixes signs, which costs more);
+    ``mean`` is the points' mean when already known."""
+    q = points - (mean0(points) if mean is None else mean)
     vals, vecs = eigh_sym(q.T @ q / len(points))
     return vals[::-1], vecs[:, ::-1]
 
@@ -64,7 +65,7 @@ def _full_mask(n: int, keep: np.ndarray | None, idx: np.ndarray) -> np.ndarray:
 
 def _tip(points: np.ndarray, direction: np.ndarray) -> np.ndarray:
     t = points @ direction
-    return np.asarray(points[t >= _quantile(t, 0.99)].mean(axis=0), dtype=np.float64)
+    return np.asarray(mean0(points[t >= _quantile(t, 0.99)]), dtype=np.float64)
 
 
 def _lateral_width(points: np.ndarray, center: np.ndarray, axis: np.ndarray, ray: np.ndarray) -> float:
@@ -102,7 +103,7 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
         points = points[sub_idx]
     else:
         sub_idx = None
-    mean = points.mean(axis=0)
+    mean = mean0(points)
     d0, _, _ = orient_direction(axes[:, 0], mean, human_center, points, arm_point)
     # 1. the hand without the forearm: points within a hand length of the tip
     tip = _tip(points, d0)
@@ -112,7 +113,8 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
         notes.append("hand region too small; used the whole segment")
         return np.ones(len(full), bool), notes, None
     hand = points[hand_idx]
-    hand_lam, hand_axes = _eig(hand)
+    hand_mean = mean0(hand)
+    hand_lam, hand_axes = _eig(hand, hand_mean)
     a1 = hand_axes[:, 0]
     if hand_lam[1] > plate_ratio * hand_lam[0] and abs(hand_axes[:, 1] @ d0) > abs(a1 @ d0):
         # a plate (flat fingers seen without the palm): of its two in-plane axes take the one
@@ -121,7 +123,7 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
         notes.append("hand region is a plate: in-plane axis chosen by the forearm")
     a1 = a1 if a1 @ d0 >= 0 else -a1
     tip = _tip(hand, a1)
-    sigma_ax, ray = _noise_sigmas(hand, noise)
+    sigma_ax, ray = _noise_sigmas(hand_mean, noise)
     hand_mask = _full_mask(len(full), sub_idx, hand_idx)
     # 2. one finger or a flat hand? compare the width near the tip with the width behind it
     t = (hand - tip) @ a1
@@ -156,12 +158,13 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
     if finger.sum() < 5:
         notes.append("finger line has fewer than 5 points; used the hand axis")
         return hand_mask, notes, a1
-    axis = _eig(hand[finger])[1][:, 0]
+    pf = hand[finger]
+    c = mean0(pf)  # the finger points' centre: of the line fit, then of the next refinement
+    axis = _eig(pf, c)[1][:, 0]
     axis = axis if axis @ a1 >= 0 else -axis
     # 4. refine: keep the points close to the fitted line over one finger length, refit
     r_keep = 0.8 * finger_radius_m + sigma_ax
     for _ in range(refine):
-        c = hand[finger].mean(axis=0)
         rel_c = hand - c
         tt = rel_c @ axis
         rad2 = np.einsum("ij,ij->i", rel_c, rel_c) - tt * tt
@@ -170,6 +173,8 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
         if keep.sum() < 5:
             break
         finger = keep
-        new = _eig(hand[finger])[1][:, 0]
+        pf = hand[finger]
+        c = mean0(pf)
+        new = _eig(pf, c)[1][:, 0]
         axis = new if new @ axis >= 0 else -new
     return _full_mask(len(full), sub_idx, hand_idx[finger]), notes, axis

@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from deixis._numeric import norm3
+from deixis._numeric import mean0, norm3
 from deixis.camera import Intrinsics
 from deixis.direction.axes import eigh_sym, principal_axes
 from deixis.direction.distal import distal_line
@@ -111,7 +111,7 @@ def _line(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Centre, unit direction (sign arbitrary) and singular values (descending) of a 3D line
     fit: the SVD of the centred points, from the eigen-decomposition of their 3x3 scatter
     matrix (the same to ~1e-15; an SVD of the (N, 3) array costs several times more)."""
-    c = p.mean(axis=0)
+    c = mean0(p)
     q = p - c
     w, v = eigh_sym(q.T @ q)
     return c, v[:, 2], np.sqrt(np.maximum(w[::-1], 0.0))
@@ -121,7 +121,7 @@ def _depth_regression(uv: np.ndarray, z: np.ndarray, e0: np.ndarray, intr: Intri
                       refine_2d: bool = True) -> tuple[np.ndarray | None, np.ndarray, float]:
     """3D direction (toward +``e0``), centre and angular sigma of a finger from its (ideal)
     pixels and depths."""
-    c2 = uv.mean(axis=0)
+    c2 = mean0(uv)
     q2 = uv - c2
     v0 = eigh_sym(q2.T @ q2)[1][:, 1]  # the principal axis of the pixels (as vt[0] of their SVD)
     e = (v0 if v0 @ e0 >= 0 else -v0) if refine_2d else e0
@@ -288,7 +288,7 @@ def keypoint_line_frame(points: np.ndarray, axes: np.ndarray, *,
     # orient from the knuckle to the tip: along the 2D segment's parameter
     s_f = s[idx]
     q = p - c
-    if length > 1e-6 and float(((s_f - s_f.mean()) * (q @ d)).sum()) < 0:
+    if length > 1e-6 and float(((s_f - mean0(s_f)) * (q @ d)).sum()) < 0:
         d = -d
     elif length <= 1e-6 and d[2] > 0:
         d = -d  # an end-on finger seen as a dot points at the camera
@@ -321,7 +321,7 @@ def keypoint_line_frame(points: np.ndarray, axes: np.ndarray, *,
     near_tip = np.flatnonzero(np.hypot(uv[idx, 0] - t[0], uv[idx, 1] - t[1]) <= r_px + 1.0)
     len_sigma = float("inf")
     if use_length_prior and near_tip.size >= 2:
-        z_tip = float(np.sort(p[near_tip, 2])[: max(2, near_tip.size // 4)].mean()) + 0.5 * finger_radius_m
+        z_tip = float(mean0(np.sort(p[near_tip, 2])[: max(2, near_tip.size // 4)])) + 0.5 * finger_radius_m
         p_tip = rays[1] * z_tip
         r = rays[0]
         rr, rp, pp = float(r @ r), float(r @ p_tip), float(p_tip @ p_tip)
