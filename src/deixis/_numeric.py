@@ -10,7 +10,14 @@ import math
 
 import numpy as np
 
-__all__ = ["mean0", "median", "norm3"]
+__all__ = ["mean0", "median", "norm3", "partitioned"]
+
+
+def partitioned(x: np.ndarray, kth: int | tuple[int, ...]) -> np.ndarray:
+    """``np.partition(x, kth)`` of a 1-D array: a copy, partially sorted in place."""
+    a = x.copy()
+    a.partition(kth)
+    return a
 
 
 def median(x: np.ndarray) -> float:
@@ -18,8 +25,8 @@ def median(x: np.ndarray) -> float:
     n = len(x)
     k = n // 2
     if n % 2:
-        return float(np.partition(x, k)[k])
-    part = np.partition(x, (k - 1, k))
+        return float(partitioned(x, k)[k])
+    part = partitioned(x, (k - 1, k))
     return float(np.mean(part[k - 1 : k + 1]))  # as np.median: the mean in the array's dtype
 
 

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from deixis._numeric import mean0, norm3
+from deixis._numeric import mean0, norm3, partitioned
 from deixis.direction.axes import eigh_sym, orient_direction
 from deixis.noise import NoiseModel, get_noise_model
 
@@ -53,7 +53,7 @@ def _eig(points: np.ndarray, mean: np.ndarray | None = None) -> tuple[np.ndarray
 def _quantile(x: np.ndarray, q: float) -> float:
     """The ``q`` quantile by partial sort (nearest rank; np.quantile costs ~10x more here)."""
     k = int(round(q * (len(x) - 1)))
-    return float(np.partition(x, k)[k])
+    return float(partitioned(x, k)[k])
 
 
 def _full_mask(n: int, keep: np.ndarray | None, idx: np.ndarray) -> np.ndarray:

@@ -138,7 +138,7 @@ def estimate_direction(
     p = np.asarray(points_cam, dtype=np.float64)
     if p.ndim != 2 or p.shape[1] != 3:
         raise InputError(f"points_cam must have shape (N, 3), got {p.shape}")
-    if not np.all(np.isfinite(p)):
+    if not np.isfinite(p).all():
         raise InputError("points_cam must be finite; found NaN or inf")
     if callable(method):
         fn, name = method, getattr(method, "__name__", "custom")

@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from deixis._numeric import mean0, norm3
+from deixis._numeric import mean0, norm3, partitioned
 from deixis.camera import Intrinsics
 from deixis.direction.axes import eigh_sym, principal_axes
 from deixis.direction.distal import distal_line
@@ -93,7 +93,7 @@ def _pct(x: np.ndarray, q: float) -> float:
     pos = q / 100.0 * (len(x) - 1)
     lo = int(np.floor(pos))
     hi = min(lo + 1, len(x) - 1)
-    part = np.partition(x, (lo, hi))
+    part = partitioned(x, (lo, hi))
     return float(part[lo] + (part[hi] - part[lo]) * (pos - lo))
 
 
