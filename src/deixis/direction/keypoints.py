@@ -62,10 +62,10 @@ def keypoint_frame(mcp_px: np.ndarray, tip_px: np.ndarray, intrinsics: Intrinsic
     r = np.array([[(m[0] - cx) / fx, (m[1] - cy) / fy, 1.0], [(t[0] - cx) / fx, (t[1] - cy) / fy, 1.0]])
     r /= np.sqrt((r * r).sum(axis=1))[:, None]
     c = r[0] + r[1]
-    c /= np.sqrt(float(c @ c))
+    c /= math.sqrt(float(c @ c))
     e = r[1] - r[0]
     e -= float(e @ c) * c
-    ne = float(np.sqrt(float(e @ e)))
+    ne = math.sqrt(float(e @ e))
     if ne < 1e-9:
         return None
     e /= ne
@@ -151,8 +151,8 @@ def _depth_regression(uv: np.ndarray, z: np.ndarray, e0: np.ndarray, intr: Intri
     n = int(np.count_nonzero(keep))
     sk = sp[keep]
     dk = sk - float(np.add.reduce(sk)) / n
-    sd = float(np.sqrt(float(np.add.reduce(dk * dk)) / n)) + 1e-6  # np.std(sk), its operations
-    sigma_b = float(np.sqrt(float((res[keep] ** 2).sum()) / max(n - 2, 1)) / (sd * np.sqrt(n)))
+    sd = math.sqrt(float(np.add.reduce(dk * dk)) / n) + 1e-6  # np.std(sk), its operations
+    sigma_b = math.sqrt(float((res[keep] ** 2).sum()) / max(n - 2, 1)) / (sd * math.sqrt(n))
     sigma = float(np.arctan2(norm3(ray0) * sigma_b, nd))
     return dp / nd, ray0 * z0, sigma
 
@@ -245,7 +245,7 @@ def keypoint_line_frame(points: np.ndarray, axes: np.ndarray, *,
         # among the points of a wider band, its sign fixed by the keypoints
         wide = (s >= -0.5) & (s <= 1.0 + 2 * ext + 3 * keypoint_sigma_px / length) & \
             (perp <= r_px + 2.5 * keypoint_sigma_px)
-        widx = np.flatnonzero(wide)
+        widx = wide.nonzero()[0]
         if widx.size >= 3 * min_finger_points:
 
             sub = points[widx]
@@ -257,7 +257,7 @@ def keypoint_line_frame(points: np.ndarray, axes: np.ndarray, *,
                 near = np.zeros(len(points), bool)
                 near[widx[fmask]] = True
                 searched = True
-    idx = np.flatnonzero(near)
+    idx = near.nonzero()[0]
     if idx.size < min_finger_points:
         return fallback(f"only {idx.size} segment points along the 2D finger: distal_line")
     p = points[idx]
@@ -305,20 +305,20 @@ def keypoint_line_frame(points: np.ndarray, axes: np.ndarray, *,
         d = d_reg
         cand["reg"] = d_reg
     else:
-        resid = np.sqrt(max(float((sv[1:] ** 2).sum()) / max(n - 2, 1), 1e-12))
+        resid = math.sqrt(max(float((sv[1:] ** 2).sum()) / max(n - 2, 1), 1e-12))
         line_sigma = float(np.arctan2(resid, max(float(sv[0]), 1e-6)))
-    los = float(np.degrees(np.arccos(min(1.0, abs(float(d @ c)) / max(norm3(c), 1e-9)))))
+    los = math.degrees(np.arccos(min(1.0, abs(float(d @ c)) / max(norm3(c), 1e-9))))
     # the line fit's own statistics, a floor for model error (a bent finger, the knuckle end),
     # growing as the finger turns end-on (depth then sees the finger's rounded front)
-    line_sigma = float(np.hypot(line_sigma, np.radians(line_floor_deg)))
-    line_sigma /= max(np.sin(np.radians(los)), 0.25)
+    line_sigma = float(np.hypot(line_sigma, math.radians(line_floor_deg)))
+    line_sigma /= max(np.sin(math.radians(los)), 0.25)
     notes: list[str] = []
     # the keypoints' viewing rays (pixel_rays without undistortion: the pixels are ideal already)
     rays = np.array([[(m[0] - intrinsics.cx) / fx, (m[1] - intrinsics.cy) / intrinsics.fy, 1.0],
                      [(t[0] - intrinsics.cx) / fx, (t[1] - intrinsics.cy) / intrinsics.fy, 1.0]])
     # 3. the finger lifted with a length prior: the tip where depth sees it, the knuckle on its
     # viewing ray one finger length away (behind the tip when depth says it points at us)
-    near_tip = np.flatnonzero(np.hypot(uv[idx, 0] - t[0], uv[idx, 1] - t[1]) <= r_px + 1.0)
+    near_tip = (np.hypot(uv[idx, 0] - t[0], uv[idx, 1] - t[1]) <= r_px + 1.0).nonzero()[0]
     len_sigma = float("inf")
     if use_length_prior and near_tip.size >= 2:
         z_tip = float(mean0(np.sort(p[near_tip, 2])[: max(2, near_tip.size // 4)])) + 0.5 * finger_radius_m
@@ -327,13 +327,13 @@ def keypoint_line_frame(points: np.ndarray, axes: np.ndarray, *,
         rr, rp, pp = float(r @ r), float(r @ p_tip), float(p_tip @ p_tip)
         disc = rp * rp - rr * (pp - finger_length_m**2)
         if disc > 0:
-            z_m = (rp + np.sqrt(disc)) / rr if d[2] < 0 else (rp - np.sqrt(disc)) / rr
+            z_m = (rp + math.sqrt(disc)) / rr if d[2] < 0 else (rp - math.sqrt(disc)) / rr
             d_len = p_tip - r * z_m
             d_len /= norm3(d_len)
             cand["len"] = d_len
             lateral = norm3(_cross(d_len, p_tip / norm3(p_tip)))
-            cos_t = float(np.sqrt(max(1.0 - lateral * lateral, 1e-4)))
-            dl = np.sqrt(2.0) * keypoint_sigma_px * z_tip / fx / finger_length_m
+            cos_t = math.sqrt(max(1.0 - lateral * lateral, 1e-4))
+            dl = math.sqrt(2.0) * keypoint_sigma_px * z_tip / fx / finger_length_m
             # the prior is trusted more for a finger near end-on (the case it is there for)
             len_sigma = float(np.hypot(dl / cos_t, 0.15 * lateral / cos_t)) * (1.0 if searched else length_sigma_scale)
             w_line, w_len = 1.0 / line_sigma**2, 1.0 / len_sigma**2
@@ -346,8 +346,8 @@ def keypoint_line_frame(points: np.ndarray, axes: np.ndarray, *,
         nn = norm3(normal)
         if nn > 1e-12:
             normal /= nn
-            plane_sigma = float(np.arctan2(np.sqrt(2.0) * keypoint_sigma_px, length))
-            comb = 1.0 / np.sqrt(1.0 / line_sigma**2 + 1.0 / len_sigma**2)
+            plane_sigma = float(np.arctan2(math.sqrt(2.0) * keypoint_sigma_px, length))
+            comb = 1.0 / math.sqrt(1.0 / line_sigma**2 + 1.0 / len_sigma**2)
             alpha = 0.0 if plane_exact else plane_sigma**2 / (plane_sigma**2 + comb**2)
             # shrink the out-of-plane part toward the plane by (1 - alpha)
             d = d - (1.0 - alpha) * float(d @ normal) * normal
@@ -363,19 +363,19 @@ def keypoint_line_frame(points: np.ndarray, axes: np.ndarray, *,
                                   **fast)
         if d_geo is not None:
             d_geo = d_geo if d_geo @ d >= 0 else -d_geo
-            agree = float(np.degrees(np.arccos(_clip_unit(float(d_geo @ d)))))
+            agree = math.degrees(np.arccos(_clip_unit(float(d_geo @ d))))
             cand["geo"] = d_geo
-            comb = 1.0 / np.sqrt(1.0 / line_sigma**2 + 1.0 / len_sigma**2)
-            wk, wg = 1.0 / comb**2, 1.0 / np.radians(depth_sigma_deg) ** 2
+            comb = 1.0 / math.sqrt(1.0 / line_sigma**2 + 1.0 / len_sigma**2)
+            wk, wg = 1.0 / comb**2, 1.0 / math.radians(depth_sigma_deg) ** 2
             if agree < max_disagree_deg:
                 d = wk * d + wg * d_geo
                 d /= norm3(d)
                 notes.append(f"depth-geometry weight {wg / (wk + wg):.2f}")
     mask = np.zeros(n_all, bool)
     mask[idx * step] = True
-    info = {"length_px": length, "disagree_deg": agree, "finger_points": float(n), "line_sigma_deg": float(np.degrees(line_sigma)),
-            "plane_sigma_deg": float(np.degrees(plane_sigma)) if np.isfinite(plane_sigma) else 90.0,
-            "length_sigma_deg": float(np.degrees(len_sigma)) if np.isfinite(len_sigma) else 90.0}
+    info = {"length_px": length, "disagree_deg": agree, "finger_points": float(n), "line_sigma_deg": math.degrees(line_sigma),
+            "plane_sigma_deg": math.degrees(plane_sigma) if math.isfinite(plane_sigma) else 90.0,
+            "length_sigma_deg": math.degrees(len_sigma) if math.isfinite(len_sigma) else 90.0}
     frame = keypoint_frame(m, t, intrinsics)
     if frame is not None:
         cand["final"] = d
