@@ -90,7 +90,7 @@ def auto_min_points(median_z_m: float, intr: Intrinsics, area_m2: float = HAND_A
         return 300
     expected = area_m2 * intr.fx * intr.fy / (median_z_m * median_z_m)
     cap = 300 if area_m2 <= HAND_AREA_M2 else 3000
-    return int(np.clip(round(0.1 * expected), 15, cap))
+    return int(min(max(round(0.1 * expected), 15), cap))
 
 
 def _label_components(z: np.ndarray, valid: np.ndarray, threshold_m: float) -> tuple[np.ndarray, int]:

@@ -91,7 +91,7 @@ def thin_end_sign(points: np.ndarray, axis: np.ndarray, center: np.ndarray) -> f
     radial2 = np.einsum("ij,ij->i", q, q) - t * t
     n = len(t)
     k = max(n // 4, 1)
-    order = np.argpartition(t, (k - 1, n - k))
+    order = t.argpartition((k - 1, n - k))
     # medians of the squared radial distance at each end (same order as of the distance)
     r_lo = float(np.sqrt(max(median(radial2[order[:k]]), 0.0)))
     r_hi = float(np.sqrt(max(median(radial2[order[n - k:]]), 0.0)))

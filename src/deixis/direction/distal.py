@@ -108,7 +108,7 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
     # 1. the hand without the forearm: points within a hand length of the tip
     tip = _tip(points, d0)
     rel0 = points - tip
-    hand_idx = np.flatnonzero(np.sqrt(np.add.reduce(rel0 * rel0, axis=1)) <= hand_length_m)  # the norms
+    hand_idx = (np.sqrt(np.add.reduce(rel0 * rel0, axis=1)) <= hand_length_m).nonzero()[0]  # the norms
     if hand_idx.size < 8:
         notes.append("hand region too small; used the whole segment")
         return np.ones(len(full), bool), notes, None
@@ -124,7 +124,6 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
     a1 = a1 if a1 @ d0 >= 0 else -a1
     tip = _tip(hand, a1)
     sigma_ax, ray = _noise_sigmas(hand_mean, noise)
-    hand_mask = _full_mask(len(full), sub_idx, hand_idx)
     # 2. one finger or a flat hand? compare the width near the tip with the width behind it
     t = (hand - tip) @ a1
     distal = hand[t > -0.05]
@@ -133,16 +132,16 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
     w_m = _lateral_width(middle, tip, a1, ray)
     if not (np.isfinite(w_d) and np.isfinite(w_m)) or w_d >= flat_ratio * w_m:
         notes.append("flat hand (or no finger stands out): the hand's principal axis")
-        return hand_mask, notes, a1
+        return _full_mask(len(full), sub_idx, hand_idx), notes, a1
     # 3. the finger: a thin cylinder from the tip, within a cone around the hand axis
     rel = hand - tip
     dist = np.sqrt(np.add.reduce(rel * rel, axis=1))  # np.linalg.norm(rel, axis=1)
     r_in = finger_radius_m + 2.0 * sigma_ax
     ok_dir = (dist > 0.03) & (rel @ -a1 > np.cos(np.radians(cone_deg)) * dist)
-    far = np.flatnonzero(ok_dir)
+    far = ok_dir.nonzero()[0]
     if far.size < 3:
         notes.append("no finger candidates in the cone; used the hand axis")
-        return hand_mask, notes, a1
+        return _full_mask(len(full), sub_idx, hand_idx), notes, a1
     rng = np.random.default_rng(seed)
     cand = far if far.size <= candidates else rng.choice(far, candidates, replace=False)
     dirs = rel[cand] / dist[cand, None]
@@ -157,7 +156,7 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
     finger = ((dist * dist - along_b**2) < r_in * r_in) & (along_b > -0.01) & (along_b < finger_length_m)
     if finger.sum() < 5:
         notes.append("finger line has fewer than 5 points; used the hand axis")
-        return hand_mask, notes, a1
+        return _full_mask(len(full), sub_idx, hand_idx), notes, a1
     pf = hand[finger]
     c = mean0(pf)  # the finger points' centre: of the line fit, then of the next refinement
     axis = _eig(pf, c)[1][:, 0]
