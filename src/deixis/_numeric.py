@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-__all__ = ["mean0", "median", "norm3", "partitioned"]
+__all__ = ["mean0", "median", "norm3", "norms3", "partitioned", "sub_rows"]
 
 
 def partitioned(x: np.ndarray, kth: int | tuple[int, ...]) -> np.ndarray:
@@ -34,6 +34,28 @@ def mean0(x: np.ndarray) -> np.ndarray:
     """``x.mean(axis=0)`` of a non-empty float array: the same sum (``np.add.reduce``) and
     division, without the wrapper (which costs ~4 us, more than the sum of a few hundred rows)."""
     return np.add.reduce(x, axis=0) / len(x)  # type: ignore[no-any-return]
+
+
+def norms3(x: np.ndarray) -> np.ndarray:
+    """``np.linalg.norm(x, axis=1)`` of an (N, 3) float array, by columns.
+
+    numpy sums a short last axis left to right, ``(x0^2 + x1^2) + x2^2`` (pinned by
+    ``tests/test_numeric.py``), but through a slow loop over the rows; three column operations
+    give the same numbers several times faster.
+    """
+    x0, x1, x2 = x[:, 0], x[:, 1], x[:, 2]
+    return np.sqrt((x0 * x0 + x1 * x1) + x2 * x2)  # type: ignore[no-any-return]
+
+
+def sub_rows(x: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``x - v`` of an (N, D) array and a (D,) row: by columns for many rows, where numpy's
+    broadcast of the short row costs several times more (the same numbers either way)."""
+    if len(x) < 1000:
+        return x - v  # type: ignore[no-any-return]
+    out = np.empty(x.shape, np.result_type(x, v))
+    for j in range(x.shape[1]):
+        np.subtract(x[:, j], v[j], out=out[:, j])
+    return out
 
 
 def norm3(v: np.ndarray) -> float:

@@ -41,6 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from deixis._numeric import norms3
 from deixis.errors import InputError
 
 __all__ = [
@@ -223,7 +224,7 @@ def sigma_star(points_cam: np.ndarray, model: str | NoiseModel = "kinect",
         if normal is not None:
             n = np.asarray(normal, dtype=np.float64)
             n = n / max(float(np.sqrt(n @ n)), 1e-12)  # np.linalg.norm, without its wrapper
-            cos = np.abs(p @ n) / np.maximum(np.sqrt(np.add.reduce(p * p, axis=1)), 1e-12)
+            cos = np.abs(p @ n) / np.maximum(norms3(p), 1e-12)
             th = float(np.arccos(min(float(cos.min()), 1.0)))
         return float(m.sigma(zs, np.array([th, th])).max())
     theta = incidence_angles(p, normal) if normal is not None else np.zeros(p.shape[0])

@@ -183,3 +183,15 @@ def test_a_non_finite_line_is_a_failure_not_nan():
     assert est.reason.startswith("the estimate's direction is not finite")
     d = estimate_to_json(est)
     assert d["direction"] is None and d["origin"] is None and d["segment_points"] == len(pts)
+
+
+def test_eigh_sym_equals_numpy():
+    from deixis.direction.axes import eigh_sym
+
+    rng = np.random.default_rng(3)
+    for m in (2, 3):
+        for _ in range(200):
+            q = rng.normal(size=(int(rng.integers(m, 60)), m)) * rng.uniform(1e-3, 1.0, m)
+            w, v = eigh_sym(q.T @ q)
+            w0, v0 = np.linalg.eigh(q.T @ q)
+            assert np.array_equal(w, w0) and np.array_equal(v, v0)

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from deixis._numeric import median, norm3
+from deixis._numeric import median, norm3, sub_rows
 
 __all__ = ["eigh_sym", "mean_and_eigenvalues", "orient_direction", "pca_axis", "principal_axes", "thin_end_sign"]
 
@@ -63,7 +63,7 @@ def _principal(points: np.ndarray, fix_signs: bool) -> tuple[np.ndarray, np.ndar
     # sums as matrix products (BLAS): a column mean of (N, 3) is several times slower
     ones = np.ones(n)
     mean = ones @ p / n
-    q = p - mean
+    q = sub_rows(p, mean)
     cov = q.T @ q / n
     vals, vecs = eigh_sym(cov)
     # LAPACK's eigenvalues ascend: descending is the reverse (what a stable argsort gives)

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from deixis._numeric import mean0, norm3, partitioned
+from deixis._numeric import mean0, norm3, norms3, partitioned
 from deixis.direction.axes import eigh_sym, orient_direction
 from deixis.noise import NoiseModel, get_noise_model
 
@@ -108,7 +108,7 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
     # 1. the hand without the forearm: points within a hand length of the tip
     tip = _tip(points, d0)
     rel0 = points - tip
-    hand_idx = (np.sqrt(np.add.reduce(rel0 * rel0, axis=1)) <= hand_length_m).nonzero()[0]  # the norms
+    hand_idx = (norms3(rel0) <= hand_length_m).nonzero()[0]
     if hand_idx.size < 8:
         notes.append("hand region too small; used the whole segment")
         return np.ones(len(full), bool), notes, None
@@ -135,7 +135,7 @@ def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarra
         return _full_mask(len(full), sub_idx, hand_idx), notes, a1
     # 3. the finger: a thin cylinder from the tip, within a cone around the hand axis
     rel = hand - tip
-    dist = np.sqrt(np.add.reduce(rel * rel, axis=1))  # np.linalg.norm(rel, axis=1)
+    dist = norms3(rel)
     r_in = finger_radius_m + 2.0 * sigma_ax
     ok_dir = (dist > 0.03) & (rel @ -a1 > np.cos(np.radians(cone_deg)) * dist)
     far = ok_dir.nonzero()[0]

@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from deixis._numeric import mean0, norm3, partitioned
+from deixis._numeric import mean0, norm3, norms3, partitioned, sub_rows
 from deixis.camera import Intrinsics
 from deixis.direction.axes import eigh_sym, principal_axes
 from deixis.direction.distal import distal_line
@@ -224,7 +224,7 @@ def keypoint_line_frame(points: np.ndarray, axes: np.ndarray, *,
     # distal_line as a helper here: on fewer points and candidate lines than on its own
     fast: dict[str, Any] = {"max_points": distal_points, "candidates": distal_candidates, "score_points": 400}
     uv = np.asarray(pixels_uv, dtype=np.float64)
-    rel = uv - m
+    rel = sub_rows(uv, m)
     z_med = _pct(points[:, 2], 50.0)
     r_px = finger_radius_m * fx / max(z_med, 0.1) + margin_px + band_sigma * keypoint_sigma_px
     if length > 1e-6:
@@ -280,7 +280,7 @@ def keypoint_line_frame(points: np.ndarray, axes: np.ndarray, *,
     # one trimmed refit: drop the 20% farthest from the line
     q = p - c
     along = q @ d
-    rad = np.linalg.norm(q - np.outer(along, d), axis=1)
+    rad = norms3(q - np.outer(along, d))
     keep = rad <= _pct(rad, 80.0) + 1e-4
     if keep.sum() >= min_finger_points:
         idx, p = idx[keep], p[keep]
