@@ -109,6 +109,9 @@ class KinectNoise(NoiseModel):
         if th.shape != z.shape:
             th = np.broadcast_to(th, z.shape)
         steep = th > math.radians(60.0)
+        if th.shape == z.shape and steep.all():  # all steep (as sigma_star asks): no indexing
+            t = np.minimum(th, math.radians(self.max_theta_deg))
+            return out + 0.0001 / np.sqrt(np.maximum(z, 1e-6)) * t**2 / (math.pi / 2 - t) ** 2  # type: ignore[no-any-return]
         if steep.any():
             t = np.minimum(th[steep], math.radians(self.max_theta_deg))
             zs = np.maximum(np.broadcast_to(z, th.shape)[steep], 1e-6)

@@ -136,8 +136,9 @@ def _depth_regression(uv: np.ndarray, z: np.ndarray, e0: np.ndarray, intr: Intri
         slope = float(dx @ (yk - ym)) / sxx if sxx > 1e-12 else 0.0
         coef = (ym - slope * xm, slope)
         res = z - (coef[0] + coef[1] * sp)
-        mad = _pct(np.abs(res[keep]), 50.0) * 1.4826 + 1e-4
-        new = np.abs(res) <= 2.5 * mad
+        ares = np.abs(res)
+        mad = _pct(ares[keep], 50.0) * 1.4826 + 1e-4
+        new = ares <= 2.5 * mad
         if np.count_nonzero(new) < 4 or (new == keep).all():
             break
         keep = new
