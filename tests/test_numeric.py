@@ -46,3 +46,11 @@ def test_norm3_equals_numpy_in_the_vectors_precision():
             v = (rng.normal(size=3) * 10.0 ** rng.uniform(-4, 3)).astype(dtype)
             assert norm3(v) == float(np.linalg.norm(v))
             assert np.array_equal(v / norm3(v), v / np.linalg.norm(v))
+
+
+@pytest.mark.parametrize("x", [-3.0, -1.0, -0.25, -0.0, 0.0, 0.5, 1.0, 1.0 + 1e-16, 7.0, float("inf"), float("-inf")])
+def test_clip_unit_equals_numpy(x):
+    from deixis._numeric import clip_unit
+
+    assert clip_unit(x) == float(np.clip(x, -1.0, 1.0))
+    assert np.isnan(clip_unit(float("nan")))

@@ -10,7 +10,12 @@ import math
 
 import numpy as np
 
-__all__ = ["mean0", "median", "norm3", "norms3", "partitioned", "sub_rows"]
+__all__ = ["clip_unit", "mean0", "median", "norm3", "norms3", "partitioned", "sub_rows"]
+
+
+def clip_unit(x: float) -> float:
+    """``np.clip(x, -1, 1)`` of a float (NaN stays NaN)."""
+    return 1.0 if x > 1.0 else -1.0 if x < -1.0 else x
 
 
 def partitioned(x: np.ndarray, kth: int | tuple[int, ...]) -> np.ndarray:

@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from deixis._numeric import mean0, norm3, norms3, partitioned, sub_rows
+from deixis._numeric import clip_unit, mean0, norm3, norms3, partitioned, sub_rows
 from deixis.camera import Intrinsics
 from deixis.direction.axes import eigh_sym, principal_axes
 from deixis.direction.distal import distal_line
@@ -100,11 +100,6 @@ def _pct(x: np.ndarray, q: float) -> float:
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The cross product of two 3-vectors (np.cross costs ~20 us per call)."""
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
-
-
-def _clip_unit(x: float) -> float:
-    """``np.clip(x, -1, 1)`` of a float (NaN stays NaN)."""
-    return 1.0 if x > 1.0 else -1.0 if x < -1.0 else x
 
 
 def _line(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -364,7 +359,7 @@ def keypoint_line_frame(points: np.ndarray, axes: np.ndarray, *,
                                   **fast)
         if d_geo is not None:
             d_geo = d_geo if d_geo @ d >= 0 else -d_geo
-            agree = math.degrees(np.arccos(_clip_unit(float(d_geo @ d))))
+            agree = math.degrees(np.arccos(clip_unit(float(d_geo @ d))))
             cand["geo"] = d_geo
             comb = 1.0 / math.sqrt(1.0 / line_sigma**2 + 1.0 / len_sigma**2)
             wk, wg = 1.0 / comb**2, 1.0 / math.radians(depth_sigma_deg) ** 2
