@@ -213,7 +213,7 @@ def estimate_direction(
         return failed(f"the estimate's {' and '.join(bad)} is not finite (check the camera's focal "
                       f"length and the depth units)", eigenvalues_segment=lam)
     tip_t = (part - pmean) @ direction
-    tip = part[int(np.argmax(tip_t))]
+    tip = part[int(np.argmax(tip_t))].copy()  # not a view into the caller's points
     s_star = sigma_star_m if sigma_star_m is not None else sigma_star(part, noise, axes[:, 2])
     bound = davis_kahan_bound(plam, s_star, n_points=len(part))
     sig = predict_sigma(name, direction=direction, origin=pmean, points_used=len(part),
