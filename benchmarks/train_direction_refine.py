@@ -115,17 +115,24 @@ def tables(res: dict[str, Any]) -> dict[str, str]:
              summary_line("**leave one sensor out** (3 folds)", loso)]
 
     def setting(f: dict[str, Any]) -> str:
-        return f"{f['setting'][0]} / {f['setting'][1]}"
+        sig = f.get("sigma_setting")
+        return f"{f['setting'][0]} / {f['setting'][1]}" + ("" if sig is None else
+                                                          f"; sigma {'linear' if sig == 0 else f'{sig} hidden'}")
     lines += [summary_line(f"family `{k}` (trained on the other five)", f["rows"], setting(f))
               for k, f in res["lofo"].items()]
     lines += [summary_line(f"sensor `{k}` (trained on the other two sensors)", f["rows"], setting(f))
               for k, f in res["loso"].items()]
-    cov = [f["train_coverage"] for f in (*res["lofo"].values(), *res["loso"].values())]
-    lines += ["", "Sigma on the folds' own training rows (out-of-fold corrections, where it was fitted): "
+    def train_cov(f: dict[str, Any]) -> tuple[float, float]:
+        # the blend's calibration rows: the chosen width's out-of-group quantile predictions
+        t = next((t for t in f.get("sigma_cv", []) if t["hidden"] == f.get("sigma_setting")), None)
+        return (t["within_1sigma"], t["within_2sigma"]) if t else tuple(f["train_coverage"])
+    cov = [train_cov(f) for f in (*res["lofo"].values(), *res["loso"].values())]
+    lines += ["", "Sigma on the folds' own training rows (out-of-fold corrections, and for the learned sigma "
+              "its out-of-group quantile predictions, where it was calibrated): "
               f"{100 * min(c[0] for c in cov):.1f}-{100 * max(c[0] for c in cov):.1f}% within 1σ, "
               f"{100 * min(c[1] for c in cov):.1f}-{100 * max(c[1] for c in cov):.1f}% within 2σ"
-              + (f"; the shipped weights {100 * res['shipped']['train_coverage'][0]:.1f}% / "
-                 f"{100 * res['shipped']['train_coverage'][1]:.1f}%" if "shipped" in res else "") + "."]
+              + (f"; the shipped model {100 * train_cov(res['shipped'])[0]:.1f}% / "
+                 f"{100 * train_cov(res['shipped'])[1]:.1f}%" if "shipped" in res else "") + "."]
     for name, rows in (("leave one family out", lofo), ("leave one sensor out", loso)):
         rel = summarise_rows(rows)["reliability"]
         lines += ["", f"Sigma, {name}: mean error of trusted / `uncertain` estimates "
@@ -150,6 +157,7 @@ def _fold(fitter: FoldFitter, train: set[str], inner: list[set[str]], test: list
     out = run_fold(fitter, frozenset(train), [frozenset(g) for g in inner], test, grid=GRID)
     print(f"  setting {out['setting']}, inner CV " + ", ".join(
         f"{t['hidden']}/{t['weight_decay']}: {t['mean_deg']:.2f}°" for t in out["cv"]) +
+        "; sigma CV " + ", ".join(f"{t['hidden']}: {t['coverage_deviation']:.3f}" for t in out["sigma_cv"]) +
         f" ({time.perf_counter() - t0:.0f} s)", flush=True)
     return out
 
@@ -200,7 +208,8 @@ def run_all(args: argparse.Namespace) -> dict[str, Any]:
     t1 = time.perf_counter()
     fitter.prefit([(fs, h, w) for fs in sorted(sets, key=sorted) for h, w in GRID], workers=args.workers)
     print(f"{len(sets) * len(GRID)} fits ({time.perf_counter() - t1:.0f} s)", flush=True)
-    slim = ("setting", "cv", "sigma_weights", "train_coverage", "rows")
+    slim = ("setting", "cv", "sigma_weights", "sigma_setting", "sigma_cv", "train_coverage",
+            "loglinear_train_coverage", "rows")
     sensors = {s: {f for f, v in FAMILIES.items() if v.sensor == s} for s in sorted({v.sensor for v in FAMILIES.values()})}
     for fam in FAMILIES:
         print(f"leave out family {fam}", flush=True)
@@ -220,10 +229,12 @@ def run_all(args: argparse.Namespace) -> dict[str, Any]:
         model = out["model"]
         model.meta.update({"draws": 2, "setting_by": "leave-one-family-out CV",
                            "sigma_weights": [round(w, 4) for w in out["sigma_weights"]]})
-        args.out.write_text(json.dumps(model.to_json(), separators=(",", ":")) + "\n")
+        doc = {**model.to_json(), "sigma": out["sigma_model"].to_json()}
+        args.out.write_text(json.dumps(doc, separators=(",", ":")) + "\n")
         print(f"wrote {args.out} ({args.out.stat().st_size} bytes); sigma weights for SIGMA_WEIGHTS"
               f"['keypoint_refined']: ({', '.join(f'{w:.4f}' for w in out['sigma_weights'])})")
-        res["shipped"] = {k: out[k] for k in ("setting", "cv", "sigma_weights", "train_coverage")}
+        res["shipped"] = {k: out[k] for k in ("setting", "cv", "sigma_weights", "sigma_setting", "sigma_cv",
+                                              "train_coverage", "loglinear_train_coverage")}
     args.json.write_text(json.dumps(res, default=str))
     print(f"wrote {args.json} ({time.perf_counter() - t0:.0f} s in all)")
     return res

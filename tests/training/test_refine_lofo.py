@@ -62,7 +62,8 @@ def test_folds_never_fit_on_held_out_families_and_share_fits(rows):
     assert fitter.fit(frozenset({"a1"}), 4, 0.01) is fitter.fit(frozenset({"a1"}), 4, 0.01)
     fold = run_fold(fitter, train, [frozenset({"a1"}), frozenset({"b1"})], rows["c1"], grid=[(4, 0.01)])
     assert fold["model"].meta["families"] == ["a1", "b1"] and len(fold["sigma_weights"]) == 11
-    one, two = fold["train_coverage"]  # on the rows it was fitted on: 68% within 1 sigma
+    one, two = fold["train_coverage"]  # on the out-of-group predictions it was calibrated on
+    assert fold["sigma_model"].meta["hidden"] == fold["sigma_setting"] and len(fold["sigma_cv"]) == 4
     assert one == pytest.approx(0.68, abs=0.06) and one <= two <= 1.0
     assert len(fold["rows"]) == 12 and all(r["sigma_deg"] > 0 for r in fold["rows"])
     with pytest.raises(ValueError, match="two inner groups"):

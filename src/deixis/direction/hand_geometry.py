@@ -46,6 +46,7 @@ import numpy as np
 from deixis.camera import Intrinsics
 from deixis.direction.axes import orient_direction, pca_axis, principal_axes, thin_end_sign
 from deixis.direction.plane_sweep import plane_sweep_paper, plane_sweep_reference
+from deixis.direction.refine import MODEL_PATH
 from deixis.direction.registry import (
     DEFAULT_METHOD,
     DIRECTION_METHODS,
@@ -55,6 +56,7 @@ from deixis.direction.registry import (
     register_method,
 )
 from deixis.direction.result import DirectionEstimate
+from deixis.direction.sigma_model import load_sigma_model
 from deixis.direction.uncertainty import predict_sigma
 from deixis.errors import InputError
 from deixis.noise import NoiseModel, davis_kahan_bound, sigma_star
@@ -197,8 +199,10 @@ def estimate_direction(
     tip = part[int(np.argmax(tip_t))]
     s_star = sigma_star_m if sigma_star_m is not None else sigma_star(part, noise, axes[:, 2])
     bound = davis_kahan_bound(plam, s_star, n_points=len(part))
+    qmodel = load_sigma_model(params.get("model") or MODEL_PATH) if name == "keypoint_refined" else None
     sig = predict_sigma(name, direction=direction, origin=pmean, points_used=len(part),
-                        n_points=len(p), bound_deg=bound.bound_deg, notes=notes, info=info)
+                        n_points=len(p), bound_deg=bound.bound_deg, notes=notes, info=info,
+                        quantile_model=qmodel)
     return DirectionEstimate(
         status="ok",
         direction=direction,

@@ -12,8 +12,8 @@ and predicts the correction of ``keypoint_line``'s ``(theta, phi)``.
 
 The shipped model was trained on all six families of :mod:`deixis.synth.variation` (seeds
 other than the benchmark's and the check set's) with simulated detector keypoints; its size and
-regularisation were chosen by leave-one-family-out cross-validation, and its sigma weights
-(:data:`deixis.direction.uncertainty.SIGMA_WEIGHTS`) fitted on the out-of-fold corrections
+regularisation were chosen by leave-one-family-out cross-validation, and its sigma model
+(:mod:`deixis.direction.sigma_model`, the file's ``"sigma"`` block) fitted on the out-of-fold corrections
 (``benchmarks/train_direction_refine.py``, :mod:`deixis.training.refine_lofo`). What it does on
 a family it never saw is estimated by the same procedure with one family (or one sensor's two
 families) held out of every step: the README's leave-one-out table.

@@ -14,12 +14,18 @@ with one weight vector per method (:data:`SIGMA_WEIGHTS`), fitted by least squar
 error on the *tuning* family only (``kinect_v1-a`` of :mod:`deixis.synth.variation`, the
 benchmark's seed and the development seed 1 pooled; the fit is
 ``fit_sigma_weights``, run by ``benchmarks/bench_accuracy.py --fit-sigma``) — except for
-``keypoint_refined``, whose weights are fitted with its model on all six families' training
-seeds, on out-of-fold corrections (``benchmarks/train_direction_refine.py``) — then spread (its
-non-constant weights scaled) and shifted so 68% of that family's errors fall within 1 sigma and
-about 95% within 2 (chosen over the plain shift by cross-validation by capture inside the tuning
-family). The reliability tables of the README check it on the
-held-out families (for ``keypoint_refined``: on the left-out family of each leave-one-out fold).
+``keypoint_refined`` — then spread (its non-constant weights scaled) and shifted so 68% of that
+family's errors fall within 1 sigma and about 95% within 2 (chosen over the plain shift by
+cross-validation by capture inside the tuning family). The reliability tables of the README
+check it on the held-out families.
+
+``keypoint_refined`` takes its sigma from a learned model instead
+(:mod:`deixis.direction.sigma_model`, passed as ``quantile_model``): two quantiles of the error
+predicted from these features and the refinement's inputs, blended, fitted with the refinement
+on all six families' training seeds, on out-of-fold corrections
+(``benchmarks/train_direction_refine.py``). No spread of one log-linear score put 95% of its
+errors within 2 sigma with 68% within 1 (about 91% did); its log-linear weights stay in
+:data:`SIGMA_WEIGHTS` for a model file without the learned sigma.
 
 An estimate is ``uncertain`` when the finger is near end-on (estimated axis within 15 deg of
 the line of sight: depth sees a blob), when fewer than 15 points carry the axis, or when
@@ -40,7 +46,11 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["SIGMA_WEIGHTS", "SigmaPrediction", "fit_sigma_weights", "sigma_features", "predict_sigma"]
+from deixis.direction.refine import refine_features
+from deixis.direction.sigma_model import QuantileSigma
+
+__all__ = ["SIGMA_WEIGHTS", "SigmaPrediction", "fit_sigma_weights", "predict_sigma", "quantile_inputs",
+           "sigma_features"]
 
 #: Below this angle to the line of sight a finger is near end-on (``uncertain``).
 END_ON_DEG = 15.0
@@ -106,17 +116,31 @@ def sigma_features(*, direction: np.ndarray, origin: np.ndarray, points_used: in
     ])
 
 
+def quantile_inputs(features: np.ndarray, info: dict[str, Any]) -> np.ndarray | None:
+    """The blended-quantile sigma model's inputs: the sigma features and the refinement's
+    inputs (None without ``keypoint_line``'s frame angles)."""
+    x = refine_features(info)
+    return None if x is None else np.r_[features, x]
+
+
 def predict_sigma(method: str, *, direction: np.ndarray, origin: np.ndarray, points_used: int,
                   n_points: int, bound_deg: float | None, notes: Sequence[str],
-                  info: dict[str, Any], weights: Sequence[float] | None = None) -> SigmaPrediction:
+                  info: dict[str, Any], weights: Sequence[float] | None = None,
+                  quantile_model: QuantileSigma | None = None) -> SigmaPrediction:
     """``sigma_deg`` and the ``uncertain`` flag of one estimate (``weights`` instead of the
-    method's :data:`SIGMA_WEIGHTS`, e.g. those fitted inside a cross-validation fold)."""
+    method's :data:`SIGMA_WEIGHTS`, e.g. those fitted inside a cross-validation fold; a
+    ``quantile_model`` (:mod:`deixis.direction.sigma_model`) instead of log-linear weights for
+    ``keypoint_refined`` where the keypoint frame angles exist)."""
     f = sigma_features(direction=direction, origin=origin, points_used=points_used, n_points=n_points,
                        bound_deg=bound_deg, notes=notes, info=info)
     if method in ("keypoint_line", "keypoint_refined") and info.get("length_px") is None:
         method = "distal_line"  # it fell back to distal_line
-    w = np.asarray(SIGMA_WEIGHTS.get(method, _GENERIC) if weights is None else weights, dtype=np.float64)
-    sigma = float(np.clip(np.exp(float(f @ w)), 0.5, 90.0))
+    x = quantile_inputs(f, info) if quantile_model is not None and method == "keypoint_refined" else None
+    if x is not None and quantile_model is not None:
+        sigma = float(quantile_model.sigma_deg(x))
+    else:
+        w = np.asarray(SIGMA_WEIGHTS.get(method, _GENERIC) if weights is None else weights, dtype=np.float64)
+        sigma = float(np.clip(np.exp(float(f @ w)), 0.5, 90.0))
     los = _los_angle(direction, origin)
     reasons = []
     if los < END_ON_DEG:

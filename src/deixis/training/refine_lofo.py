@@ -4,8 +4,10 @@ A *fold* holds some generator families out. Inside the training families only, t
 setting (hidden units, weight decay) is chosen by cross-validation that leaves one training
 family out at a time (:func:`family_cv`); the chosen setting's out-of-fold corrections give the
 training rows the sigma model is fitted on (:func:`sigma_fit`), so the sigma sees corrections
-of a model that did not train on the rows, as at run time. The model refitted on every
-training row and those sigma weights are then applied to the held-out families' benchmark rows
+of a model that did not train on the rows, as at run time (the blended-quantile sigma of
+:func:`quantile_sigma_fit`, its width chosen leaving one inner group out; and the log-linear
+weights of :func:`sigma_fit`, the fallback). The model refitted on every
+training row and that sigma model are then applied to the held-out families' benchmark rows
 (:func:`evaluate_rows`), which no choice read.
 
 Rows come from :func:`deixis.training.direction_refine.collect_rows` (``keypoint_line`` once
@@ -28,10 +30,18 @@ import numpy as np
 
 from deixis.direction.keypoints import keypoint_frame
 from deixis.direction.refine import RefineModel, apply_correction, refine_features
-from deixis.direction.uncertainty import fit_sigma_weights, predict_sigma, sigma_features
+from deixis.direction.sigma_model import QuantileSigma
+from deixis.direction.uncertainty import (
+    fit_sigma_weights,
+    predict_sigma,
+    quantile_inputs,
+    sigma_features,
+)
 from deixis.training.direction_refine import axis_errors_deg, fit_refine_model, training_arrays
+from deixis.training.sigma_quantile import fit_quantile_sigma
 
-__all__ = ["GRID", "FoldFitter", "corrected", "evaluate_rows", "family_cv", "run_fold", "sigma_fit"]
+__all__ = ["GRID", "FoldFitter", "corrected", "evaluate_rows", "family_cv", "quantile_sigma_fit", "run_fold",
+           "sigma_fit"]
 
 #: Settings (hidden units, weight decay) the inner cross-validation chooses among.
 GRID: tuple[tuple[int, float], ...] = ((64, 0.01), (128, 0.01), (128, 0.03))
@@ -146,27 +156,52 @@ def _sigma_inputs(row: dict[str, Any], d: np.ndarray, info: dict[str, Any]) -> d
             "n_points": row["n_points"], "bound_deg": row["bound_deg"], "notes": row["notes"], "info": info}
 
 
-def sigma_fit(kept: Sequence[dict[str, Any]], delta_deg: np.ndarray) -> tuple[tuple[float, ...], tuple[float, float]]:
-    """Sigma weights of ``keypoint_refined`` fitted on rows corrected by out-of-fold ``delta_deg``
-    (rows with keypoint information only, as the shipped weights), and the shares of those rows'
-    errors within 1 and 2 of the fitted sigmas."""
-    feats, errs = [], []
-    for r, dl in zip(kept, delta_deg, strict=True):
+def _sigma_rows(kept: Sequence[dict[str, Any]], delta_deg: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]:
+    """(sigma features, quantile-model inputs, axis errors, row indices) of the rows with the
+    keypoint frame angles, corrected by ``delta_deg``."""
+    feats, qx, errs, idx = [], [], [], []
+    for k, (r, dl) in enumerate(zip(kept, delta_deg, strict=True)):
         d, info = corrected(r, dl)
-        if info.get("length_px") is None:
+        f = sigma_features(**_sigma_inputs(r, d, info))
+        x = quantile_inputs(f, info)
+        if info.get("length_px") is None or x is None:
             continue
-        feats.append(sigma_features(**_sigma_inputs(r, d, info)))
+        feats.append(f)
+        qx.append(x)
         errs.append(np.degrees(np.arccos(min(1.0, abs(float(d @ r["truth"]))))))
-    f, e = np.array(feats), np.array(errs)
+        idx.append(k)
+    return np.array(feats), np.array(qx), np.array(errs), idx
+
+
+def sigma_fit(kept: Sequence[dict[str, Any]], delta_deg: np.ndarray) -> tuple[tuple[float, ...], tuple[float, float]]:
+    """Log-linear sigma weights of ``keypoint_refined`` (the fallback of a model file without a
+    quantile sigma) fitted on rows corrected by out-of-fold ``delta_deg`` (rows with keypoint
+    information only), and the shares of those rows' errors within 1 and 2 of the fitted sigmas."""
+    f, _, e, _ = _sigma_rows(kept, delta_deg)
     w = fit_sigma_weights(f, e, coverage_2sigma=0.95)
     sig = np.clip(np.exp(f @ np.asarray(w)), 0.5, 90.0)
     return w, (float(np.mean(e <= sig)), float(np.mean(e <= 2 * sig)))
 
 
+def quantile_sigma_fit(kept: Sequence[dict[str, Any]], delta_deg: np.ndarray, groups: Sequence[Any]
+                       ) -> tuple[QuantileSigma, list[dict[str, Any]], tuple[float, float]]:
+    """The blended-quantile sigma model (:mod:`deixis.training.sigma_quantile`) fitted on rows
+    corrected by out-of-fold ``delta_deg``, its width chosen leaving one of ``groups`` (one label
+    per row) out at a time; with its table and the shares of the rows' errors within 1 and 2
+    sigma of the out-of-group quantile predictions the blend was calibrated on."""
+    _, x, e, idx = _sigma_rows(kept, delta_deg)
+    model, table = fit_quantile_sigma(x, e, np.asarray(groups)[idx])
+    chosen = next(t for t in table if t["hidden"] == model.meta["hidden"])
+    return model, table, (chosen["within_1sigma"], chosen["within_2sigma"])
+
+
 def evaluate_rows(rows: Sequence[dict[str, Any]], model: RefineModel | None,
-                  sigma_weights: Sequence[float] | None) -> list[dict[str, Any]]:
+                  sigma_weights: Sequence[float] | None,
+                  sigma_model: QuantileSigma | None = None) -> list[dict[str, Any]]:
     """Per-sample rows in :func:`deixis.evaluation.runner.summarise_rows`'s layout for the
-    benchmark rows corrected by ``model`` (None: ``keypoint_line``) with ``sigma_weights``."""
+    benchmark rows corrected by ``model`` (None: ``keypoint_line``) with ``sigma_weights`` (or
+    ``sigma_model`` where it applies)."""
     out = []
     for r in rows:
         x = refine_features(r["info"])
@@ -174,7 +209,8 @@ def evaluate_rows(rows: Sequence[dict[str, Any]], model: RefineModel | None,
         d, info = corrected(r, delta)
         has_kp = info.get("length_px") is not None
         p = predict_sigma("keypoint_refined" if model is not None else "keypoint_line",
-                          **_sigma_inputs(r, d, info), weights=sigma_weights if has_kp else None)
+                          **_sigma_inputs(r, d, info), weights=sigma_weights if has_kp else None,
+                          quantile_model=sigma_model if model is not None else None)
         truth = np.asarray(r["truth"], float)
         axis = float(np.degrees(np.arccos(min(1.0, abs(float(d @ truth))))))
         signed = float(np.degrees(np.arccos(np.clip(float(d @ truth), -1.0, 1.0))))
@@ -195,7 +231,10 @@ def run_fold(fitter: FoldFitter, train: frozenset[str], inner: Sequence[frozense
     setting, oof, table, sel = family_cv(fitter, train, inner, grid)
     kept = [r for r, s in zip(fitter.kept, sel, strict=True) if s]
     weights, coverage = sigma_fit(kept, oof)
+    group_of = {f: k for k, g in enumerate(inner) for f in g}
+    sigma_model, sigma_table, q_coverage = quantile_sigma_fit(kept, oof, [group_of[r["family"]] for r in kept])
     model = fitter.fit(train, *setting)
     return {"setting": setting, "cv": table, "model": model, "sigma_weights": weights,
-            "train_coverage": coverage,
-            "rows": evaluate_rows(test_rows, model, weights) if test_rows else []}
+            "sigma_model": sigma_model, "sigma_cv": sigma_table, "sigma_setting": sigma_model.meta["hidden"],
+            "train_coverage": q_coverage, "loglinear_train_coverage": coverage,
+            "rows": evaluate_rows(test_rows, model, weights, sigma_model) if test_rows else []}
