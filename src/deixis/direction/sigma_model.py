@@ -78,7 +78,7 @@ class QuantileSigma:
         return out
 
     def sigma_deg(self, x: np.ndarray) -> np.ndarray:
-        out: np.ndarray = np.clip(np.exp(self.log_sigma(x)), 0.5, 90.0)
+        out: np.ndarray = np.minimum(np.maximum(np.exp(self.log_sigma(x)), 0.5), 90.0)  # np.clip
         return out
 
     def to_json(self) -> dict[str, Any]:

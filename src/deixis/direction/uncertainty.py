@@ -134,7 +134,7 @@ def quantile_inputs(features: np.ndarray, info: dict[str, Any]) -> np.ndarray | 
     """The blended-quantile sigma model's inputs: the sigma features and the refinement's
     inputs (None without ``keypoint_line``'s frame angles)."""
     x = refine_features(info)
-    return None if x is None else np.r_[features, x]
+    return None if x is None else np.concatenate((features, x))
 
 
 def predict_sigma(method: str, *, direction: np.ndarray, origin: np.ndarray, points_used: int,
