@@ -76,7 +76,10 @@ def _lateral_width(points: np.ndarray, center: np.ndarray, axis: np.ndarray, ray
     if nw < 1e-6 or len(points) < 3:
         return float("nan")
     s = (points - center) @ (w / nw)
-    return _quantile(s, 0.9) - _quantile(s, 0.1)
+    # both quantiles (nearest rank, as _quantile) from one partial sort
+    k_lo, k_hi = int(round(0.1 * (len(s) - 1))), int(round(0.9 * (len(s) - 1)))
+    part = partitioned(s, (k_lo, k_hi))
+    return float(part[k_hi]) - float(part[k_lo])
 
 
 def distal_line(points: np.ndarray, axes: np.ndarray, *, human_center: np.ndarray | None = None,
