@@ -269,7 +269,10 @@ def _rays_by_row(flat: np.ndarray, intr: Intrinsics, undistort: bool) -> np.ndar
 
 def backproject(uv: np.ndarray, z: np.ndarray | float, intr: Intrinsics, *, undistort: bool = True) -> np.ndarray:
     """Camera-frame points (m) of pixels at z depths: :func:`pixel_rays` times z."""
-    q = np.asarray(uv, dtype=np.float64)
+    if isinstance(uv, np.ndarray) and uv.dtype.kind in "iu" and not (intr.distortion and undistort):
+        q = uv  # integer pixels convert exactly inside the subtraction: no float copy first
+    else:
+        q = np.asarray(uv, dtype=np.float64)
     zz = np.asarray(z, dtype=np.float64)
     if q.ndim != 2 or zz.shape not in ((), (len(q),)):  # one pixel, or depths to broadcast
         rays = pixel_rays(q, intr, undistort=undistort)
