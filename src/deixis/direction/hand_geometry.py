@@ -199,7 +199,9 @@ def estimate_direction(
     tip = part[int(np.argmax(tip_t))]
     s_star = sigma_star_m if sigma_star_m is not None else sigma_star(part, noise, axes[:, 2])
     bound = davis_kahan_bound(plam, s_star, n_points=len(part))
-    qmodel = load_sigma_model(params.get("model") or MODEL_PATH) if name == "keypoint_refined" else None
+    # the learned sigma of the refinement's model file (read once it refined this estimate)
+    refined = name == "keypoint_refined" and "correction_deg" in info
+    qmodel = load_sigma_model(params.get("model") or MODEL_PATH) if refined else None
     sig = predict_sigma(name, direction=direction, origin=pmean, points_used=len(part),
                         n_points=len(p), bound_deg=bound.bound_deg, notes=notes, info=info,
                         quantile_model=qmodel)
