@@ -5,6 +5,8 @@ principal axis."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from deixis._numeric import median, norm3, sub_rows
@@ -14,8 +16,24 @@ __all__ = ["eigh_sym", "mean_and_eigenvalues", "orient_direction", "pca_axis", "
 
 # ``np.linalg.eigh`` calls this LAPACK kernel after argument checks and inside an errstate
 # context that together cost more than solving a 3x3 system; called directly it gives the same
-# numbers (the same routine on the same matrix)
-_EIGH_LO = getattr(getattr(np.linalg, "_umath_linalg", None), "eigh_lo", None)
+# numbers (the same routine on the same matrix). It is a private numpy name: it is used only when
+# it exists and gives np.linalg.eigh's answer on a test matrix at import.
+
+
+def _private_eigh() -> Any:
+    fn = getattr(getattr(np.linalg, "_umath_linalg", None), "eigh_lo", None)
+    if fn is None:
+        return None
+    a = np.array([[2.0, 0.3, -0.1], [0.3, 1.0, 0.2], [-0.1, 0.2, 0.5]])
+    try:
+        w, v = fn(a, signature="d->dd")
+        w0, v0 = np.linalg.eigh(a)
+        return fn if np.array_equal(w, w0) and np.array_equal(v, v0) else None
+    except Exception:  # a numpy whose private kernel changed: the public eigh is used
+        return None
+
+
+_EIGH_LO = _private_eigh()
 
 
 _DESCENDING = [2, 1, 0]
