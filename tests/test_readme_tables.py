@@ -71,3 +71,16 @@ def test_the_leave_one_out_tables_are_marked_blocks():
     rows = [r for r in lofo.splitlines() if r.startswith("| ") and not r.startswith("| held out")]
     assert rows[1].startswith("| **leave one family out** (6 folds) | 1104 |")
     assert rows[2].startswith("| **leave one sensor out** (3 folds) | 1104 |")
+
+
+def test_the_hand_direction_speed_table_is_the_default_methods_block():
+    """``bench_hand_direction.py --write-readme`` writes the default method's timing block, one
+    row per hand distance it measures."""
+    from deixis.direction import DEFAULT_METHOD
+
+    mod = _load("bench_hand_direction")
+    text = (ROOT / "README.md").read_text()
+    block = text.split(f"<!-- bench_hand_direction {DEFAULT_METHOD} -->")[1].split(
+        f"<!-- /bench_hand_direction {DEFAULT_METHOD} -->")[0]
+    rows = [r for r in block.splitlines() if r.startswith("| ") and r[2].isdigit()]
+    assert [float(r.split()[1]) for r in rows] == list(mod.DISTANCES_M)
