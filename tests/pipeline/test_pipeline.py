@@ -72,6 +72,12 @@ def test_config_file_and_errors(tmp_path):
         load_config(p)
     with pytest.raises(InputError, match="does not exist"):
         load_config(tmp_path / "none.yaml")
+    p.write_text("method: keypoint_refned\n")  # a typo: refused at load, not a silently missing ray
+    with pytest.raises(InputError, match=r"c.yaml: pipeline config: method must be one of \[.*'keypoint_refined'"):
+        load_config(p)
+    with pytest.raises(InputError, match="method must be one of"):
+        PipelineConfig().override(method="foo")
+    assert PipelineConfig().override(method="pca").method == "pca"
 
 
 def test_truth_detector_needs_annotations():

@@ -28,6 +28,7 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
+from deixis.direction.registry import DIRECTION_METHODS
 from deixis.direction.skeleton import RAY_MODELS
 from deixis.errors import InputError
 from deixis.io.structured import parse_structured, read_text
@@ -70,6 +71,10 @@ class PipelineConfig:
             raise InputError(f"pipeline config: arm_decision must be kinematics or gesture, got {self.arm_decision!r}")
         if self.gesture not in ("landmarks", "cnn", "truth"):
             raise InputError(f"pipeline config: gesture must be landmarks, cnn or truth, got {self.gesture!r}")
+        if self.method is not None and self.method not in DIRECTION_METHODS:
+            # checked here, not per hand: a typo would otherwise only drop every hand_geometry ray
+            raise InputError(f"pipeline config: method must be one of {sorted(DIRECTION_METHODS)}, "
+                             f"got {self.method!r}")
         for k in ("max_gap", "min_frames", "heartbeat_every", "max_episode_frames"):
             v = getattr(self, k)
             if isinstance(v, bool) or not isinstance(v, int) or v < (0 if k == "max_gap" else 1):
