@@ -1,3 +1,4 @@
+import itertools
 import json
 
 import pytest
@@ -56,6 +57,20 @@ def test_bad_frames_are_counted_and_the_run_goes_on():
         assert p.frames_dropped == 1
     assert len([r for r in res if r.frame is not None]) == 11
     assert res[5].error == "unreadable depth"
+
+
+def test_episodes_ended_by_the_source_end_carry_the_last_frame():
+    # an episode still open when the source ends is closed at the last frame processed: its index
+    # and time, also after dropped frames (the frame count was used, 28 here, a frame never seen)
+    src = list(itertools.islice(SyntheticSequenceSource(demo_scene(), frames=60), 30))  # a 40-frame gesture cut
+    broken = src[:3] + [SourceItem(i, src[i].timestamp, None, "unreadable colour") for i in (3, 4)] + src[5:]
+    cfg = PipelineConfig(detector="truth", gesture="truth", ray_models=("fused", "hand_geometry", "shoulder_wrist"))
+    with Pipeline(cfg) as p:
+        res = list(p.run(broken))
+    ended = [e for e in res[-1].events if e.kind == "episode_ended"]
+    assert ended, "the schedule points through frame 29: an episode is open at the end"
+    assert all(e.frame_index == 29 == res[-1].index and e.t == res[-1].timestamp for e in ended)
+    assert p.frames_seen == 28
 
 
 def test_config_file_and_errors(tmp_path):

@@ -104,8 +104,9 @@ class Pipeline:
         #: source items taken by :meth:`run` (frames, dropped or not)
         self.items_read = 0
         self.frames_dropped = 0
-        #: the timestamp (s) of the last frame processed
+        #: the timestamp (s) and source index of the last frame processed
         self.last_timestamp_s = 0.0
+        self.last_index = 0
         #: seconds without a good frame after which heartbeats report the source as stalled
         self.stall_s = 1.0
         #: monotonic clock (s) of the last readable frame :meth:`run` took
@@ -167,7 +168,7 @@ class Pipeline:
         idx = self.frames_seen if index is None else index
         self.frames_seen += 1
         t = frame.timestamp
-        self.last_timestamp_s = t
+        self.last_timestamp_s, self.last_index = t, idx
         timing: dict[str, float] = {}
         t0 = time.perf_counter() - (detect_ms or 0.0) / 1e3
         det, gestures = self._detect(frame, detections, gestures, timing)
@@ -327,8 +328,9 @@ class Pipeline:
         return rays, primary
 
     def finish(self) -> list[Event]:
-        """End open episodes (at the end of a finite source)."""
-        return self.episode_stage.finish(self.last_timestamp_s, self.frames_seen)
+        """End open episodes (at the end of a finite source), at the last frame processed: its
+        time and its index (not the count of frames seen, which dropped frames make smaller)."""
+        return self.episode_stage.finish(self.last_timestamp_s, self.last_index)
 
     # ----------------------------------------------------------------------------------------
     def run(self, source: Iterable[SourceItem], sinks: Iterable[Sink] = (), *,
