@@ -72,3 +72,27 @@ def test_real_jpeg(sample_data):
 def test_depth_to_metres_rejects_bad_scale():
     with pytest.raises(InputError, match="depth_scale"):
         depth_to_metres(np.ones((2, 2)), 0.0)
+
+
+def test_depth_in_the_wrong_unit_is_refused(sample_data, tmp_path):
+    # a real D435 frame (uint16 millimetres, people at 2.2-2.4 m, the wall at 3 m) written the
+    # ways a user gets the unit wrong: each would give rays 1000 times too short or too long
+    mm = cv2.imread(str(sample_data / "realsense-two-people-pointing" / "depth" / "00025.png"), cv2.IMREAD_UNCHANGED)
+    ok = read_depth(sample_data / "realsense-two-people-pointing" / "depth" / "00025.png", 0.001)
+    assert 2.0 < float(np.median(ok[ok > 0])) < 3.5
+    cv2.imwrite(str(tmp_path / "metres.png"), np.round(mm / 1000).astype(np.uint16))  # metres in a 16-bit PNG
+    with pytest.raises(InputError, match=r"metres.png: median depth 0.00[23] m \(raw units x depth_scale 0.001\); "
+                                         r"expected 0.05-50 m .*is the file in metres"):
+        read_depth(tmp_path / "metres.png", 0.001)
+    with pytest.raises(InputError, match=r"median depth 2\d\d\d m \(raw units x depth_scale 1\).*too large"):
+        read_depth(sample_data / "realsense-two-people-pointing" / "depth" / "00025.png", 1.0)
+    cv2.imwrite(str(tmp_path / "mm.tiff"), mm.astype(np.float32))  # millimetres as float
+    with pytest.raises(InputError, match=r"mm.tiff: median depth 2\d\d\d m \(float values read as metres\)"):
+        read_depth(tmp_path / "mm.tiff")
+    np.save(tmp_path / "mm.npy", mm.astype(np.float32))
+    with pytest.raises(InputError, match=r"mm.npy: median depth 2\d\d\d m"):
+        read_depth(tmp_path / "mm.npy")
+    np.save(tmp_path / "m.npy", (mm / 1000).astype(np.float32))  # float metres: right
+    assert np.allclose(read_depth(tmp_path / "m.npy"), ok, atol=1e-6)
+    # no readings at all, or a few: nothing to judge the unit by
+    assert not read_depth(write_depth_png(tmp_path / "zero.png", np.zeros((480, 640), np.float32))).any()

@@ -16,7 +16,12 @@ from deixis.errors import InputError
 from deixis.io.image_header import check_image_size, max_pixels
 from deixis.io.paths import check_input_file
 
-__all__ = ["IMAGE_SUFFIXES", "depth_to_metres", "read_color", "read_depth", "write_color", "write_depth_png"]
+__all__ = ["DEPTH_RANGE_M", "IMAGE_SUFFIXES", "check_depth_range", "depth_to_metres", "read_color", "read_depth",
+           "write_color", "write_depth_png"]
+
+#: the median valid depth (m) any RGB-D camera reads; outside it the file's unit is not what the
+#: camera file's depth_scale says (millimetres read as metres, metres as millimetres)
+DEPTH_RANGE_M = (0.05, 50.0)
 
 #: file endings the image writers accept
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
@@ -79,6 +84,32 @@ def depth_to_metres(raw: np.ndarray, depth_scale: float) -> np.ndarray:
     return d
 
 
+def check_depth_range(depth_m: np.ndarray, where: str, how: str) -> np.ndarray:
+    """``depth_m`` unchanged when its median valid depth lies in :data:`DEPTH_RANGE_M`.
+
+    A depth image in another unit than its reader assumes (metres in a PNG read with
+    ``depth_scale`` 0.001, millimetres in a float TIFF, a camera file with ``depth_scale: 1``)
+    would give rays a thousand times too short or too long; it is refused, naming the scale used
+    (``how``). Images with fewer than 50 valid readings (on a 4-pixel grid) are not judged.
+
+    Raises:
+        InputError: the median valid depth is outside :data:`DEPTH_RANGE_M`.
+    """
+    d = np.asarray(depth_m)
+    grid = d[::4, ::4] if d.ndim == 2 and d.size >= 4096 else d
+    valid = grid[grid > 0]
+    if valid.size < 50:
+        return depth_m
+    med = float(np.median(valid))
+    lo, hi = DEPTH_RANGE_M
+    if lo <= med <= hi:
+        return depth_m
+    hint = ("is the file in metres or the depth_scale too small?" if med < lo else
+            "is the file in millimetres (float images are read as metres) or the depth_scale too large?")
+    raise InputError(f"{where}: median depth {med:.4g} m ({how}); expected {lo:g}-{hi:g} m from an RGB-D camera: "
+                     f"{hint} (depth_scale 0.001 for millimetre PNGs, 0.000125 for the SR305)")
+
+
 def read_depth(path: str | Path, depth_scale: float = 0.001) -> np.ndarray:
     """Read a depth image as (H, W) float32 metres.
 
@@ -88,10 +119,13 @@ def read_depth(path: str | Path, depth_scale: float = 0.001) -> np.ndarray:
         depth_scale: metres per raw unit for integer images (0.001 for millimetres).
 
     Raises:
-        InputError: the file is missing, not decodable, 8-bit or has several channels.
+        InputError: the file is missing, not decodable, 8-bit or has several channels, or its
+            depth is not in metres after ``depth_scale`` (:func:`check_depth_range`).
     """
     p = Path(path)
     _check_file(p, "depth image")
+    where = f"depth image {p}"
+    raw_how, float_how = f"raw units x depth_scale {depth_scale:g}", "float values read as metres"
     if p.suffix.lower() == ".npy":
         try:
             raw = np.load(p, allow_pickle=False, mmap_mode="r")  # the header only, no pixels yet
@@ -107,8 +141,8 @@ def read_depth(path: str | Path, depth_scale: float = 0.001) -> np.ndarray:
                              f"integer raw units")
         raw = np.asarray(raw)
         if np.issubdtype(raw.dtype, np.floating):
-            return depth_to_metres(raw, 1.0)
-        return depth_to_metres(raw, depth_scale)
+            return check_depth_range(depth_to_metres(raw, 1.0), where, float_how)
+        return check_depth_range(depth_to_metres(raw, depth_scale), where, raw_how)
     raw = _decode(p, "depth image")
     if raw is None:
         raise InputError(f"depth image {p} could not be decoded (truncated or not an image)")
@@ -121,9 +155,9 @@ def read_depth(path: str | Path, depth_scale: float = 0.001) -> np.ndarray:
             f"depth image {p} is 8-bit; expected 16-bit depth (e.g. millimetres) or float32 metres"
         )
     if raw.dtype == np.uint16:
-        return depth_to_metres(raw, depth_scale)
+        return check_depth_range(depth_to_metres(raw, depth_scale), where, raw_how)
     if raw.dtype == np.float32:
-        return depth_to_metres(raw, 1.0)
+        return check_depth_range(depth_to_metres(raw, 1.0), where, float_how)
     raise InputError(f"depth image {p} has dtype {raw.dtype}; expected uint16 or float32")
 
 

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from deixis.errors import InputError
-from deixis.io.images import depth_to_metres
+from deixis.io.images import check_depth_range, depth_to_metres
 
 __all__ = [
     "CAMERA_INFO",
@@ -115,7 +115,8 @@ def depth_from_msg(msg: Any, depth_scale: float) -> np.ndarray:
             f"or 32FC1 (metres)"
         )
     arr = image_array(msg)
-    return depth_to_metres(arr, 1.0 if enc == "32FC1" else depth_scale)
+    how = "32FC1, read as metres" if enc == "32FC1" else f"{enc} raw units x depth_scale {depth_scale:g}"
+    return check_depth_range(depth_to_metres(arr, 1.0 if enc == "32FC1" else depth_scale), "depth image", how)
 
 
 def camera_info_dict(msg: Any) -> dict[str, Any]:
