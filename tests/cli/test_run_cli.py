@@ -85,3 +85,46 @@ def test_sigterm_closes_bag_and_mcap_cleanly(tmp_path):
     assert counts["/deixis/events"] > 0 and counts["/deixis/markers"] > 0
     summary = make_reader(mc.open("rb")).get_summary()
     assert summary is not None and summary.statistics.message_count > 0
+
+
+def _real_folder(sample_data, out, names, metres=()):
+    """A copy of real D435 frames; the depth of those in ``metres`` written in metres (a user's slip)."""
+    import shutil
+
+    import cv2
+    import numpy as np
+
+    rec = sample_data / "realsense-two-people-pointing"
+    (out / "color").mkdir(parents=True)
+    (out / "depth").mkdir()
+    shutil.copy(rec / "camera.json", out / "camera.json")
+    for n in names:
+        shutil.copy(rec / "color" / n, out / "color" / n)
+        mm = cv2.imread(str(rec / "depth" / n), cv2.IMREAD_UNCHANGED)
+        cv2.imwrite(str(out / "depth" / n), np.round(mm / 1000).astype(np.uint16) if n in metres else mm)
+    return out
+
+
+def test_real_frames_in_the_wrong_unit(sample_data, tmp_path, capsys):
+    # one frame's depth in metres: dropped with the reason, the run goes on
+    rec = _real_folder(sample_data, tmp_path / "one", ["00020.png", "00021.png", "00022.png"], metres=["00021.png"])
+    fr = tmp_path / "f.jsonl"
+    assert main(["run", str(rec), "--frames-out", str(fr), "--quiet"]) == 0
+    rows = [json.loads(x) for x in fr.read_text().splitlines()]
+    assert [bool(r["error"]) for r in rows] == [False, True, False]
+    assert "median depth 0.00" in rows[1]["error"] and "is the file in metres" in rows[1]["error"]
+    assert rows[0]["people"] and rows[2]["people"]
+    assert "3 frames" in capsys.readouterr().out
+    # every frame in metres: bad input (exit 2) naming the first reason, not "0 with pointing"
+    rec = _real_folder(sample_data, tmp_path / "all", ["00020.png", "00021.png"], metres=["00020.png", "00021.png"])
+    assert main(["run", str(rec), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "none of its 2 frame(s) could be read; the first: 00020: depth image" in err
+    assert "expected 0.05-50 m" in err
+    assert main(["scene", "fit", str(rec), "--out", str(tmp_path / "s.yaml")]) == 2
+    assert "no readable frame; the first: 00020: depth image" in capsys.readouterr().err
+
+
+def test_unknown_method_is_refused_before_the_run(tmp_path, capsys):
+    assert main(["run", "synth", "--frames", "5", "--method", "keypoint_refned", "--quiet"]) == 2
+    assert "method must be one of" in capsys.readouterr().err

@@ -179,6 +179,7 @@ def _run(args: argparse.Namespace) -> int:
     n, pointing_frames, t0, last = 0, 0, time.perf_counter(), 0.0
     episodes: list[EpisodeRecord] = []
     failed = None
+    first_error = ""
     try:
         total = source.length
         if args.frames is not None and args.source != "synth" and total is not None:
@@ -205,6 +206,7 @@ def _run(args: argparse.Namespace) -> int:
                 episodes += res.ended_episodes
                 continue
             n += 1
+            first_error = first_error or res.error
             pointing_frames += bool(res.rays)
             episodes += res.ended_episodes
             if source.live and not args.quiet and time.perf_counter() - last > 1.0:
@@ -237,6 +239,8 @@ def _run(args: argparse.Namespace) -> int:
     if failed is not None:
         print(one_line(f"deixis run: write failed, run stopped after frame {n - 1}: {failed}"), file=sys.stderr)
         return 1
+    if n and pipe.frames_seen == 0:  # every frame unreadable: bad input, not a run with nobody pointing
+        raise InputError(f"{args.source}: none of its {n} frame(s) could be read; the first: {first_error}")
     return 0
 
 

@@ -53,13 +53,14 @@ def _run(args: argparse.Namespace) -> int:
     src = open_source(args.source, args.camera, start=0, frames=args.frames, scene=None, topics={})
     depths: list[Any] = []
     camera = None
-    skipped = 0
+    skipped, first_error = 0, ""
     try:
         for item in src:
             if len(depths) >= args.frames:
                 break
             if item.frame is None:
                 skipped += 1
+                first_error = first_error or item.error or ""
                 continue
             camera = camera or item.frame.camera
             if item.frame.depth_z.shape != depths[0].shape if depths else False:
@@ -69,7 +70,7 @@ def _run(args: argparse.Namespace) -> int:
     finally:
         src.close()
     if camera is None:
-        raise InputError(f"{args.source}: no readable frame")
+        raise InputError(f"{args.source}: no readable frame" + (f"; the first: {first_error}" if first_error else ""))
     planes = fit_planes(depths, camera, max_planes=args.max_planes, tol_m=args.tol, min_share=args.min_share)
     if not planes:
         raise InputError(f"{args.source}: no plane holds {args.min_share:.0%} of the depth points")
