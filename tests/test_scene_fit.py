@@ -59,3 +59,25 @@ def test_real_room_back_and_side_wall(sample_data):
     side = [p for p in planes if p.name.startswith("wall") and abs(p.normal[0]) > 0.9]
     assert side, [(p.name, p.normal) for p in planes]  # the mirror-door wall on the right
     assert side[0].point[0] > 0.8
+
+
+def test_panel_grid_columns_and_rows_as_the_camera_sees_them(sample_data):
+    # the real room has no cam2world: up is the image's up (-y); 3x2 is 3 columns left to right
+    # and 2 rows top to bottom (it was 2 columns of 3 when world z was taken as up)
+    from deixis.scene_fit import world_up
+
+    folder = sample_data / "realsense-two-people-pointing"
+    cam = load_camera(folder / "camera.json")
+    depths = [read_depth(p, cam.depth_scale) for p in sorted((folder / "depth").glob("*.png"))[:10]]
+    wall = fit_planes(depths, cam)[0]
+    assert world_up(cam).tolist() == [0.0, -1.0, 0.0]
+    panels = panel_grid(wall, cols=3, rows=2, up=world_up(cam))
+    c = np.array([p["center"] for p in panels])
+    px = np.array([cam.intrinsics.fx * x / z + cam.intrinsics.cx for x, _, z in c])
+    py = np.array([cam.intrinsics.fy * y / z + cam.intrinsics.cy for _, y, z in c])
+    assert [p["id"] for p in panels] == ["P1", "P2", "P3", "P4", "P5", "P6"]
+    assert px[0] < px[1] < px[2] and px[3] < px[4] < px[5]  # columns left to right in the image
+    assert np.all(py[:3] < py[3:].min())  # the first row above the second
+    # a world frame with z up (a camera with a pose): the same layout against world z
+    rot = np.array([[1.0, 0, 0, 0], [0, 0, 1, 0], [0, -1, 0, 0], [0, 0, 0, 1]])  # camera -> world: y down -> -z
+    assert world_up(Camera(cam.intrinsics, cam2world=rot)).tolist() == [0.0, 0.0, 1.0]

@@ -76,7 +76,7 @@ def run_real_demo(out_dir: str | Path, data: str | Path | None = None, *, mcap: 
     from deixis.outputs.overlay import draw_result
     from deixis.outputs.records import event_to_json
     from deixis.pipeline import Pipeline, PipelineConfig
-    from deixis.scene_fit import fit_planes, panel_grid, scene_dict
+    from deixis.scene_fit import fit_planes, panel_grid, scene_dict, world_up
     from deixis.sources.files import ImageFolderSource
     from deixis.targets import scene_from_dict
 
@@ -89,7 +89,7 @@ def run_real_demo(out_dir: str | Path, data: str | Path | None = None, *, mcap: 
     walls = [p for p in planes if p.name.startswith("wall")]
     # panels on the back wall only: scene planes are unbounded, and a ray that leaves the seen
     # part of the room would "hit" panels on a side wall's far extension
-    targets = panel_grid(max(walls, key=lambda p: p.inliers), cols=3, rows=2) if walls else []
+    targets = panel_grid(max(walls, key=lambda p: p.inliers), cols=3, rows=2, up=world_up(cam)) if walls else []
     scene_file = out / "scene.yaml"
     scene_data = scene_dict(planes, targets)
     scene_file.write_text(yaml.safe_dump(scene_data, sort_keys=False, default_flow_style=None))

@@ -36,7 +36,7 @@ import numpy as np
 from deixis.camera import Camera, backproject, transform_points
 from deixis.errors import InputError
 
-__all__ = ["FittedPlane", "fit_planes", "panel_grid", "scene_dict"]
+__all__ = ["FittedPlane", "fit_planes", "panel_grid", "scene_dict", "world_up"]
 
 log = logging.getLogger(__name__)
 
@@ -121,6 +121,13 @@ def _ransac(pts: np.ndarray, tol: float, iters: int, rng: np.random.Generator) -
     return nrm, float(c0 @ nrm), inl
 
 
+def world_up(camera: Camera) -> np.ndarray:
+    """"Up" in the frame planes are fitted in: world z when the camera has a pose (REP 103),
+    else the image's up (-y in the OpenCV camera frame)."""
+    has_pose = not np.allclose(camera.cam2world, np.eye(4))
+    return np.array([0.0, 0.0, 1.0]) if has_pose else np.array([0.0, -1.0, 0.0])
+
+
 def fit_planes(depth_frames: Sequence[np.ndarray], camera: Camera, *, max_planes: int = 4, step: int = 4,
                tol_m: float = 0.03, min_share: float = 0.05, iters: int = 600, vertical_tol_deg: float = 15.0,
                seed: int = 0) -> list[FittedPlane]:
@@ -131,8 +138,7 @@ def fit_planes(depth_frames: Sequence[np.ndarray], camera: Camera, *, max_planes
         raise InputError(f"only {total} valid depth points: too few to find planes")
     rng = np.random.default_rng(seed)
     cam_pos = camera.cam2world[:3, 3]
-    has_pose = not np.allclose(camera.cam2world, np.eye(4))
-    up = np.array([0.0, 0.0, 1.0]) if has_pose else np.array([0.0, -1.0, 0.0])
+    up = world_up(camera)
     out: list[FittedPlane] = []
     counts: dict[str, int] = {}
     rest, rest_grid = pts, grid
@@ -172,10 +178,16 @@ def fit_planes(depth_frames: Sequence[np.ndarray], camera: Camera, *, max_planes
 
 
 def panel_grid(plane: FittedPlane, *, cols: int = 3, rows: int = 2, size_m: float = 0.6, gap_m: float = 0.3,
-               prefix: str = "P") -> list[dict[str, object]]:
-    """``cols`` x ``rows`` square panels centred on a plane's inliers (scene-YAML target dicts)."""
+               prefix: str = "P", up: Sequence[float] = (0.0, 0.0, 1.0)) -> list[dict[str, object]]:
+    """``cols`` x ``rows`` square panels centred on a plane's inliers (scene-YAML target dicts).
+
+    Columns run left to right as seen from the camera and rows top to bottom (``P1`` top left),
+    with ``up`` the frame's up: pass :func:`world_up` of the camera the planes were fitted with
+    (world z by default; the camera frame's up is -y).
+    """
     n = plane.normal
-    helper = np.array([0.0, 0.0, 1.0]) if abs(n[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    up_v = np.asarray(up, float) / np.linalg.norm(up)
+    helper = up_v if abs(float(n @ up_v)) < 0.9 else np.roll(up_v, 1)  # a floor or ceiling: any in-plane axis
     u = np.cross(helper, n)
     u /= np.linalg.norm(u)
     v = np.cross(n, u)

@@ -39,7 +39,7 @@ def _run(args: argparse.Namespace) -> int:
     import yaml
 
     from deixis.batch.recordings import open_source
-    from deixis.scene_fit import fit_planes, panel_grid, scene_dict
+    from deixis.scene_fit import fit_planes, panel_grid, scene_dict, world_up
     from deixis.targets import scene_from_dict
 
     if args.frames < 1:
@@ -79,7 +79,8 @@ def _run(args: argparse.Namespace) -> int:
         walls = [p for p in planes if p.name.startswith("wall")]
         if not walls:
             raise InputError("--panels: no wall was found to put panels on")
-        targets = panel_grid(max(walls, key=lambda p: p.inliers), cols=panels[0], rows=panels[1])
+        targets = panel_grid(max(walls, key=lambda p: p.inliers), cols=panels[0], rows=panels[1],
+                             up=world_up(camera))
     data = scene_dict(planes, targets)
     scene_from_dict(data, str(args.out))  # what we write must load
     head = [f"# scene fitted by `deixis scene fit` from {len(depths)} depth frame(s) of {args.source}",
