@@ -48,6 +48,8 @@ def _run(args: argparse.Namespace) -> int:
         raise InputError(f"--max-planes must be at least 1, got {args.max_planes}")
     if not 0 < args.tol < 1:
         raise InputError(f"--tol must be in (0, 1) metres, got {args.tol}")
+    if not 0 < args.min_share < 1:  # -1 let every speck of depth be a plane; 2 could never be met
+        raise InputError(f"--min-share must be a share of the points in (0, 1), got {args.min_share}")
     panels = _grid(args.panels) if args.panels else None
     check_output_file(args.out, args.overwrite, "--out")
     src = open_source(args.source, args.camera, start=0, frames=args.frames, scene=None, topics={})

@@ -1,0 +1,31 @@
+import pytest
+import yaml
+
+from deixis.cli import main
+
+
+@pytest.mark.parametrize(
+    ("extra", "match"),
+    [
+        (["--min-share", "-1"], "--min-share must be a share of the points in (0, 1), got -1.0"),
+        (["--min-share", "2"], "--min-share must be a share of the points in (0, 1), got 2.0"),
+        (["--tol", "0"], "--tol must be in (0, 1) metres"),
+        (["--panels", "3by2"], "--panels: expected COLSxROWS such as 3x2"),
+        (["--max-planes", "0"], "--max-planes must be at least 1"),
+    ],
+)
+def test_bad_options(sample_data, tmp_path, capsys, extra, match):
+    src = sample_data / "realsense-two-people-pointing"
+    assert main(["scene", "fit", str(src), "--out", str(tmp_path / "s.yaml"), *extra]) == 2
+    assert match in capsys.readouterr().err
+    assert not (tmp_path / "s.yaml").exists()
+
+
+def test_fit_real_room_with_panels(sample_data, tmp_path, capsys):
+    src = sample_data / "realsense-two-people-pointing"
+    out = tmp_path / "s.yaml"
+    assert main(["scene", "fit", str(src), "--out", str(out), "--frames", "10", "--panels", "3x2"]) == 0
+    data = yaml.safe_load(out.read_text())
+    assert data["planes"][0]["name"] == "wall" and len(data["targets"]) == 6
+    assert {t["plane"] for t in data["targets"]} == {"wall"}
+    assert "6 targets; 10 frames, 0 skipped" in capsys.readouterr().out
