@@ -1,4 +1,4 @@
-"""Keeping MediaPipe's native (C++) log lines off the terminal.
+"""Keeping MediaPipe's (and OpenCV's, libpng's) native log lines off the terminal.
 
 MediaPipe's graphs log through absl/glog from their own threads straight to file descriptor 2
 ("INFO: Created TensorFlow Lite XNNPACK delegate", "W0000 ... inference_feedback_manager"), which
@@ -19,10 +19,14 @@ import threading
 
 __all__ = ["NATIVE_LINE", "filter_native_stderr"]
 
-#: lines of absl/glog/TFLite: "W0000 00:00:...", "I1215 ...", "INFO: Created TensorFlow Lite ..."
+#: lines of absl/glog/TFLite: "W0000 00:00:...", "I1215 ...", "INFO: Created TensorFlow Lite ...";
+#: and OpenCV's and libpng's about an image they could not decode ("[ WARN:0@0.906] global
+#: grfmt_png.cpp:779 ...", "libpng error: PNG input buffer is incomplete"), which deixis reports
+#: itself, naming the file ("could not be decoded (truncated or not an image)")
 NATIVE_LINE = re.compile(
     rb"^(?:[IWE]\d{4} \d\d:\d\d:[\d.]+ +\d+ [\w.]+:\d+\]|INFO: Created TensorFlow Lite|"
-    rb"WARNING: All log messages before absl::InitializeLog)")
+    rb"WARNING: All log messages before absl::InitializeLog|\[ ?(?:WARN|INFO):\d+@[\d.]+\] |"
+    rb"libpng (?:error|warning): )")
 _started = False
 
 
