@@ -128,3 +128,29 @@ def test_real_frames_in_the_wrong_unit(sample_data, tmp_path, capsys):
 def test_unknown_method_is_refused_before_the_run(tmp_path, capsys):
     assert main(["run", "synth", "--frames", "5", "--method", "keypoint_refned", "--quiet"]) == 2
     assert "method must be one of" in capsys.readouterr().err
+
+
+def test_json_lines_to_standard_output(sample_data, tmp_path):
+    # '-' writes the per-frame results (or the events) to standard output, through a pipe, with
+    # the run's summary on stderr so stdout holds JSON Lines alone; no file named '-' appears
+    import os
+    from pathlib import Path
+
+    import deixis
+
+    rec = _real_folder(sample_data, tmp_path / "rec", ["00020.png", "00021.png"])
+    cmd = [sys.executable, "-m", "deixis", "run", str(rec), "--quiet"]
+    env = {**os.environ, "PYTHONPATH": str(Path(deixis.__file__).parents[1])}  # this deixis, from tmp_path too
+    kw = {"capture_output": True, "text": True, "timeout": 300, "cwd": tmp_path, "env": env}
+    out = subprocess.run([*cmd, "--frames-out", "-"], **kw)
+    assert out.returncode == 0, out.stderr
+    rows = [json.loads(x) for x in out.stdout.splitlines()]
+    assert [r["frame"] for r in rows] == [0, 1] and all(r["people"] for r in rows)
+    assert "2 frames in" in out.stderr
+    ev = subprocess.run([*cmd, "--events", "-"], **kw)
+    assert ev.returncode == 0, ev.stderr
+    kinds = [json.loads(x)["event"] for x in ev.stdout.splitlines()]
+    assert kinds[0] == "log_started" and kinds.count("heartbeat") == 2
+    assert not (tmp_path / "-").exists()
+    both = subprocess.run([*cmd, "--events", "-", "--frames-out", "-"], **kw)
+    assert both.returncode == 2 and "cannot both be '-'" in both.stderr

@@ -31,9 +31,11 @@ def _build(p: argparse.ArgumentParser) -> None:
     p.add_argument("--detector", default=None, choices=["mediapipe", "onnx", "darknet", "truth"])
     p.add_argument("--gesture", default=None, choices=["landmarks", "cnn", "truth"])
     p.add_argument("--method", default=None, help="hand direction method")
-    p.add_argument("--events", type=Path, default=None, help="events, JSON Lines (flushed per event)")
+    p.add_argument("--events", type=Path, default=None,
+                   help="events, JSON Lines (flushed per event); '-': standard output")
     p.add_argument("--frames-out", type=Path, default=None,
-                   help="per-frame results, JSON Lines: people, hands, arm decisions with reasons, rays")
+                   help="per-frame results, JSON Lines: people, hands, arm decisions with reasons, rays; "
+                        "'-': standard output")
     p.add_argument("--record", type=Path, default=None, help="MCAP recording for Foxglove")
     p.add_argument("--ros-out", type=Path, default=None, help="ROS 2 bag of results")
     p.add_argument("--foxglove", action="store_true", help="serve live visualisation (Foxglove WebSocket)")
@@ -87,6 +89,23 @@ def check_run_args(args: argparse.Namespace) -> None:
                          "--calibration": args.calibration, "--camera": args.camera})
 
 
+def _stdout_option(args: argparse.Namespace) -> str | None:
+    """The one JSON Lines option given as '-' (standard output), now pointing at /dev/stdout."""
+    given = [opt for opt, attr in (("--events", "events"), ("--frames-out", "frames_out"))
+             if getattr(args, attr) is not None and str(getattr(args, attr)) == "-"]
+    if len(given) > 1:
+        raise InputError("--events and --frames-out cannot both be '-' (standard output); give one a file")
+    if given and args.resume:
+        raise InputError("--resume reads the --events file of the interrupted run; '-' is not a file")
+    for opt in given:
+        setattr(args, opt.removeprefix("--").replace("-", "_"), STDOUT)
+    return given[0] if given else None
+
+
+#: where '-' writes: the process' standard output (a terminal, a pipe or the shell's redirect)
+STDOUT = Path("/dev/stdout")
+
+
 def _check_resumable(args: argparse.Namespace) -> None:
     if args.events is None or not args.events.is_file():
         raise InputError("--resume needs the --events file of the interrupted run")
@@ -99,7 +118,7 @@ def _sinks(args: argparse.Namespace, scene: Any) -> list[Any]:
     if args.frames_out is not None:
         from deixis.outputs.frames import FramesJsonlSink
 
-        sinks.append(FramesJsonlSink(args.frames_out, overwrite=args.overwrite))
+        sinks.append(FramesJsonlSink(args.frames_out, overwrite=args.overwrite or args.frames_out == STDOUT))
     if args.overlay is not None:
         from deixis.outputs.overlay import OverlaySink
 
@@ -131,7 +150,9 @@ def _run(args: argparse.Namespace) -> int:
         over["detector"] = over["detector"] or "truth"
         over["gesture"] = over["gesture"] or "truth"
     cfg = cfg.override(**over)
+    piped = _stdout_option(args)
     check_run_args(args)
+    report = sys.stderr if piped else sys.stdout  # standard output carries the JSON Lines alone
     args.start = 0
     events, state = None, None
     from deixis.outputs import resume as rs
@@ -160,7 +181,8 @@ def _run(args: argparse.Namespace) -> int:
         pipe = pipeline_from_config(cfg)
         sinks = _sinks(args, pipe.scene)
         if events is None and args.events is not None:  # last: a refused output leaves no new log
-            events = JsonlEventSink(args.events, overwrite=args.overwrite, fsync_interval_s=args.fsync_interval,
+            events = JsonlEventSink(args.events, overwrite=args.overwrite or args.events == STDOUT,
+                                    fsync_interval_s=args.fsync_interval,
                                     header=rs.log_header(args.source, source, cfg))
         if events is not None:
             sinks.insert(0, events)
@@ -229,13 +251,13 @@ def _run(args: argparse.Namespace) -> int:
         pipe.close()
     dt = time.perf_counter() - t0
     print(f"{n} frames in {dt:.1f} s ({n / max(dt, 1e-9):.1f} fps), {pipe.frames_dropped} dropped, "
-          f"{pointing_frames} with pointing, {len(episodes)} episode(s)")
+          f"{pointing_frames} with pointing, {len(episodes)} episode(s)", file=report)
     offset = events.episode_offset if events is not None else 0
     for d in episodes:
         aim = f"-> {d.target} ({d.plane})" if d.target else (
             f"-> the {d.plane}" if d.plane else "-> nothing (no scene)" if pipe.scene is None else "-> nothing")
         print(f"  episode {d.episode + offset}: person {d.person} {d.arm} "
-              f"{d.t_start:.2f}-{d.t_end or 0:.2f} s {aim}")
+              f"{d.t_start:.2f}-{d.t_end or 0:.2f} s {aim}", file=report)
     if failed is not None:
         print(one_line(f"deixis run: write failed, run stopped after frame {n - 1}: {failed}"), file=sys.stderr)
         return 1

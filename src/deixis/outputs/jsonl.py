@@ -28,6 +28,7 @@ import json
 import logging
 import math
 import os
+import stat
 import time
 from pathlib import Path
 from typing import Any
@@ -103,6 +104,8 @@ class JsonlEventSink(Sink):
             raise InputError(f"{self.kind} file {self.path} is in use by another deixis run (locked); "
                              f"wait for it or choose another file") from None
         self._fd: int | None = fd
+        #: fsync only a regular file: a pipe or terminal (``/dev/stdout``) has nothing to sync
+        self._syncable = stat.S_ISREG(os.fstat(fd).st_mode)
         if not append and os.path.isfile(self.path):
             os.ftruncate(fd, 0)
         self._good = os.fstat(fd).st_size if os.path.isfile(self.path) else 0  # end of the last complete frame
@@ -125,7 +128,7 @@ class JsonlEventSink(Sink):
                 n = os.write(fd, view)
                 view = view[n:]
             now = time.monotonic()
-            if now - self._last_sync >= self.fsync_interval_s:
+            if self._syncable and now - self._last_sync >= self.fsync_interval_s:
                 os.fsync(fd)
                 self._last_sync = now
         except OSError as exc:
@@ -192,7 +195,8 @@ class JsonlEventSink(Sink):
         if fd is None:
             return
         try:
-            os.fsync(fd)
+            if self._syncable:
+                os.fsync(fd)
         except OSError as exc:
             self._fd = fd
             self._fail(exc, self.last_frame)
