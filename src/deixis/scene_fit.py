@@ -178,7 +178,7 @@ def fit_planes(depth_frames: Sequence[np.ndarray], camera: Camera, *, max_planes
 
 
 def panel_grid(plane: FittedPlane, *, cols: int = 3, rows: int = 2, size_m: float = 0.6, gap_m: float = 0.3,
-               prefix: str = "P", up: Sequence[float] = (0.0, 0.0, 1.0)) -> list[dict[str, object]]:
+               prefix: str = "P", up: Sequence[float] | np.ndarray = (0.0, 0.0, 1.0)) -> list[dict[str, object]]:
     """``cols`` x ``rows`` square panels centred on a plane's inliers (scene-YAML target dicts).
 
     Columns run left to right as seen from the camera and rows top to bottom (``P1`` top left),
