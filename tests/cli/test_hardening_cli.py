@@ -24,10 +24,13 @@ def test_version_and_debug_anywhere(capsys):
 
 def test_help_shows_defaults(capsys):
     for args, want in ((["demo", "--help"], "(default: 2024)"), (["batch", "--help"], "--workers"),
-                       (["run", "--help"], "(default: 8765)"), (["estimate", "--help"], "keypoint_line")):
+                       (["run", "--help"], "(default: 8765)"), (["estimate", "--help"], "keypoint_line"),
+                       (["run", "--help"], "(default: mediapipe; synth: truth"),
+                       (["run", "--help"], "(default: fused,shoulder_wrist,hand_geometry,index_finger;"),
+                       (["run", "--help"], "hand direction method: keypoint_refined (default)")):
         with pytest.raises(SystemExit):
             cli.build_parser().parse_args(args)
-        assert want in capsys.readouterr().out
+        assert want in " ".join(capsys.readouterr().out.split())  # argparse wraps lines
 
 
 def test_internal_errors_exit_1_with_a_debug_note(monkeypatch, capsys):

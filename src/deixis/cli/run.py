@@ -26,11 +26,20 @@ def _build(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scene", type=Path, default=None,
                    help="scene YAML (planes and targets, see the README); 'example': the shipped example scene")
     p.add_argument("--calibration", type=Path, default=None, help="calibration profiles (JSON)")
-    p.add_argument("--camera", type=Path, default=None, help="camera file (image folders, seed data sets)")
-    p.add_argument("--ray-models", default=None, help="comma-separated ray models (e.g. fused,hand_geometry)")
-    p.add_argument("--detector", default=None, choices=["mediapipe", "onnx", "darknet", "truth"])
-    p.add_argument("--gesture", default=None, choices=["landmarks", "cnn", "truth"])
-    p.add_argument("--method", default=None, help="hand direction method")
+    p.add_argument("--camera", type=Path, default=None,
+                   help="camera file (image folders, seed data sets; default: the folder's camera.json)")
+    from deixis.cli.estimate import _methods_help
+    from deixis.pipeline.config import RAY_MODEL_NAMES, PipelineConfig
+
+    dflt = PipelineConfig()  # the options override the --config file, whose keys default to these
+    p.add_argument("--ray-models", default=None,
+                   help=f"comma-separated ray models, any of {', '.join(RAY_MODEL_NAMES)} "
+                        f"(default: {','.join(dflt.ray_models)}; the first makes the episodes)")
+    p.add_argument("--detector", default=None, choices=["mediapipe", "onnx", "darknet", "truth"],
+                   help=f"hand and person detector (default: {dflt.detector}; synth: truth, the generator's boxes)")
+    p.add_argument("--gesture", default=None, choices=["landmarks", "cnn", "truth"],
+                   help=f"pointing-gesture classifier (default: {dflt.gesture}; synth: truth)")
+    p.add_argument("--method", default=None, help=f"hand direction method: {_methods_help()}")
     p.add_argument("--events", type=Path, default=None,
                    help="events, JSON Lines (flushed per event); '-': standard output")
     p.add_argument("--frames-out", type=Path, default=None,
