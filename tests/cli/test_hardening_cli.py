@@ -170,3 +170,12 @@ def test_mediapipe_native_log_lines_are_silenced_unless_verbose(tmp_path):
     assert "W0000" not in quiet.stderr and "XNNPACK" not in quiet.stderr and "absl" not in quiet.stderr
     loud = subprocess.run([str(script), "detect", str(img), "-v"], capture_output=True, text=True, timeout=120)
     assert loud.returncode == 0 and ("XNNPACK" in loud.stderr or "W0000" in loud.stderr)
+
+
+def test_an_unknown_option_is_reported_by_its_command(capsys):
+    # "deixis run SRC --json" (run has no --json): the run command's usage and name, exit 2
+    assert main(["run", "synth", "--json"]) == 2
+    err = capsys.readouterr().err
+    assert "deixis run: error: unrecognized arguments: --json" in err and "usage: deixis run" in err
+    assert main(["--bogus"]) == 2
+    assert "deixis: error: unrecognized arguments: --bogus" in capsys.readouterr().err

@@ -64,10 +64,23 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--max-pixels", type=int, default=None,
                         help="largest image accepted, in pixels (default 50,000,000; env DEIXIS_MAX_PIXELS)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    commands: dict[str, argparse.ArgumentParser] = {}
     for name, (_, build, help_text) in _COMMANDS.items():
         sp = sub.add_parser(name, help=help_text, description=help_text, formatter_class=_Formatter)
         build(sp)
+        commands[name] = sp
+    parser.set_defaults(_parsers=commands)
     return parser
+
+
+def _parse(parser: argparse.ArgumentParser, argv: list[str]) -> argparse.Namespace:
+    """``parser.parse_args``, but an unknown option is reported by its command's parser (its
+    usage, "deixis run: error: ..."), not by the top-level one."""
+    args, extra = parser.parse_known_args(argv)
+    commands = vars(args).pop("_parsers", {})  # the namespace keeps only the options
+    if extra:
+        commands.get(getattr(args, "command", None), parser).error(f"unrecognized arguments: {' '.join(extra)}")
+    return args
 
 
 def _split_globals(argv: list[str]) -> tuple[list[str], dict[str, bool]]:
@@ -143,7 +156,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             filter_native_stderr()
     parser = build_parser()
     try:
-        args = parser.parse_args(argv)
+        args = _parse(parser, argv)
     except SystemExit as exc:  # argparse exits 2 on bad usage, 0 on --help
         return int(exc.code or 0)
     args.debug, args.verbose = flags["debug"], flags["verbose"]
