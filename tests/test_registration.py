@@ -68,3 +68,24 @@ def test_azure_kinect_real_capture(sample_data):
     good = back > 0
     rel = np.abs(back[good] - pd[ok][good, 2]) / back[good]
     assert np.median(rel) < 0.01
+
+
+def test_register_to_color_camera_on_the_real_capture(sample_data):
+    # the colour camera a registered frame is in: colour intrinsics, z, cam2world of the colour
+    # sensor; a point of the colour frame reaches the same world point through both cameras
+    from deixis.io.cameras import load_camera
+    from deixis.registration import register_to_color_camera
+
+    folder = sample_data / "azure-kinect-capture"
+    cam = load_camera(folder / "calibration.json")  # the factory file, read as an Azure Kinect's
+    assert cam.intrinsics.shape == (576, 640) and cam.color_intrinsics.shape == (720, 1280)
+    depth = read_depth(folder / "derived_depth_640x576_mm_uint16.png", cam.depth_scale)
+    reg, ccam = register_to_color_camera(depth, cam)
+    assert reg.shape == (720, 1280) and ccam.intrinsics is cam.color_intrinsics
+    assert np.array_equal(reg, register_depth_to_color(depth, cam.intrinsics, cam.color_intrinsics, cam.depth2color))
+    p_color = np.array([0.1, -0.2, 1.5])
+    p_depth = np.linalg.inv(cam.depth2color) @ np.r_[p_color, 1.0]
+    assert np.allclose(ccam.cam2world @ np.r_[p_color, 1.0], cam.cam2world @ p_depth)
+    # the mug in front of the wall (SOURCE.txt: a mug on a desk in front of a window)
+    mug, wall = reg[450:600, 320:480], reg[150:300, 600:700]
+    assert 0 < np.median(mug[mug > 0]) < np.median(wall[wall > 0])

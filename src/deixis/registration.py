@@ -24,10 +24,17 @@ from functools import lru_cache
 
 import numpy as np
 
-from deixis.camera import DEPTH_ENCODINGS, Intrinsics, check_transform, pixel_rays, project_points
+from deixis.camera import (
+    DEPTH_ENCODINGS,
+    Camera,
+    Intrinsics,
+    check_transform,
+    pixel_rays,
+    project_points,
+)
 from deixis.errors import InputError
 
-__all__ = ["register_depth_to_color", "unproject_pixels"]
+__all__ = ["register_depth_to_color", "register_to_color_camera", "unproject_pixels"]
 
 
 def unproject_pixels(u: np.ndarray, v: np.ndarray, intr: Intrinsics) -> np.ndarray:
@@ -99,3 +106,24 @@ def register_depth_to_color(
             np.minimum.at(zbuf, vv[inside] * color_intr.width + uu[inside], zc[inside])
     zbuf[~np.isfinite(zbuf)] = 0.0
     return zbuf.reshape(color_intr.shape)
+
+
+def register_to_color_camera(depth_m: np.ndarray, camera: Camera) -> tuple[np.ndarray, Camera]:
+    """Depth of an unregistered ``camera`` in its colour image, and the camera it is then in.
+
+    Args:
+        depth_m: (Hd, Wd) float32 metres from the depth sensor (``camera.intrinsics``).
+        camera: a camera with ``color_intrinsics`` and ``depth2color``; its ``cam2world`` is the
+            depth sensor's.
+
+    Returns:
+        (Hc, Wc) float32 z metres in the colour image, and a :class:`Camera` of the colour
+        sensor (z encoding, the same ``depth_scale``, ``cam2world`` of the colour sensor).
+    """
+    if camera.color_intrinsics is None or camera.depth2color is None:
+        raise InputError("camera: registering depth to colour needs its color intrinsics and depth2color")
+    d = register_depth_to_color(depth_m, camera.intrinsics, camera.color_intrinsics, camera.depth2color,
+                                encoding=camera.depth_encoding)
+    cam = Camera(camera.color_intrinsics, depth_scale=camera.depth_scale, depth_encoding="z",
+                 cam2world=camera.cam2world @ np.linalg.inv(camera.depth2color))
+    return d, cam

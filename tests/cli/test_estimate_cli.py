@@ -79,3 +79,16 @@ def test_console_script_runs_and_debug_shows_traceback(files, tmp_path):
            "--depth", str(tmp_path / "nope.png"), "--camera", str(d / "cam.json"), "--hand-box", hb]
     r = subprocess.run(cmd, capture_output=True, text=True)
     assert r.returncode == 2 and "Traceback" in r.stderr
+
+
+def test_unregistered_azure_kinect_capture(sample_data, capsys):
+    # the real Azure Kinect capture: 1280x720 colour, 640x576 depth, its factory calibration.json;
+    # depth is registered to colour (it was refused: "expected registered images of the same size")
+    folder = sample_data / "azure-kinect-capture"
+    args = ["estimate", "--color", str(folder / "derived_color_1280x720.png"),
+            "--depth", str(folder / "derived_depth_640x576_mm_uint16.png"),
+            "--camera", str(folder / "calibration.json"), "--hand-box", "330,420,470,640", "--json"]
+    assert main(args) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["status"] == "ok" and out["points"] > 1000
+    assert 0.2 < out["origin"][2] < 1.5  # the mug on the desk, in the colour camera's frame

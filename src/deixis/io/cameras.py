@@ -182,13 +182,20 @@ def camera_to_dict(camera: Camera) -> dict[str, Any]:
 
 
 def load_camera(path: str | Path) -> Camera:
-    """Load a camera file (JSON, or YAML when the name ends in .yaml/.yml).
+    """Load a camera file (JSON, or YAML when the name ends in .yaml/.yml), or an Azure Kinect
+    factory ``calibration.json`` (:func:`deixis.io.azure_kinect.load_azure_kinect_calibration`
+    with its default modes: NFOV unbinned depth, 720p colour).
 
     Example:
         >>> cam = load_camera("camera.json")  # doctest: +SKIP
     """
     p = Path(path)
     data = load_structured(p, "camera file")
+    if isinstance(data, dict) and "CalibrationInformation" in data:
+        # an Azure Kinect factory calibration.json (k4a's form): NFOV unbinned depth, 720p colour
+        from deixis.io.azure_kinect import load_azure_kinect_calibration
+
+        return load_azure_kinect_calibration(p)
     return camera_from_dict(data, where=f"camera file {p}")
 
 
