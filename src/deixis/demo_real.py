@@ -47,24 +47,6 @@ def _shared_recording() -> Path | None:
     return None
 
 
-def _room_planes(planes: list[Any]) -> list[Any]:
-    """The room's own surfaces for the demo's scene: floor, ceiling and walls, without a plane
-    parallel to the largest wall and more than 30 cm in front of it (a sofa or the people, who
-    stay put over the recording)."""
-    keep = [p for p in planes if p.name.split("_")[0] in ("floor", "ceiling", "wall")]
-    walls = [p for p in keep if p.name.startswith("wall")]
-    if not walls:
-        return keep
-    back = max(walls, key=lambda p: p.inliers)
-    out = []
-    for p in keep:
-        parallel = abs(float(p.normal @ back.normal)) > 0.9
-        in_front = float(back.normal @ (p.point - back.point)) > 0.3
-        if p is back or not (parallel and in_front):
-            out.append(p)
-    return out
-
-
 def run_real_demo(out_dir: str | Path, data: str | Path | None = None, *, mcap: bool = True) -> dict[str, Any]:
     """Run the real act (see the module docstring) into ``out_dir``; returns a summary dict."""
     import yaml
@@ -76,7 +58,7 @@ def run_real_demo(out_dir: str | Path, data: str | Path | None = None, *, mcap: 
     from deixis.outputs.overlay import draw_result
     from deixis.outputs.records import event_to_json
     from deixis.pipeline import Pipeline, PipelineConfig
-    from deixis.scene_fit import fit_planes, panel_grid, scene_dict, world_up
+    from deixis.scene_fit import fit_planes, panel_grid, room_planes, scene_dict, world_up
     from deixis.sources.files import ImageFolderSource
     from deixis.targets import scene_from_dict
 
@@ -85,7 +67,7 @@ def run_real_demo(out_dir: str | Path, data: str | Path | None = None, *, mcap: 
     out.mkdir(parents=True, exist_ok=True)
     cam = load_camera(folder / "camera.json")
     depths = [read_depth(p, cam.depth_scale) for p in sorted((folder / "depth").glob("*.png"))]
-    planes = _room_planes(fit_planes(depths, cam))
+    planes = room_planes(fit_planes(depths, cam))[0]
     walls = [p for p in planes if p.name.startswith("wall")]
     # panels on the back wall only: scene planes are unbounded, and a ray that leaves the seen
     # part of the room would "hit" panels on a side wall's far extension

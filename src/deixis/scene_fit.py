@@ -36,7 +36,7 @@ import numpy as np
 from deixis.camera import Camera, backproject, transform_points
 from deixis.errors import InputError
 
-__all__ = ["FittedPlane", "fit_planes", "panel_grid", "scene_dict", "world_up"]
+__all__ = ["FittedPlane", "fit_planes", "panel_grid", "room_planes", "scene_dict", "world_up"]
 
 log = logging.getLogger(__name__)
 
@@ -175,6 +175,30 @@ def fit_planes(depth_frames: Sequence[np.ndarray], camera: Camera, *, max_planes
         log.info("plane %s: %d points (%.0f%%), rms %.3f m", name, inl.sum(), 100 * inl.sum() / total, rms)
         rest, rest_grid = rest[~inl], rest_grid[~inl]
     return out
+
+
+def room_planes(planes: Sequence[FittedPlane]) -> tuple[list[FittedPlane], list[tuple[FittedPlane, str]]]:
+    """The room's own surfaces, and the planes left out with why.
+
+    Kept: floor, ceiling and walls. Left out: slanted planes (``plane``, ``plane_2``, ...) and a
+    plane parallel to the largest wall more than 30 cm in front of it: a sofa, a table's side or
+    people who stay put over the recording, which would catch every ray aimed past them.
+    """
+    keep = [p for p in planes if p.name.split("_")[0] in ("floor", "ceiling", "wall")]
+    dropped = [(p, "neither floor, ceiling nor wall (slanted)") for p in planes if p not in keep]
+    walls = [p for p in keep if p.name.startswith("wall")]
+    if not walls:
+        return keep, dropped
+    back = max(walls, key=lambda p: p.inliers)
+    out = []
+    for p in keep:
+        parallel = abs(float(p.normal @ back.normal)) > 0.9
+        ahead = float(back.normal @ (p.point - back.point))
+        if p is back or not (parallel and ahead > 0.3):
+            out.append(p)
+        else:
+            dropped.append((p, f"parallel to {back.name} and {ahead:.2f} m in front of it (furniture or people)"))
+    return out, dropped
 
 
 def panel_grid(plane: FittedPlane, *, cols: int = 3, rows: int = 2, size_m: float = 0.6, gap_m: float = 0.3,

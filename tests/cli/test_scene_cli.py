@@ -29,3 +29,17 @@ def test_fit_real_room_with_panels(sample_data, tmp_path, capsys):
     assert data["planes"][0]["name"] == "wall" and len(data["targets"]) == 6
     assert {t["plane"] for t in data["targets"]} == {"wall"}
     assert "6 targets; 10 frames, 0 skipped" in capsys.readouterr().out
+
+
+def test_furniture_and_slanted_planes_are_left_out_unless_asked(sample_data, tmp_path, capsys):
+    # the real room: RANSAC also finds a plane 0.7 m in front of the back wall (the sofa and the
+    # seated man, who stay put) and a slanted one; in a scene they caught 11 of 67 fused rays
+    src = sample_data / "realsense-two-people-pointing"
+    assert main(["scene", "fit", str(src), "--out", str(tmp_path / "room.yaml")]) == 0
+    out = capsys.readouterr().out
+    assert [p["name"] for p in yaml.safe_load((tmp_path / "room.yaml").read_text())["planes"]] == ["wall", "wall_2"]
+    assert "left out wall_3: parallel to wall and 0.70 m in front of it" in out
+    assert "left out plane: neither floor, ceiling nor wall" in out
+    assert main(["scene", "fit", str(src), "--out", str(tmp_path / "all.yaml"), "--all-planes"]) == 0
+    names = [p["name"] for p in yaml.safe_load((tmp_path / "all.yaml").read_text())["planes"]]
+    assert names == ["wall", "wall_2", "plane", "wall_3"]

@@ -22,6 +22,9 @@ def _build(p: argparse.ArgumentParser) -> None:
     p.add_argument("--min-share", type=float, default=0.05, help="least share of the depth points a plane must hold")
     p.add_argument("--panels", default=None, metavar="COLSxROWS",
                    help="also place a grid of 0.6 m panels on the largest wall (e.g. 3x2), for a first try")
+    p.add_argument("--all-planes", action="store_true",
+                   help="keep every plane found; by default slanted planes and planes parallel to the largest "
+                        "wall in front of it (furniture, people who stay put) are left out")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
 
 
@@ -39,7 +42,7 @@ def _run(args: argparse.Namespace) -> int:
     import yaml
 
     from deixis.batch.recordings import open_source
-    from deixis.scene_fit import fit_planes, panel_grid, scene_dict, world_up
+    from deixis.scene_fit import fit_planes, panel_grid, room_planes, scene_dict, world_up
     from deixis.targets import scene_from_dict
 
     if args.frames < 1:
@@ -76,6 +79,12 @@ def _run(args: argparse.Namespace) -> int:
     planes = fit_planes(depths, camera, max_planes=args.max_planes, tol_m=args.tol, min_share=args.min_share)
     if not planes:
         raise InputError(f"{args.source}: no plane holds {args.min_share:.0%} of the depth points")
+    dropped: list[tuple[Any, str]] = []
+    if not args.all_planes:
+        planes, dropped = room_planes(planes)
+        if not planes:
+            raise InputError(f"{args.source}: no floor, ceiling or wall found (pass --all-planes to keep "
+                             f"{', '.join(p.name for p, _ in dropped)})")
     targets: list[dict[str, object]] = []
     if panels:
         walls = [p for p in planes if p.name.startswith("wall")]
@@ -96,6 +105,8 @@ def _run(args: argparse.Namespace) -> int:
         print(f"{p.name:8s} normal [{p.normal[0]:+.2f} {p.normal[1]:+.2f} {p.normal[2]:+.2f}]  "
               f"point [{p.point[0]:+.2f} {p.point[1]:+.2f} {p.point[2]:+.2f}] m  {100 * p.share:4.1f}% of points, "
               f"rms {100 * p.rms_m:.1f} cm")
+    for p, why in dropped:
+        print(f"left out {p.name}: {why} ({100 * p.share:.1f}% of points; --all-planes keeps it)")
     print(f"wrote {args.out} ({len(planes)} planes, {len(targets)} targets; {len(depths)} frames, {skipped} skipped)")
     return 0
 
