@@ -154,3 +154,21 @@ def test_json_lines_to_standard_output(sample_data, tmp_path):
     assert not (tmp_path / "-").exists()
     both = subprocess.run([*cmd, "--events", "-", "--frames-out", "-"], **kw)
     assert both.returncode == 2 and "cannot both be '-'" in both.stderr
+
+
+def test_realsense_without_its_system_library(capsys):
+    # here pyrealsense2 is installed but libusb-1.0.so.0 is not: the message names the library
+    import importlib
+
+    import pytest
+
+    try:
+        importlib.import_module("pyrealsense2")
+    except ModuleNotFoundError:
+        pytest.skip("pyrealsense2 is not installed")
+    except ImportError:
+        assert main(["run", "realsense", "--quiet"]) == 2
+        err = capsys.readouterr().err
+        assert "missing dependency: pyrealsense2 is installed but could not be loaded" in err and "libusb" in err
+        return
+    pytest.skip("pyrealsense2 loads here")

@@ -112,7 +112,9 @@ def _classify(exc: BaseException) -> tuple[int, str]:
 
     name = type(exc).__name__
     if isinstance(exc, MissingDependencyError):
-        return 2, "missing extra"  # the message says what to install; no traceback to ask for
+        # the message says what to install (or, for an installed package that does not load,
+        # what it lacks); no traceback to ask for
+        return 2, "missing dependency" if "could not be loaded" in str(exc) else "missing extra"
     if isinstance(exc, OutputWriteError):
         return 1, "write failed"
     if isinstance(exc, OSError) and exc.errno in _WRITE_ERRNOS:
