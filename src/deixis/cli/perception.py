@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from deixis.cli.common import dumps, register
+from deixis.cli.common import dumps, one_line, register
 from deixis.errors import InputError
 
 
@@ -94,9 +94,20 @@ def _run_detect(args: argparse.Namespace) -> int:
     targets = _overlay_targets(args)
     detector = make_detector(args, static=True)
     clf = make_classifier(args)
+    failed: list[str] = []
     try:
         for path in args.images:
-            img = read_color(path)
+            try:
+                img = read_color(path)
+            except InputError as exc:
+                if len(args.images) == 1:
+                    raise
+                # one bad image of several is reported and skipped; the exit status says so at the end
+                failed.append(str(exc))
+                if args.json:
+                    print(dumps({"image": str(path), "error": str(exc)}))
+                print(one_line(f"deixis detect: skipped {path}: {exc}"), file=sys.stderr)
+                continue
             det = associate(detector.detect(img))
             gestures = [clf(img, h) for h in det.hands]
             hands = []
@@ -128,6 +139,8 @@ def _run_detect(args: argparse.Namespace) -> int:
                 print(f"wrote {targets[path]}", file=sys.stderr if args.json else sys.stdout)  # --json: JSON only
     finally:
         detector.close()
+    if failed:
+        raise InputError(f"{len(failed)} of {len(args.images)} images could not be read; the first: {failed[0]}")
     return 0
 
 
