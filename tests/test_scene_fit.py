@@ -81,3 +81,18 @@ def test_panel_grid_columns_and_rows_as_the_camera_sees_them(sample_data):
     # a world frame with z up (a camera with a pose): the same layout against world z
     rot = np.array([[1.0, 0, 0, 0], [0, 0, 1, 0], [0, -1, 0, 0], [0, 0, 0, 1]])  # camera -> world: y down -> -z
     assert world_up(Camera(cam.intrinsics, cam2world=rot)).tolist() == [0.0, 0.0, 1.0]
+
+
+def test_a_wall_cut_in_two_by_a_person_is_one_plane():
+    # a person-wide slab 1 m in front of the wall from top to bottom cuts the wall into a left
+    # and a right region; each was its own plane (wall, wall_2 on one surface)
+    intr = Intrinsics(525.0, 525.0, 319.5, 239.5, 640, 480)
+    d = _room_depth(intr)
+    d[:, 260:380] = 2.0  # the slab: 120 px, ~0.46 m wide at 2 m
+    d += np.random.default_rng(1).normal(0, 0.005, d.shape).astype(np.float32)
+    planes = fit_planes([d], Camera(intr), max_planes=4)
+    walls = [p for p in planes if abs(p.normal[2]) > 0.99 and abs(p.point[2] - 3.0) < 0.05]
+    assert len(walls) == 1, [(p.name, p.point.round(2).tolist()) for p in planes]
+    wall = walls[0]
+    assert wall.extent_min[0] < -1.0 and wall.extent_max[0] > 1.0  # both sides of the slab
+    assert np.degrees(np.arccos(-wall.normal[2])) < 1.0 and wall.rms_m < 0.01

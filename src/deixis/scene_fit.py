@@ -6,7 +6,8 @@ back-projected on a grid of every ``step``-th pixel and moved into the world fra
 then found one after another by RANSAC: sample three points, keep the plane with the most
 points within ``tol_m``, refit it by least squares to its inliers, keep the largest connected
 image region of them (one surface, not every point near the plane), remove them, and go on. The
-search stops when a plane holds fewer than ``min_share`` of the points.
+search stops when a plane holds fewer than ``min_share`` of the points. A region on a plane
+already found (within 5 degrees and ``2 tol_m``: a wall cut in two by a person) joins it.
 
 Each plane is named by its orientation against "up" (the world z axis of the camera's
 ``cam2world``, or the image's up when the camera has no pose):
@@ -143,8 +144,10 @@ def fit_planes(depth_frames: Sequence[np.ndarray], camera: Camera, *, max_planes
     counts: dict[str, int] = {}
     rest, rest_grid = pts, grid
     cos_v = np.sin(np.radians(vertical_tol_deg))
-    for _ in range(max_planes):
-        if len(rest) < 3 or len(rest) < min_share * total:
+    members: list[np.ndarray] = []  # each plane's inlier points, to refit a plane seen in pieces
+    cos_same = np.cos(np.radians(5.0))
+    for _ in range(3 * max_planes):  # pieces of one plane merged do not count
+        if len(out) >= max_planes or len(rest) < 3 or len(rest) < min_share * total:
             break
         nrm, off, inl = _ransac(rest, tol_m, iters, rng)
         inl = _largest_patch(rest_grid, inl, shape)
@@ -154,9 +157,23 @@ def fit_planes(depth_frames: Sequence[np.ndarray], camera: Camera, *, max_planes
             nrm, off = -nrm, -off
         ip = rest[inl]
         c0 = ip.mean(axis=0)
+        rest, rest_grid = rest[~inl], rest_grid[~inl]
+        same = next((j for j, q in enumerate(out) if abs(float(nrm @ q.normal)) > cos_same
+                     and abs(float((c0 - q.point) @ q.normal)) < 2 * tol_m), None)
+        if same is not None:
+            # another piece of a plane already found (a wall cut in two by a person in front of
+            # it): one plane, refitted to both, not wall, wall_2, wall_3 on the same surface
+            ip = np.vstack([members[same], ip])
+            c0, nrm = ip.mean(axis=0), out[same].normal
         _, _, vt = np.linalg.svd(ip - c0, full_matrices=False)
         nrm = vt[2] if float(vt[2] @ nrm) >= 0 else -vt[2]
-        off = float(c0 @ nrm)
+        rms = float(np.sqrt(np.mean(((ip - c0) @ nrm) ** 2)))
+        if same is not None:
+            q = out[same]
+            out[same] = FittedPlane(q.name, c0, nrm, len(ip), len(ip) / total, rms, ip.min(axis=0), ip.max(axis=0))
+            members[same] = ip
+            log.info("plane %s: another piece, %d points in all", q.name, len(ip))
+            continue
         cam_side = float((cam_pos - c0) @ up)
         upness = float(nrm @ up)
         if upness > np.cos(np.radians(vertical_tol_deg)) and cam_side > 0:
@@ -169,11 +186,10 @@ def fit_planes(depth_frames: Sequence[np.ndarray], camera: Camera, *, max_planes
             base = "plane"
         counts[base] = counts.get(base, 0) + 1
         name = base if counts[base] == 1 else f"{base}_{counts[base]}"
-        rms = float(np.sqrt(np.mean(((ip - c0) @ nrm) ** 2)))
         out.append(FittedPlane(name, c0, nrm, int(inl.sum()), float(inl.sum()) / total, rms,
                                ip.min(axis=0), ip.max(axis=0)))
+        members.append(ip)
         log.info("plane %s: %d points (%.0f%%), rms %.3f m", name, inl.sum(), 100 * inl.sum() / total, rms)
-        rest, rest_grid = rest[~inl], rest_grid[~inl]
     return out
 
 
