@@ -43,3 +43,13 @@ def test_furniture_and_slanted_planes_are_left_out_unless_asked(sample_data, tmp
     assert main(["scene", "fit", str(src), "--out", str(tmp_path / "all.yaml"), "--all-planes"]) == 0
     names = [p["name"] for p in yaml.safe_load((tmp_path / "all.yaml").read_text())["planes"]]
     assert names == ["wall", "wall_2", "plane", "wall_3"]
+
+
+def test_a_data_set_of_stills_is_fitted_on_its_first_sample(tmp_path, capsys):
+    # the seed layout holds unrelated scenes: a per-pixel median over them is no room
+    assert main(["synth", str(tmp_path / "set"), "--count", "3", "--seed", "5"]) == 0
+    capsys.readouterr()
+    assert main(["scene", "fit", str(tmp_path / "set"), "--out", str(tmp_path / "s.yaml"), "--all-planes"]) == 0
+    out = capsys.readouterr().out
+    assert "holds unrelated stills: the planes are fitted to its first sample only" in out
+    assert "; 1 frames, 0 skipped" in out

@@ -56,12 +56,17 @@ def _run(args: argparse.Namespace) -> int:
     panels = _grid(args.panels) if args.panels else None
     check_output_file(args.out, args.overwrite, "--out")
     src = open_source(args.source, args.camera, start=0, frames=args.frames, scene=None, topics={})
+    wanted = args.frames
+    if getattr(src, "stills", False) and wanted > 1:
+        # the seed layout's samples are unrelated scenes: a per-pixel median over them is no room
+        wanted = 1
+        print(f"{args.source} holds unrelated stills: the planes are fitted to its first sample only")
     depths: list[Any] = []
     camera = None
     skipped, first_error = 0, ""
     try:
         for item in src:
-            if len(depths) >= args.frames:
+            if len(depths) >= wanted:
                 break
             if item.frame is None:
                 skipped += 1
