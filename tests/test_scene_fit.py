@@ -59,3 +59,40 @@ def test_real_room_back_and_side_wall(sample_data):
     side = [p for p in planes if p.name.startswith("wall") and abs(p.normal[0]) > 0.9]
     assert side, [(p.name, p.normal) for p in planes]  # the mirror-door wall on the right
     assert side[0].point[0] > 0.8
+
+
+def test_panel_grid_columns_and_rows_as_the_camera_sees_them(sample_data):
+    # the real room has no cam2world: up is the image's up (-y); 3x2 is 3 columns left to right
+    # and 2 rows top to bottom (it was 2 columns of 3 when world z was taken as up)
+    from deixis.scene_fit import world_up
+
+    folder = sample_data / "realsense-two-people-pointing"
+    cam = load_camera(folder / "camera.json")
+    depths = [read_depth(p, cam.depth_scale) for p in sorted((folder / "depth").glob("*.png"))[:10]]
+    wall = fit_planes(depths, cam)[0]
+    assert world_up(cam).tolist() == [0.0, -1.0, 0.0]
+    panels = panel_grid(wall, cols=3, rows=2, up=world_up(cam))
+    c = np.array([p["center"] for p in panels])
+    px = np.array([cam.intrinsics.fx * x / z + cam.intrinsics.cx for x, _, z in c])
+    py = np.array([cam.intrinsics.fy * y / z + cam.intrinsics.cy for _, y, z in c])
+    assert [p["id"] for p in panels] == ["P1", "P2", "P3", "P4", "P5", "P6"]
+    assert px[0] < px[1] < px[2] and px[3] < px[4] < px[5]  # columns left to right in the image
+    assert np.all(py[:3] < py[3:].min())  # the first row above the second
+    # a world frame with z up (a camera with a pose): the same layout against world z
+    rot = np.array([[1.0, 0, 0, 0], [0, 0, 1, 0], [0, -1, 0, 0], [0, 0, 0, 1]])  # camera -> world: y down -> -z
+    assert world_up(Camera(cam.intrinsics, cam2world=rot)).tolist() == [0.0, 0.0, 1.0]
+
+
+def test_a_wall_cut_in_two_by_a_person_is_one_plane():
+    # a person-wide slab 1 m in front of the wall from top to bottom cuts the wall into a left
+    # and a right region; each was its own plane (wall, wall_2 on one surface)
+    intr = Intrinsics(525.0, 525.0, 319.5, 239.5, 640, 480)
+    d = _room_depth(intr)
+    d[:, 260:380] = 2.0  # the slab: 120 px, ~0.46 m wide at 2 m
+    d += np.random.default_rng(1).normal(0, 0.005, d.shape).astype(np.float32)
+    planes = fit_planes([d], Camera(intr), max_planes=4)
+    walls = [p for p in planes if abs(p.normal[2]) > 0.99 and abs(p.point[2] - 3.0) < 0.05]
+    assert len(walls) == 1, [(p.name, p.point.round(2).tolist()) for p in planes]
+    wall = walls[0]
+    assert wall.extent_min[0] < -1.0 and wall.extent_max[0] > 1.0  # both sides of the slab
+    assert np.degrees(np.arccos(-wall.normal[2])) < 1.0 and wall.rms_m < 0.01

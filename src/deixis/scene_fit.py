@@ -6,7 +6,8 @@ back-projected on a grid of every ``step``-th pixel and moved into the world fra
 then found one after another by RANSAC: sample three points, keep the plane with the most
 points within ``tol_m``, refit it by least squares to its inliers, keep the largest connected
 image region of them (one surface, not every point near the plane), remove them, and go on. The
-search stops when a plane holds fewer than ``min_share`` of the points.
+search stops when a plane holds fewer than ``min_share`` of the points. A region on a plane
+already found (within 5 degrees and ``2 tol_m``: a wall cut in two by a person) joins it.
 
 Each plane is named by its orientation against "up" (the world z axis of the camera's
 ``cam2world``, or the image's up when the camera has no pose):
@@ -36,7 +37,7 @@ import numpy as np
 from deixis.camera import Camera, backproject, transform_points
 from deixis.errors import InputError
 
-__all__ = ["FittedPlane", "fit_planes", "panel_grid", "scene_dict"]
+__all__ = ["FittedPlane", "fit_planes", "panel_grid", "room_planes", "scene_dict", "world_up"]
 
 log = logging.getLogger(__name__)
 
@@ -121,6 +122,13 @@ def _ransac(pts: np.ndarray, tol: float, iters: int, rng: np.random.Generator) -
     return nrm, float(c0 @ nrm), inl
 
 
+def world_up(camera: Camera) -> np.ndarray:
+    """"Up" in the frame planes are fitted in: world z when the camera has a pose (REP 103),
+    else the image's up (-y in the OpenCV camera frame)."""
+    has_pose = not np.allclose(camera.cam2world, np.eye(4))
+    return np.array([0.0, 0.0, 1.0]) if has_pose else np.array([0.0, -1.0, 0.0])
+
+
 def fit_planes(depth_frames: Sequence[np.ndarray], camera: Camera, *, max_planes: int = 4, step: int = 4,
                tol_m: float = 0.03, min_share: float = 0.05, iters: int = 600, vertical_tol_deg: float = 15.0,
                seed: int = 0) -> list[FittedPlane]:
@@ -131,14 +139,15 @@ def fit_planes(depth_frames: Sequence[np.ndarray], camera: Camera, *, max_planes
         raise InputError(f"only {total} valid depth points: too few to find planes")
     rng = np.random.default_rng(seed)
     cam_pos = camera.cam2world[:3, 3]
-    has_pose = not np.allclose(camera.cam2world, np.eye(4))
-    up = np.array([0.0, 0.0, 1.0]) if has_pose else np.array([0.0, -1.0, 0.0])
+    up = world_up(camera)
     out: list[FittedPlane] = []
     counts: dict[str, int] = {}
     rest, rest_grid = pts, grid
     cos_v = np.sin(np.radians(vertical_tol_deg))
-    for _ in range(max_planes):
-        if len(rest) < 3 or len(rest) < min_share * total:
+    members: list[np.ndarray] = []  # each plane's inlier points, to refit a plane seen in pieces
+    cos_same = np.cos(np.radians(5.0))
+    for _ in range(3 * max_planes):  # pieces of one plane merged do not count
+        if len(out) >= max_planes or len(rest) < 3 or len(rest) < min_share * total:
             break
         nrm, off, inl = _ransac(rest, tol_m, iters, rng)
         inl = _largest_patch(rest_grid, inl, shape)
@@ -148,9 +157,23 @@ def fit_planes(depth_frames: Sequence[np.ndarray], camera: Camera, *, max_planes
             nrm, off = -nrm, -off
         ip = rest[inl]
         c0 = ip.mean(axis=0)
+        rest, rest_grid = rest[~inl], rest_grid[~inl]
+        same = next((j for j, q in enumerate(out) if abs(float(nrm @ q.normal)) > cos_same
+                     and abs(float((c0 - q.point) @ q.normal)) < 2 * tol_m), None)
+        if same is not None:
+            # another piece of a plane already found (a wall cut in two by a person in front of
+            # it): one plane, refitted to both, not wall, wall_2, wall_3 on the same surface
+            ip = np.vstack([members[same], ip])
+            c0, nrm = ip.mean(axis=0), out[same].normal
         _, _, vt = np.linalg.svd(ip - c0, full_matrices=False)
         nrm = vt[2] if float(vt[2] @ nrm) >= 0 else -vt[2]
-        off = float(c0 @ nrm)
+        rms = float(np.sqrt(np.mean(((ip - c0) @ nrm) ** 2)))
+        if same is not None:
+            q = out[same]
+            out[same] = FittedPlane(q.name, c0, nrm, len(ip), len(ip) / total, rms, ip.min(axis=0), ip.max(axis=0))
+            members[same] = ip
+            log.info("plane %s: another piece, %d points in all", q.name, len(ip))
+            continue
         cam_side = float((cam_pos - c0) @ up)
         upness = float(nrm @ up)
         if upness > np.cos(np.radians(vertical_tol_deg)) and cam_side > 0:
@@ -163,19 +186,48 @@ def fit_planes(depth_frames: Sequence[np.ndarray], camera: Camera, *, max_planes
             base = "plane"
         counts[base] = counts.get(base, 0) + 1
         name = base if counts[base] == 1 else f"{base}_{counts[base]}"
-        rms = float(np.sqrt(np.mean(((ip - c0) @ nrm) ** 2)))
         out.append(FittedPlane(name, c0, nrm, int(inl.sum()), float(inl.sum()) / total, rms,
                                ip.min(axis=0), ip.max(axis=0)))
+        members.append(ip)
         log.info("plane %s: %d points (%.0f%%), rms %.3f m", name, inl.sum(), 100 * inl.sum() / total, rms)
-        rest, rest_grid = rest[~inl], rest_grid[~inl]
     return out
 
 
+def room_planes(planes: Sequence[FittedPlane]) -> tuple[list[FittedPlane], list[tuple[FittedPlane, str]]]:
+    """The room's own surfaces, and the planes left out with why.
+
+    Kept: floor, ceiling and walls. Left out: slanted planes (``plane``, ``plane_2``, ...) and a
+    plane parallel to the largest wall more than 30 cm in front of it: a sofa, a table's side or
+    people who stay put over the recording, which would catch every ray aimed past them.
+    """
+    keep = [p for p in planes if p.name.split("_")[0] in ("floor", "ceiling", "wall")]
+    dropped = [(p, "neither floor, ceiling nor wall (slanted)") for p in planes if p not in keep]
+    walls = [p for p in keep if p.name.startswith("wall")]
+    if not walls:
+        return keep, dropped
+    back = max(walls, key=lambda p: p.inliers)
+    out = []
+    for p in keep:
+        parallel = abs(float(p.normal @ back.normal)) > 0.9
+        ahead = float(back.normal @ (p.point - back.point))
+        if p is back or not (parallel and ahead > 0.3):
+            out.append(p)
+        else:
+            dropped.append((p, f"parallel to {back.name} and {ahead:.2f} m in front of it (furniture or people)"))
+    return out, dropped
+
+
 def panel_grid(plane: FittedPlane, *, cols: int = 3, rows: int = 2, size_m: float = 0.6, gap_m: float = 0.3,
-               prefix: str = "P") -> list[dict[str, object]]:
-    """``cols`` x ``rows`` square panels centred on a plane's inliers (scene-YAML target dicts)."""
+               prefix: str = "P", up: Sequence[float] | np.ndarray = (0.0, 0.0, 1.0)) -> list[dict[str, object]]:
+    """``cols`` x ``rows`` square panels centred on a plane's inliers (scene-YAML target dicts).
+
+    Columns run left to right as seen from the camera and rows top to bottom (``P1`` top left),
+    with ``up`` the frame's up: pass :func:`world_up` of the camera the planes were fitted with
+    (world z by default; the camera frame's up is -y).
+    """
     n = plane.normal
-    helper = np.array([0.0, 0.0, 1.0]) if abs(n[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    up_v = np.asarray(up, float) / np.linalg.norm(up)
+    helper = up_v if abs(float(n @ up_v)) < 0.9 else np.roll(up_v, 1)  # a floor or ceiling: any in-plane axis
     u = np.cross(helper, n)
     u /= np.linalg.norm(u)
     v = np.cross(n, u)

@@ -24,10 +24,13 @@ def test_version_and_debug_anywhere(capsys):
 
 def test_help_shows_defaults(capsys):
     for args, want in ((["demo", "--help"], "(default: 2024)"), (["batch", "--help"], "--workers"),
-                       (["run", "--help"], "(default: 8765)"), (["estimate", "--help"], "keypoint_line")):
+                       (["run", "--help"], "(default: 8765)"), (["estimate", "--help"], "keypoint_line"),
+                       (["run", "--help"], "(default: mediapipe; synth: truth"),
+                       (["run", "--help"], "(default: fused,shoulder_wrist,hand_geometry,index_finger;"),
+                       (["run", "--help"], "hand direction method: keypoint_refined (default)")):
         with pytest.raises(SystemExit):
             cli.build_parser().parse_args(args)
-        assert want in capsys.readouterr().out
+        assert want in " ".join(capsys.readouterr().out.split())  # argparse wraps lines
 
 
 def test_internal_errors_exit_1_with_a_debug_note(monkeypatch, capsys):
@@ -167,3 +170,12 @@ def test_mediapipe_native_log_lines_are_silenced_unless_verbose(tmp_path):
     assert "W0000" not in quiet.stderr and "XNNPACK" not in quiet.stderr and "absl" not in quiet.stderr
     loud = subprocess.run([str(script), "detect", str(img), "-v"], capture_output=True, text=True, timeout=120)
     assert loud.returncode == 0 and ("XNNPACK" in loud.stderr or "W0000" in loud.stderr)
+
+
+def test_an_unknown_option_is_reported_by_its_command(capsys):
+    # "deixis run SRC --json" (run has no --json): the run command's usage and name, exit 2
+    assert main(["run", "synth", "--json"]) == 2
+    err = capsys.readouterr().err
+    assert "deixis run: error: unrecognized arguments: --json" in err and "usage: deixis run" in err
+    assert main(["--bogus"]) == 2
+    assert "deixis: error: unrecognized arguments: --bogus" in capsys.readouterr().err
