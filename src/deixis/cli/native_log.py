@@ -5,12 +5,15 @@ MediaPipe's graphs log through absl/glog from their own threads straight to file
 environment variables set before import do not all silence. The console script therefore points
 fd 2 at a pipe whose reader thread forwards every line except those, while Python's own
 ``sys.stderr`` (messages, progress bars, logging) writes to the real terminal directly. ``-v`` or
-``--debug`` keeps the native lines. Only the console script does this (``main()`` called with
+``--debug`` keeps the native lines. A crash (SIGABRT, SIGSEGV) dumps the Python stacks to the
+real terminal (:mod:`faulthandler`), since the reader thread may not forward the native
+library's last words before the process ends. Only the console script does this (``main()`` called with
 ``argv=None``): a program that calls ``deixis.cli.main([...])`` keeps its file descriptors.
 """
 
 from __future__ import annotations
 
+import faulthandler
 import io
 import os
 import re
@@ -57,3 +60,6 @@ def filter_native_stderr() -> None:
                         return
 
     threading.Thread(target=pump, name="deixis-native-log", daemon=True).start()
+    # a native abort may end the process before the reader forwards its last lines: Python's
+    # fault handler writes the stacks straight to the real terminal
+    faulthandler.enable(file=sys.stderr)
