@@ -59,7 +59,7 @@ CV_STARTS = (0.0, 0.2125, 0.425, 0.6375, 0.85)
 INSIDE_STARTS = (0.0, 0.2833, 0.5667, 0.85)
 #: the recipe shipped before this selection, and the candidates tried (changes to it), in order
 PREVIOUS = {"hidden": 48, "per_shape": 160, "tilt_deg": 50.0, "pointing_weight": 1.0, "tilt_copies": 1,
-            "edits": "train", "shape_tilt_deg": None, "features": "v2"}
+            "edits": "train", "shape_tilt_deg": None, "features": "v2", "tta_squeeze_deg": 0.0}
 _COMBO = {"edits": "wide", "hidden": 96, "per_shape": 320, "pointing_weight": 1.5, "tilt_deg": 65.0,
           "tilt_copies": 2}
 CANDIDATES = {
@@ -86,6 +86,12 @@ CANDIDATES.update({
     "torch trainer: v4 + class-balanced loss": {**_SHIPPED, "features": "v4", "class_balance": True,
                                                 "pointing_weight": 1.0},
     "torch trainer: v4, 128 hidden": {**_SHIPPED, "features": "v4", "hidden": 128},
+    # this round: more members, and averaging over views squeezed out of the image plane
+    "480 per shape, 5 members": {**_SHIPPED, "members": 5},
+    "480 per shape, 8 members": {**_SHIPPED, "members": 8},
+    "480 per shape, test-time squeezes by cos 65 deg": {**_SHIPPED, "tta_squeeze_deg": 65.0},
+    "480 per shape, 5 members, test-time squeezes by cos 65 deg": {**_SHIPPED, "members": 5,
+                                                                   "tta_squeeze_deg": 65.0},
 })
 
 
@@ -150,7 +156,7 @@ def section_selection(only: list[str] | None = None, seed: int = 0) -> None:
         rows, per_shape = [], {}
         for s in INSIDE_STARTS:
             _, r = train_landmark_classifier(CSV, seed=seed, test_start=s, within=0.85,
-                                             **{**PREVIOUS, **change, "members": 2})
+                                             **{**PREVIOUS, "members": 2, **change})
             sh = {k: v["accuracy"] for k, v in r["shapes"].items() if "accuracy" in v and "test only" not in k}
             for k, v in sh.items():
                 per_shape.setdefault(k, []).append(v)

@@ -35,7 +35,7 @@ import numpy as np
 
 from deixis.errors import InputError
 from deixis.io.structured import parse_structured, read_text
-from deixis.perception.hand_shape import frontal_from_world, hand_features
+from deixis.perception.hand_shape import frontal_from_world, hand_features, squeezed_views
 from deixis.perception.types import HandDetection
 
 __all__ = [
@@ -45,6 +45,7 @@ __all__ = [
     "MLP",
     "hand_features",
     "label_of",
+    "pointing_probability",
 ]
 
 @dataclass(frozen=True, eq=False)
@@ -104,6 +105,25 @@ class Ensemble:
         return cls(tuple(MLP.from_json(m) for m in d))
 
 
+def pointing_probability(model: MLP | Ensemble, landmarks: np.ndarray, features: str = "v2",
+                         squeeze_deg: float = 0.0) -> np.ndarray:
+    """(N,) probability of pointing for (21, 2) or (N, 21, 2) landmarks.
+
+    With ``squeeze_deg`` > 0 the probability is averaged over the hand as seen and four views of
+    it turned out of the image plane by that angle (:func:`~deixis.perception.hand_shape.squeezed_views`):
+    test-time augmentation, chosen by the recipe's cross-validation (see the README).
+    """
+    if squeeze_deg <= 0:
+        return np.asarray(model.proba(hand_features(landmarks, features))[:, 1])
+    lm = np.asarray(landmarks, dtype=np.float64)
+    lm = lm[None] if lm.ndim == 2 else lm
+    if lm.ndim != 3 or lm.shape[1] != 21 or lm.shape[2] not in (2, 3):
+        raise InputError(f"hand landmarks must have shape (21, 2) or (N, 21, 2), got {np.shape(landmarks)}")
+    views = squeezed_views(lm[..., :2], squeeze_deg)  # hand_features checks finiteness
+    p = model.proba(hand_features(views.reshape(-1, 21, 2), features))[:, 1]
+    return np.asarray(p.reshape(len(views), -1).mean(axis=0))
+
+
 @dataclass(frozen=True)
 class GestureResult:
     """``label`` ``"pointing"`` / ``"not_pointing"`` / ``"unclear"`` and ``score``, the
@@ -152,12 +172,16 @@ class LandmarkGestureClassifier:
             camera (:func:`~deixis.perception.hand_shape.frontal_from_world`), when the detector
             gives them. Off by default: on the real recordings measured (see the README) it
             helped on resting hands at 2.3 m and hurt on a close index-up hand.
+        squeeze_deg: average over the hand and four views of it turned out of the image plane by
+            this angle (:func:`pointing_probability`); 0 turns it off; default: the model's
+            (recipe key ``tta_squeeze_deg``; 0 for models trained without it).
     """
 
     name = "landmarks"
 
     def __init__(self, path: str | Path | None = None, threshold: float | None = None,
-                 abstain: tuple[float, float] | None = None, use_world: bool = False) -> None:
+                 abstain: tuple[float, float] | None = None, use_world: bool = False,
+                 squeeze_deg: float | None = None) -> None:
         self.use_world = bool(use_world)
         if path is None:
             text = files("deixis").joinpath("data", "gesture_landmarks.json").read_text()
@@ -170,7 +194,15 @@ class LandmarkGestureClassifier:
         self.model = Ensemble.from_json(data.get("mlps", data.get("mlp", data)))
         self.meta = {k: v for k, v in data.items() if k not in ("mlp", "mlps")}
         self.band = _band(threshold, abstain if abstain is not None else self.meta.get("abstain", (0.5, 0.5)))
-        self.features = str(self.meta.get("recipe", {}).get("features", "v2"))
+        recipe = self.meta.get("recipe", {})
+        self.features = str(recipe.get("features", "v2"))
+        sq = recipe.get("tta_squeeze_deg", 0.0) if squeeze_deg is None else squeeze_deg
+        try:
+            self.squeeze_deg = float(sq or 0.0)
+        except (TypeError, ValueError):
+            raise InputError(f"squeeze_deg must be a number of degrees, got {sq!r}") from None
+        if not 0.0 <= self.squeeze_deg < 90.0:
+            raise InputError(f"squeeze_deg must be in [0, 90) degrees, got {self.squeeze_deg}")
 
     @property
     def threshold(self) -> float:
@@ -179,7 +211,7 @@ class LandmarkGestureClassifier:
 
     def predict_landmarks(self, landmarks: np.ndarray) -> np.ndarray:
         """Probability of pointing for (21, 2) or (N, 21, 2) landmarks: (N,)."""
-        return self.model.proba(hand_features(landmarks, self.features))[:, 1]
+        return pointing_probability(self.model, landmarks, self.features, self.squeeze_deg)
 
     def __call__(self, image: np.ndarray | None, hand: HandDetection) -> GestureResult:
         if hand.landmarks_px is None:

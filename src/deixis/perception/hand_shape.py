@@ -43,8 +43,8 @@ import numpy as np
 
 from deixis.errors import InputError
 
-__all__ = ["FEATURE_SETS", "FINGERS", "FINGER_NAMES", "N_FEATURES", "align_hand", "frontal_from_world",
-           "hand_features", "palm_frame"]
+__all__ = ["FEATURE_SETS", "FINGERS", "FINGER_NAMES", "N_FEATURES", "SQUEEZE_AXES_DEG", "align_hand",
+           "frontal_from_world", "hand_features", "palm_frame", "squeezed_views"]
 
 WRIST, THUMB_MCP, INDEX_MCP, MIDDLE_MCP, PINKY_MCP = 0, 2, 5, 9, 17
 FINGER_NAMES = ("thumb", "index", "middle", "ring", "little")
@@ -61,6 +61,8 @@ N_FEATURES = FEATURE_SETS["v2"]
 #: where :func:`palm_frame` puts the index and little-finger knuckles (the wrist at the origin):
 #: their median places in the hand-aligned frame over the real rows
 PALM_INDEX, PALM_PINKY = (0.27, -1.03), (-0.45, -0.71)
+#: the in-hand axes (degrees from the hand frame's x axis, across the palm) of :func:`squeezed_views`
+SQUEEZE_AXES_DEG = (0.0, 45.0, 90.0, 135.0)
 
 
 def align_hand(lm: np.ndarray) -> np.ndarray:
@@ -79,6 +81,26 @@ def align_hand(lm: np.ndarray) -> np.ndarray:
     flip = np.where(q[:, INDEX_MCP, 0] < q[:, PINKY_MCP, 0], -1.0, 1.0)
     q[..., 0] *= flip[:, None]
     return q
+
+
+def squeezed_views(lm: np.ndarray, squeeze_deg: float,
+                   axes_deg: tuple[float, ...] = SQUEEZE_AXES_DEG) -> np.ndarray:
+    """(1 + A, N, 21, 2): the hands in the hand-aligned frame, then the same squeezed by
+    cos(``squeeze_deg``) along each of the ``A`` axes ``axes_deg`` of that frame: views of the hand
+    turned out of the image plane by ``squeeze_deg`` about each axis' normal (orthographic).
+
+    A classifier that averages its answer over these views is less sensitive to how far the
+    hand happens to be turned (the features already ignore in-plane rotation and scale; a
+    stretch is a squeeze along the normal axis up to scale, so squeezes alone suffice).
+    """
+    if not 0.0 <= squeeze_deg < 90.0:
+        raise InputError(f"squeeze_deg must be in [0, 90) degrees, got {squeeze_deg}")
+    q = align_hand(np.asarray(lm, dtype=np.float64))
+    a = np.radians(np.asarray(axes_deg, dtype=np.float64))
+    u = np.stack([np.cos(a), np.sin(a)], axis=1)  # (A, 2)
+    # I + (cos - 1) u u^T per axis (symmetric): squeeze along u, keep its normal
+    m = np.eye(2) + (np.cos(np.radians(squeeze_deg)) - 1.0) * u[:, :, None] * u[:, None, :]
+    return np.concatenate([q[None], np.einsum("nkj,aji->anki", q, m)])
 
 
 def palm_frame(lm: np.ndarray, min_ratio: float = 0.25) -> np.ndarray:

@@ -21,8 +21,11 @@ by up to ``shape_tilt_deg``.
 
 **The model.** Five two-layer MLPs (:data:`RECIPE` ``members``), each on its own draw of edits
 and jitter, trained with torch's Adam on soft targets (:func:`deixis.training.mlp.train_mlp`,
-deterministic) and early-stopped on the validation block; their probabilities are averaged. The
-weights are stored as plain numbers in the model JSON, so classifying needs numpy only.
+deterministic) and early-stopped on the validation block; their probabilities are averaged, and
+averaged again over the hand and four views of it squeezed by cos ``tta_squeeze_deg`` (test-time
+augmentation, :func:`deixis.perception.gesture.pointing_probability`; the classifier reads the
+angle from the model's recipe). The weights are stored as plain numbers in the model JSON, so
+classifying needs numpy only.
 
 **How the recipe was chosen.** By a blocked cross-validation inside the rows before the test
 block only (``within=0.85``: per class the first 85% of the capture, four contiguous test folds
@@ -49,7 +52,7 @@ import numpy as np
 
 from deixis._deps import require
 from deixis.errors import InputError
-from deixis.perception.gesture import Ensemble, hand_features
+from deixis.perception.gesture import Ensemble, hand_features, pointing_probability
 from deixis.perception.hand_shape import align_hand
 from deixis.training.hand_edits import EDIT_PRESETS, SHAPES, close_fingers, make_shape, tilt
 from deixis.training.mlp import train_mlp
@@ -65,7 +68,7 @@ ABSTAIN = (0.3, 0.7)
 RECIPE = {"hidden": 96, "epochs": 200, "lr": 2e-3, "weight_decay": 1e-3, "patience": 20,
           "per_shape": 480, "test_per_shape": 200, "gap": 15, "noise": 0.02, "tilt_deg": 65.0,
           "members": 5, "pointing_weight": 1.5, "features": "v2", "tilt_copies": 2,
-          "edits": "wide", "shape_tilt_deg": 25.0, "class_balance": False}
+          "edits": "wide", "shape_tilt_deg": 25.0, "class_balance": False, "tta_squeeze_deg": 65.0}
 TEST_ONLY_FLAT = "flat hand, a fist's tucked thumb (test only)"
 
 
@@ -254,10 +257,12 @@ def train_landmark_classifier(csv_path: str | Path, *, seed: int = 0, test_start
         members.append(mlp)
         epochs.append(len(history))
     model = Ensemble(tuple(members))
-    table = {name: _table_row(model.proba(feats[idx])[:, 1], y_all[idx].astype(int), ABSTAIN)
+    sq = float(r["tta_squeeze_deg"] or 0.0)
+    table = {name: _table_row(pointing_probability(model, lm[idx], r["features"], sq), y_all[idx].astype(int), ABSTAIN)
              for name, idx in splits.items()}
     test_shapes = _test_shapes(lm, labels, splits["test"], r, np.random.default_rng([seed, 1000]))
-    shapes = {name: _shape_row(model.proba(hand_features(slm, r["features"]))[:, 1], SHAPES[name].target if name in SHAPES else 1.0)
+    shapes = {name: _shape_row(pointing_probability(model, slm, r["features"], sq),
+                               SHAPES[name].target if name in SHAPES else 1.0)
               for name, slm in test_shapes.items()}
     report = {"table": table, "shapes": shapes, "epochs": epochs, "data": str(csv_path), "seed": seed,
               "test_start": test_start, "within": within, "recipe": r, "counts": {k: int(len(v)) for k, v in splits.items()}}
