@@ -87,6 +87,45 @@ def test_palm_frame_undoes_an_affine_view_of_the_palm(keypoints):
     assert np.all(np.isfinite(palm_frame(flat))) and np.abs(palm_frame(flat)).max() < 1e3
 
 
+def test_squeezed_views_turn_the_hand_out_of_the_image_plane(keypoints):
+    from deixis.perception.hand_shape import squeezed_views
+
+    lm = keypoints[0][:30]
+    v = squeezed_views(lm, 60.0)
+    assert v.shape == (5, 30, 21, 2) and np.allclose(v[0], align_hand(lm))
+    # axis 0 (across the palm): x halved (cos 60), y kept; axis 90 (along the hand): y halved
+    assert np.allclose(v[1], v[0] * [0.5, 1.0]) and np.allclose(v[3], v[0] * [1.0, 0.5])
+    # the 45-degree squeeze keeps lengths along its normal and halves them along its axis
+    u, n = np.array([1.0, 1.0]) / np.sqrt(2), np.array([-1.0, 1.0]) / np.sqrt(2)
+    assert np.allclose(v[2] @ n, v[0] @ n) and np.allclose(v[2] @ u, 0.5 * (v[0] @ u))
+    # a squeeze along one axis is a stretch along the other (the features ignore scale)
+    assert np.allclose(hand_features(v[1]), hand_features(v[0] * [1.0, 2.0]), atol=1e-9)
+    assert np.allclose(squeezed_views(lm, 0.0), v[0][None])
+    with pytest.raises(InputError, match=r"squeeze_deg must be in \[0, 90\) degrees, got 95"):
+        squeezed_views(lm, 95.0)
+
+
+def test_classifier_averages_over_the_squeezed_views(keypoints):
+    from deixis.perception.hand_shape import squeezed_views
+
+    lm = keypoints[0][::200]
+    plain = LandmarkGestureClassifier(squeeze_deg=0.0)
+    tta = LandmarkGestureClassifier(squeeze_deg=65.0)
+    assert plain.squeeze_deg == 0.0 and tta.squeeze_deg == 65.0
+    views = squeezed_views(lm, 65.0)
+    want = np.mean([plain.predict_landmarks(view) for view in views], axis=0)
+    got = tta.predict_landmarks(lm)
+    assert got.shape == (len(lm),) and np.allclose(got, want)
+    assert not np.allclose(got, plain.predict_landmarks(lm))  # the views do change the answer
+    assert tta.predict_landmarks(lm[0]).shape == (1,)
+    with pytest.raises(InputError, match=r"shape \(21, 2\) or \(N, 21, 2\), got \(20, 2\)"):
+        tta.predict_landmarks(np.zeros((20, 2)))
+    with pytest.raises(InputError, match="must be finite"):
+        tta.predict_landmarks(np.full((21, 2), np.nan))
+    with pytest.raises(InputError, match=r"squeeze_deg must be in \[0, 90\) degrees, got -5"):
+        LandmarkGestureClassifier(squeeze_deg=-5.0)
+
+
 def test_world_landmarks_are_seen_with_the_palm_facing_the_camera(tfjs, keypoints):
     from scipy.spatial.transform import Rotation
 
@@ -181,9 +220,11 @@ def test_shipped_model_is_what_the_recipe_trains(trained, keypoints):
     shipped = LandmarkGestureClassifier()
     assert shipped.meta["recipe"] == model_json["recipe"]
     assert shipped.band == (0.3, 0.7)
-    from deixis.perception.gesture import Ensemble
+    from deixis.perception.gesture import Ensemble, pointing_probability
 
-    mine = Ensemble.from_json(model_json["mlps"]).proba(hand_features(lm, model_json["recipe"]["features"]))[:, 1]
+    r = model_json["recipe"]
+    assert shipped.squeeze_deg == r["tta_squeeze_deg"] == 65.0
+    mine = pointing_probability(Ensemble.from_json(model_json["mlps"]), lm, r["features"], r["tta_squeeze_deg"])
     assert np.allclose(shipped.predict_landmarks(lm), mine, atol=1e-3)
 
 
