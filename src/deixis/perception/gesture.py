@@ -4,7 +4,9 @@
   (:mod:`deixis.perception.hand_shape`: a hand-aligned frame and per-finger joint angles, so it
   does not care about the hand's in-plane rotation, size or handedness). Trained on real
   MediaPipe landmarks plus the common hand shapes built from them by per-finger edits
-  (``deixis train-gesture --model landmarks``); its parameters ship in the package.
+  (``deixis train-gesture --model landmarks``); its parameters ship in the package. Its
+  answer is averaged over the hand and four views of it turned out of the image plane
+  (:func:`pointing_probability`, the model's ``tta_squeeze_deg``).
 - ``"cnn"``: the seed's two-class CNN on 64 x 64 grayscale crops, run from an ONNX file with
   onnxruntime (see :mod:`deixis.perception.gesture_cnn`).
 - any callable ``fn(image, hand) -> GestureResult``.
