@@ -4,6 +4,8 @@ import subprocess
 import sys
 import time
 
+import pytest
+
 from deixis.cli import main
 
 
@@ -31,13 +33,19 @@ def test_bad_sources(tmp_path, capsys):
 
 def test_ctrl_c_closes_every_file(tmp_path):
     ev = tmp_path / "e.jsonl"
-    proc = subprocess.Popen([sys.executable, "-m", "deixis", "run", "synth", "--frames", "2000", "--events", str(ev),
-                             "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen([sys.executable, "-X", "faulthandler", "-m", "deixis", "run", "synth", "--frames", "2000",
+                             "--events", str(ev), "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 60
     while time.time() < deadline and (not ev.exists() or ev.stat().st_size < 2000):
         time.sleep(0.2)
     proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=60)
+    try:
+        out, err = proc.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        # a hang: SIGABRT makes the CLI's fault handler print every thread's stack
+        proc.send_signal(signal.SIGABRT)
+        out, err = proc.communicate(timeout=30)
+        pytest.fail(f"deixis run did not end within 60 s of SIGINT; its stacks:\n{err[-6000:]}")
     assert proc.returncode == 0, err
     assert "interrupted: closing outputs" in err and "frames in" in out
     lines = ev.read_text().splitlines()
