@@ -147,15 +147,25 @@ def test_depth_shape_must_match(intr):
         points_from_depth(np.zeros((480, 641), np.float32), intr)
 
 
-def test_projection_with_distortion_matches_opencv():
+@pytest.mark.parametrize("dist", [
+    (0.1, -0.02, 0.0, 0.0, 0.0),
+    (0.1, -0.02, 0.003, -0.002),
+    (0.2, -0.05, 0.001, 0.002, 0.01),
+    # rational (an Azure Kinect's 8) and thin prism (12)
+    (0.45, -2.6, 0.0008, -0.0003, 1.6, 0.33, -2.4, 1.5),
+    (0.1, -0.02, 0.001, 0.002, 0.01, 0.05, -0.01, 0.002, 0.001, -0.0005, 0.0007, 0.0002),
+    # the tilted sensor (14) goes through OpenCV itself
+    (0.1, -0.02, 0.001, 0.002, 0.01, 0.05, -0.01, 0.002, 0.001, -0.0005, 0.0007, 0.0002, 0.01, -0.02),
+])
+def test_projection_with_distortion_matches_opencv(dist):
     import cv2
 
-    intr = Intrinsics(500, 500, 320, 240, 640, 480, distortion=(0.1, -0.02, 0.0, 0.0, 0.0))
+    intr = Intrinsics(500, 500, 320, 240, 640, 480, distortion=dist)
     rng = np.random.default_rng(3)
-    pts = np.c_[rng.uniform(-1, 1, (50, 2)), rng.uniform(1, 3, 50)]
+    pts = np.c_[rng.uniform(-1, 1, (500, 2)), rng.uniform(1, 3, 500)]
     uv = project_points(pts, intr)
     ref, _ = cv2.projectPoints(pts, np.zeros(3), np.zeros(3), intr.K, np.array(intr.distortion))
-    assert np.allclose(uv, ref.reshape(-1, 2))
+    assert np.abs(uv - ref.reshape(-1, 2)).max() < 1e-9
     behind = project_points(np.array([[0, 0, -1.0]]), intr)
     assert np.all(np.isnan(behind))
 

@@ -34,7 +34,7 @@ from deixis.camera import (
 )
 from deixis.errors import InputError
 
-__all__ = ["register_depth_to_color", "register_to_color_camera", "unproject_pixels"]
+__all__ = ["register_depth_to_color", "register_to_color_camera", "registered_for", "unproject_pixels"]
 
 
 def unproject_pixels(u: np.ndarray, v: np.ndarray, intr: Intrinsics) -> np.ndarray:
@@ -127,3 +127,15 @@ def register_to_color_camera(depth_m: np.ndarray, camera: Camera) -> tuple[np.nd
     cam = Camera(camera.color_intrinsics, depth_scale=camera.depth_scale, depth_encoding="z",
                  cam2world=camera.cam2world @ np.linalg.inv(camera.depth2color))
     return d, cam
+
+
+def registered_for(color_shape: tuple[int, ...], depth_m: np.ndarray, camera: Camera) -> tuple[np.ndarray, Camera]:
+    """Depth and camera for a colour image of ``color_shape``: registered to colour when the
+    camera is an unregistered one (``color_intrinsics`` and ``depth2color``) and the images have
+    its two sensors' sizes; unchanged otherwise (a registered frame, or sizes that
+    :class:`~deixis.frame.RGBDFrame` then refuses with its own message)."""
+    hw = tuple(color_shape[:2])
+    if (depth_m.shape != hw and camera.color_intrinsics is not None and camera.depth2color is not None
+            and depth_m.shape == camera.intrinsics.shape and hw == camera.color_intrinsics.shape):
+        return register_to_color_camera(depth_m, camera)
+    return depth_m, camera

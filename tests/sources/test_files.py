@@ -77,3 +77,33 @@ def test_prefetch_keeps_order_and_reraises():
         for x in prefetch(broken()):
             got.append(x.index)
     assert got == [0]
+
+
+def test_an_azure_kinect_folder_is_registered_to_colour(sample_data, tmp_path):
+    """A folder of an unregistered sensor's images (the real Azure Kinect capture: 640x576 depth,
+    1280x720 colour, its factory calibration.json) gives frames in the colour camera."""
+    import json as _json
+    import shutil
+
+    from deixis.cli import main
+    from deixis.io.cameras import load_camera
+    from deixis.sources.files import ImageFolderSource
+
+    src, rec_dir = sample_data / "azure-kinect-capture", tmp_path / "rec"
+    (rec_dir / "color").mkdir(parents=True)
+    (rec_dir / "depth").mkdir()
+    shutil.copy(src / "derived_color_1280x720.png", rec_dir / "color" / "000000.png")
+    shutil.copy(src / "derived_depth_640x576_mm_uint16.png", rec_dir / "depth" / "000000.png")
+    shutil.copy(src / "calibration.json", rec_dir / "camera.json")
+    cam = load_camera(rec_dir / "camera.json")
+    item = next(iter(ImageFolderSource(rec_dir)))
+    assert item.frame is not None, item.error
+    f = item.frame
+    assert f.depth.shape == (720, 1280) and f.camera.intrinsics is not cam.intrinsics
+    assert f.camera.intrinsics.shape == cam.color_intrinsics.shape and f.camera.depth_encoding == "z"
+    assert 0.3 < float(np.mean(f.depth > 0)) < 1.0  # most of the colour image has depth
+    # and the CLI runs on it (no people in this capture: no rays, but no dropped frame)
+    out = tmp_path / "frames.jsonl"
+    assert main(["run", str(rec_dir), "--frames-out", str(out), "--quiet"]) == 0
+    rec = _json.loads(out.read_text().splitlines()[0])
+    assert not rec.get("error") and rec["rays"] == []

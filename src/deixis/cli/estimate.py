@@ -52,13 +52,11 @@ def _run_estimate(args: argparse.Namespace) -> int:
     camera = load_camera(args.camera)
     color = read_color(args.color)
     depth = read_depth(args.depth, camera.depth_scale)
-    if depth.shape != color.shape[:2] and camera.color_intrinsics is not None and camera.depth2color is not None \
-            and depth.shape == camera.intrinsics.shape and color.shape[:2] == camera.color_intrinsics.shape:
-        # an unregistered sensor (an Azure Kinect calibration.json, a camera file with color and
-        # depth2color): depth is mapped into the colour image first
-        from deixis.registration import register_to_color_camera
+    # an unregistered sensor (an Azure Kinect calibration.json, a camera file with color and
+    # depth2color): depth is mapped into the colour image first
+    from deixis.registration import registered_for
 
-        depth, camera = register_to_color_camera(depth, camera)
+    depth, camera = registered_for(color.shape, depth, camera)
     if depth.shape != color.shape[:2]:
         raise InputError(
             f"depth {args.depth} is {depth.shape[1]}x{depth.shape[0]} but colour {args.color} is "

@@ -34,6 +34,7 @@ from deixis.frame import RGBDFrame
 from deixis.io.cameras import load_camera
 from deixis.io.images import read_color, read_depth
 from deixis.io.paths import check_inside
+from deixis.registration import registered_for
 from deixis.sources.base import FrameSource, SourceItem
 
 __all__ = ["ImageFolderSource", "IslSource"]
@@ -158,7 +159,10 @@ class ImageFolderSource(_FolderSource):
         check_inside(self.depths[name], self.folder, "depth image", self.follow_symlinks)
         color = read_color(self.colors[name])
         depth = read_depth(self.depths[name], self.camera.depth_scale)
-        frame = RGBDFrame(color, depth, self.camera, self.timestamps[i], name)
+        # an unregistered sensor's depth (Azure Kinect, a camera file with depth2color) is
+        # mapped into the colour image; the frame is then in the colour camera
+        depth, camera = registered_for(color.shape, depth, self.camera)
+        frame = RGBDFrame(color, depth, camera, self.timestamps[i], name)
         return SourceItem(i, self.timestamps[i], frame, meta={"name": name})
 
     def _unreadable(self, i: int, exc: Exception) -> SourceItem:
