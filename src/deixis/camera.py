@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from deixis.errors import InputError, InputTypeError, shown
+from deixis.lens import distorted_pixels
 from deixis.validation import finite_number, positive_int, positive_number
 
 __all__ = [
@@ -365,7 +366,7 @@ def project_points(points_cam: np.ndarray, intr: Intrinsics, *,
         return out
     q = p[front]
     if intr.distortion and apply_distortion and len(intr.distortion) <= 12:
-        out[front] = _distorted_pixels(q, intr)
+        out[front] = distorted_pixels(q, intr.fx, intr.fy, intr.cx, intr.cy, intr.distortion)
     elif intr.distortion and apply_distortion:  # the tilted-sensor model (14 coefficients)
         import cv2
 
@@ -377,25 +378,6 @@ def project_points(points_cam: np.ndarray, intr: Intrinsics, *,
         out[front, 0] = intr.fx * q[:, 0] / q[:, 2] + intr.cx
         out[front, 1] = intr.fy * q[:, 1] / q[:, 2] + intr.cy
     return out
-
-
-def _distorted_pixels(q: np.ndarray, intr: Intrinsics) -> np.ndarray:
-    """OpenCV's lens model (radial k1..k6, tangential p1, p2, thin prism s1..s4: up to 12
-    coefficients in OpenCV order) applied to (N, 3) points in front of the camera, vectorised:
-    the same pixels as ``cv2.projectPoints`` (to 1e-9 px, ``tests/test_camera.py``), several
-    times faster on a whole depth image."""
-    c = np.zeros(12)
-    c[: len(intr.distortion)] = intr.distortion
-    k1, k2, p1, p2, k3, k4, k5, k6, s1, s2, s3, s4 = c
-    x, y = q[:, 0] / q[:, 2], q[:, 1] / q[:, 2]
-    r2 = x * x + y * y
-    r4 = r2 * r2
-    r6 = r4 * r2
-    radial = (1.0 + k1 * r2 + k2 * r4 + k3 * r6) / (1.0 + k4 * r2 + k5 * r4 + k6 * r6)
-    xy2 = 2.0 * x * y
-    xd = x * radial + p1 * xy2 + p2 * (r2 + 2.0 * x * x) + s1 * r2 + s2 * r4
-    yd = y * radial + p1 * (r2 + 2.0 * y * y) + p2 * xy2 + s3 * r2 + s4 * r4
-    return np.stack([intr.fx * xd + intr.cx, intr.fy * yd + intr.cy], axis=1)
 
 
 def transform_points(points: np.ndarray, a2b: np.ndarray) -> np.ndarray:
