@@ -180,3 +180,15 @@ def test_realsense_without_its_system_library(capsys):
         assert "missing dependency: pyrealsense2 is installed but could not be loaded" in err and "libusb" in err
         return
     pytest.skip("pyrealsense2 loads here")
+
+
+def test_a_reader_that_closes_standard_output_ends_the_run_cleanly():
+    """`deixis run ... --frames-out - | head -2`: the run stops when its reader goes, exit 0."""
+    proc = subprocess.Popen([sys.executable, "-m", "deixis", "run", "synth", "--frames", "300", "--frames-out", "-"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    first = [json.loads(proc.stdout.readline()) for _ in range(2)]
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 0, err
+    assert [r["frame"] for r in first] == [0, 1]
+    assert "standard output closed by its reader" in err and "Traceback" not in err and "write failed" not in err

@@ -4,6 +4,7 @@ to events, recordings and visualisation."""
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 import time
@@ -113,6 +114,17 @@ def _stdout_option(args: argparse.Namespace) -> str | None:
 
 #: where '-' writes: the process' standard output (a terminal, a pipe or the shell's redirect)
 STDOUT = Path("/dev/stdout")
+
+
+def _quiet_stdout() -> None:
+    """Point standard output at /dev/null once its reader has gone, so that Python's last flush
+    at exit does not fail on the closed pipe."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):  # no real stdout (a notebook, a test's capture)
+        pass
 
 
 def _check_resumable(args: argparse.Namespace) -> None:
@@ -267,6 +279,12 @@ def _run(args: argparse.Namespace) -> int:
             f"-> the {d.plane}" if d.plane else "-> nothing (no scene)" if pipe.scene is None else "-> nothing")
         print(f"  episode {d.episode + offset}: person {d.person} {d.arm} "
               f"{d.t_start:.2f}-{d.t_end or 0:.2f} s {aim}", file=report)
+    if failed is not None and any(getattr(s, "reader_gone", False) and getattr(s, "path", None) == STDOUT
+                                  for s in sinks):
+        # `deixis run ... --frames-out - | head`: the reader has what it wanted; end like a filter
+        _quiet_stdout()
+        print(f"deixis run: standard output closed by its reader after frame {n - 1}; run stopped", file=sys.stderr)
+        return 0
     if failed is not None:
         print(one_line(f"deixis run: write failed, run stopped after frame {n - 1}: {failed}"), file=sys.stderr)
         return 1

@@ -116,6 +116,7 @@ class JsonlEventSink(Sink):
         self.count = 0
         self.last_frame: int | None = None
         self.failed: OutputWriteError | None = None
+        self.reader_gone = False
         if header is not None and not append:
             self._write_bytes(event_line(header), None)
 
@@ -155,6 +156,8 @@ class JsonlEventSink(Sink):
         self.failed = OutputWriteError(
             f"{self.kind} file {self.path}: writing {at} failed ({exc.strerror or exc}); the file keeps {kept} "
             f"({self.count} records, {last}); {self.kind} from {at} on are lost")
+        #: the reader of a pipe went away (``deixis run ... --frames-out - | head``): not a fault
+        self.reader_gone = isinstance(exc, BrokenPipeError)
         log.debug("%s", self.failed)
 
     def write(self, result: Any) -> None:
