@@ -30,6 +30,7 @@ import os
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
+import dataclasses  # noqa: E402
 import json  # noqa: E402
 import pickle  # noqa: E402
 import time  # noqa: E402
@@ -229,8 +230,8 @@ def run_all(args: argparse.Namespace) -> dict[str, Any]:
         model = out["model"]
         model.meta.update({"draws": 2, "setting_by": "leave-one-family-out CV",
                            "sigma_weights": [round(w, 4) for w in out["sigma_weights"]]})
-        doc = {**model.to_json(), "sigma": out["sigma_model"].to_json()}
-        args.out.write_text(json.dumps(doc, separators=(",", ":")) + "\n")
+        model = dataclasses.replace(model, sigma=out["sigma_model"])
+        args.out.write_text(json.dumps(model.to_json(), separators=(",", ":")) + "\n")
         print(f"wrote {args.out} ({args.out.stat().st_size} bytes); sigma weights for SIGMA_WEIGHTS"
               f"['keypoint_refined']: ({', '.join(f'{w:.4f}' for w in out['sigma_weights'])})")
         res["shipped"] = {k: out[k] for k in ("setting", "cv", "sigma_weights", "sigma_setting", "sigma_cv",

@@ -5,8 +5,8 @@ import json
 import numpy as np
 import pytest
 
-from deixis.direction.refine import MODEL_PATH, REFINE_FEATURES
-from deixis.direction.sigma_model import QuantileNet, QuantileSigma, load_sigma_model
+from deixis.direction.refine import MODEL_PATH, REFINE_FEATURES, RefineModel, load_model
+from deixis.direction.sigma_model import QuantileNet, QuantileSigma
 from deixis.errors import InputError
 
 
@@ -48,8 +48,11 @@ def test_bad_blocks_are_errors_that_name_the_fields():
 
 
 def test_a_model_file_without_a_sigma_block_has_none(tmp_path):
+    d = json.loads(MODEL_PATH.read_text())
+    d.pop("sigma")
     p = tmp_path / "m.json"
-    p.write_text(json.dumps({"features": []}))
-    assert load_sigma_model(p) is None
-    shipped = load_sigma_model(MODEL_PATH)
+    p.write_text(json.dumps(d))
+    assert load_model(p).sigma is None
+    assert RefineModel.from_json(d).to_json() == d  # and it writes none back
+    shipped = load_model().sigma
     assert shipped is not None and shipped.n_features == 11 + len(REFINE_FEATURES)  # sigma features + refinement inputs

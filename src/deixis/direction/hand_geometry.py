@@ -53,7 +53,7 @@ from deixis.direction.axes import (
     thin_end_sign,
 )
 from deixis.direction.plane_sweep import plane_sweep_paper, plane_sweep_reference
-from deixis.direction.refine import MODEL_PATH
+from deixis.direction.refine import MODEL_PATH, load_model
 from deixis.direction.registry import (
     DEFAULT_METHOD,
     DIRECTION_METHODS,
@@ -63,7 +63,6 @@ from deixis.direction.registry import (
     register_method,
 )
 from deixis.direction.result import DirectionEstimate
-from deixis.direction.sigma_model import load_sigma_model
 from deixis.direction.uncertainty import predict_sigma
 from deixis.errors import InputError
 from deixis.noise import NoiseModel, davis_kahan_bound, sigma_star
@@ -220,7 +219,7 @@ def estimate_direction(
     bound = davis_kahan_bound(plam, s_star, n_points=len(part))
     # the learned sigma of the refinement's model file (read once it refined this estimate)
     refined = name == "keypoint_refined" and "correction_deg" in info
-    qmodel = load_sigma_model(params.get("model") or MODEL_PATH) if refined else None
+    qmodel = load_model(params.get("model") or MODEL_PATH).sigma if refined else None
     sig = predict_sigma(name, direction=direction, origin=pmean, points_used=len(part),
                         n_points=len(p), bound_deg=bound.bound_deg, notes=notes, info=info,
                         quantile_model=qmodel)

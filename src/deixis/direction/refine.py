@@ -35,6 +35,7 @@ import numpy as np
 
 from deixis.camera import Intrinsics
 from deixis.direction.keypoints import CANDIDATES, keypoint_line, keypoint_line_frame
+from deixis.direction.sigma_model import QuantileSigma
 from deixis.errors import InputError
 
 __all__ = ["MODEL_PATH", "REFINE_FEATURES", "RefineModel", "keypoint_refined", "load_model",
@@ -98,7 +99,8 @@ def refine_features(info: dict[str, Any]) -> np.ndarray | None:
 @dataclass(frozen=True)
 class RefineModel:
     """A one-hidden-layer perceptron: ``tanh((x - mean) / scale @ w1 + b1) @ w2 + b2`` gives
-    the (theta, phi) correction in degrees."""
+    the (theta, phi) correction in degrees; ``sigma`` is the learned sigma fitted with it (the
+    file's ``"sigma"`` block; None in a file without one: the log-linear weights apply)."""
 
     mean: np.ndarray
     scale: np.ndarray
@@ -107,6 +109,7 @@ class RefineModel:
     w2: np.ndarray
     b2: np.ndarray
     meta: dict[str, Any]
+    sigma: QuantileSigma | None = None
 
     def predict(self, x: np.ndarray) -> np.ndarray:
         """(M, 2) or (2,) corrections (degrees) of (M, F) or (F,) feature vectors."""
@@ -115,8 +118,9 @@ class RefineModel:
         return out
 
     def to_json(self) -> dict[str, Any]:
-        return {"features": list(REFINE_FEATURES), "meta": self.meta,
-                **{k: np.asarray(getattr(self, k)).tolist() for k in ("mean", "scale", "w1", "b1", "w2", "b2")}}
+        out = {"features": list(REFINE_FEATURES), "meta": self.meta,
+               **{k: np.asarray(getattr(self, k)).tolist() for k in ("mean", "scale", "w1", "b1", "w2", "b2")}}
+        return out if self.sigma is None else {**out, "sigma": self.sigma.to_json()}
 
     @classmethod
     def from_json(cls, d: dict[str, Any]) -> RefineModel:
@@ -128,7 +132,8 @@ class RefineModel:
         if arr["w1"].shape != (nf, nh) or arr["w2"].shape != (nh, 2) or arr["b2"].shape != (2,):
             raise InputError(f"refinement model: expected w1 ({nf}, H), w2 (H, 2), b2 (2,); got "
                              f"{arr['w1'].shape}, {arr['w2'].shape}, {arr['b2'].shape}")
-        return cls(meta=dict(d.get("meta", {})), **arr)
+        sigma = None if d.get("sigma") is None else QuantileSigma.from_json(d["sigma"])
+        return cls(meta=dict(d.get("meta", {})), sigma=sigma, **arr)
 
 
 @lru_cache(maxsize=4)

@@ -12,29 +12,27 @@ refinement's inputs, and blends them:
 ``blend`` and ``shift`` are set so that 68% of the training errors fall within 1 sigma and 95%
 within 2 (on out-of-fold quantile predictions: see :mod:`deixis.training.sigma_quantile`). The
 weights ship in the ``"sigma"`` block of ``refine_model.json``, trained with the refinement
-(``benchmarks/train_direction_refine.py``); the leave-one-out tables of the README check them
-on families no step saw.
+(``benchmarks/train_direction_refine.py``) and loaded with it
+(:attr:`deixis.direction.refine.RefineModel.sigma`); the leave-one-out tables of the README
+check them on families no step saw.
 
 Example:
-    >>> from deixis.direction.refine import MODEL_PATH
-    >>> m = load_sigma_model(MODEL_PATH)
+    >>> from deixis.direction.refine import load_model
+    >>> m = load_model().sigma
     >>> m is not None and m.n_features > 11  # the sigma features and the refinement's inputs
     True
 """
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
-from functools import lru_cache
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from deixis.errors import InputError
 
-__all__ = ["QuantileNet", "QuantileSigma", "load_sigma_model"]
+__all__ = ["QuantileNet", "QuantileSigma"]
 
 _LOG2 = float(np.log(2.0))
 
@@ -111,10 +109,3 @@ class QuantileSigma:
             raise InputError(f"sigma model: expected mean, scale, q68, q95 (w1, b1, w2, b2), blend "
                              f"and shift ({exc})") from exc
 
-
-@lru_cache(maxsize=4)
-def load_sigma_model(path: str | Path) -> QuantileSigma | None:
-    """The ``"sigma"`` block of a refinement model file (None when it has none: the method's
-    log-linear weights apply)."""
-    block = json.loads(Path(path).read_text()).get("sigma")
-    return None if block is None else QuantileSigma.from_json(block)

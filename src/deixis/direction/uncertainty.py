@@ -149,8 +149,8 @@ def predict_sigma(method: str, *, direction: np.ndarray, origin: np.ndarray, poi
     f = _features(los, origin, points_used, bound_deg, notes, info)
     if method in ("keypoint_line", "keypoint_refined") and info.get("length_px") is None:
         method = "distal_line"  # it fell back to distal_line
-    x = quantile_inputs(f, info) if quantile_model is not None and method == "keypoint_refined" else None
-    if x is not None and quantile_model is not None:
+    x = quantile_inputs(f, info) if method == "keypoint_refined" else None
+    if quantile_model is not None and x is not None:
         sigma = float(quantile_model.sigma_deg(x))
     else:
         w = np.asarray(SIGMA_WEIGHTS.get(method, _GENERIC) if weights is None else weights, dtype=np.float64)
