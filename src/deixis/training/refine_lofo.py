@@ -3,11 +3,10 @@
 A *fold* holds some generator families out. Inside the training families only, the model's
 setting (hidden units, weight decay) is chosen by cross-validation that leaves one training
 family out at a time (:func:`family_cv`); the chosen setting's out-of-fold corrections give the
-training rows the sigma model is fitted on (:func:`sigma_fit`), so the sigma sees corrections
-of a model that did not train on the rows, as at run time (the blended-quantile sigma of
-:func:`quantile_sigma_fit`, its width chosen leaving one inner group out; and the log-linear
-weights of :func:`sigma_fit`, the fallback). The model refitted on every
-training row and that sigma model are then applied to the held-out families' benchmark rows
+training rows the sigma models are fitted on (:func:`sigma_fits`), so the sigma sees corrections
+of a model that did not train on the rows, as at run time (the blended-quantile sigma, its
+width chosen leaving one inner group out; and the log-linear weights, the fallback). The model
+refitted on every training row and that sigma model are then applied to the held-out families' benchmark rows
 (:func:`evaluate_rows`), which no choice read.
 
 Rows come from :func:`deixis.training.direction_refine.collect_rows` (``keypoint_line`` once
@@ -40,8 +39,7 @@ from deixis.direction.uncertainty import (
 from deixis.training.direction_refine import axis_errors_deg, fit_refine_model, training_arrays
 from deixis.training.sigma_quantile import fit_quantile_sigma
 
-__all__ = ["GRID", "FoldFitter", "corrected", "evaluate_rows", "family_cv", "quantile_sigma_fit", "run_fold",
-           "sigma_fit"]
+__all__ = ["GRID", "FoldFitter", "corrected", "evaluate_rows", "family_cv", "run_fold", "sigma_fits"]
 
 #: Settings (hidden units, weight decay) the inner cross-validation chooses among.
 GRID: tuple[tuple[int, float], ...] = ((64, 0.01), (128, 0.01), (128, 0.03))
@@ -174,26 +172,25 @@ def _sigma_rows(kept: Sequence[dict[str, Any]], delta_deg: np.ndarray
     return np.array(feats), np.array(qx), np.array(errs), idx
 
 
-def sigma_fit(kept: Sequence[dict[str, Any]], delta_deg: np.ndarray) -> tuple[tuple[float, ...], tuple[float, float]]:
-    """Log-linear sigma weights of ``keypoint_refined`` (the fallback of a model file without a
-    quantile sigma) fitted on rows corrected by out-of-fold ``delta_deg`` (rows with keypoint
-    information only), and the shares of those rows' errors within 1 and 2 of the fitted sigmas."""
-    f, _, e, _ = _sigma_rows(kept, delta_deg)
+def sigma_fits(kept: Sequence[dict[str, Any]], delta_deg: np.ndarray, groups: Sequence[Any]) -> dict[str, Any]:
+    """Both sigma models of ``keypoint_refined``, fitted on the rows (with keypoint information)
+    corrected by out-of-fold ``delta_deg``, from one pass over them:
+
+    - ``sigma_model``: the blended-quantile model (:mod:`deixis.training.sigma_quantile`), its
+      width chosen leaving one of ``groups`` (one label per row) out at a time, ``sigma_cv`` its
+      table, ``train_coverage`` the shares within 1 and 2 sigma of the out-of-group predictions
+      the blend was calibrated on;
+    - ``sigma_weights``: the log-linear weights (the fallback of a model file without the
+      learned sigma), ``loglinear_train_coverage`` their shares on the same rows.
+    """
+    f, x, e, idx = _sigma_rows(kept, delta_deg)
     w = fit_sigma_weights(f, e, coverage_2sigma=0.95)
     sig = np.clip(np.exp(f @ np.asarray(w)), 0.5, 90.0)
-    return w, (float(np.mean(e <= sig)), float(np.mean(e <= 2 * sig)))
-
-
-def quantile_sigma_fit(kept: Sequence[dict[str, Any]], delta_deg: np.ndarray, groups: Sequence[Any]
-                       ) -> tuple[QuantileSigma, list[dict[str, Any]], tuple[float, float]]:
-    """The blended-quantile sigma model (:mod:`deixis.training.sigma_quantile`) fitted on rows
-    corrected by out-of-fold ``delta_deg``, its width chosen leaving one of ``groups`` (one label
-    per row) out at a time; with its table and the shares of the rows' errors within 1 and 2
-    sigma of the out-of-group quantile predictions the blend was calibrated on."""
-    _, x, e, idx = _sigma_rows(kept, delta_deg)
     model, table = fit_quantile_sigma(x, e, np.asarray(groups)[idx])
     chosen = next(t for t in table if t["hidden"] == model.meta["hidden"])
-    return model, table, (chosen["within_1sigma"], chosen["within_2sigma"])
+    return {"sigma_model": model, "sigma_cv": table, "sigma_setting": model.meta["hidden"],
+            "train_coverage": (chosen["within_1sigma"], chosen["within_2sigma"]),
+            "sigma_weights": w, "loglinear_train_coverage": (float(np.mean(e <= sig)), float(np.mean(e <= 2 * sig)))}
 
 
 def evaluate_rows(rows: Sequence[dict[str, Any]], model: RefineModel | None,
@@ -230,11 +227,8 @@ def run_fold(fitter: FoldFitter, train: frozenset[str], inner: Sequence[frozense
     the evaluated rows."""
     setting, oof, table, sel = family_cv(fitter, train, inner, grid)
     kept = [r for r, s in zip(fitter.kept, sel, strict=True) if s]
-    weights, coverage = sigma_fit(kept, oof)
     group_of = {f: k for k, g in enumerate(inner) for f in g}
-    sigma_model, sigma_table, q_coverage = quantile_sigma_fit(kept, oof, [group_of[r["family"]] for r in kept])
+    sig = sigma_fits(kept, oof, [group_of[r["family"]] for r in kept])
     model = fitter.fit(train, *setting)
-    return {"setting": setting, "cv": table, "model": model, "sigma_weights": weights,
-            "sigma_model": sigma_model, "sigma_cv": sigma_table, "sigma_setting": sigma_model.meta["hidden"],
-            "train_coverage": q_coverage, "loglinear_train_coverage": coverage,
-            "rows": evaluate_rows(test_rows, model, weights, sigma_model) if test_rows else []}
+    return {"setting": setting, "cv": table, "model": model, **sig,
+            "rows": evaluate_rows(test_rows, model, sig["sigma_weights"], sig["sigma_model"]) if test_rows else []}
