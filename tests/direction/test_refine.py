@@ -84,6 +84,12 @@ def test_refined_method_parameters_are_checked_by_name():
     check_method_params("keypoint_refined", {"model": "", "margin_px": 2.0})
     with pytest.raises(InputError, match="'keypoint_refined' has no parameter 'bogus'"):
         check_method_params("keypoint_refined", {"bogus": 1})
+    # a value of the wrong kind is refused for every caller, not only the CLI
+    with pytest.raises(InputError, match=r"'plane_sweep': parameter n2 expects a whole number \(default 4\), got 'abc'"):
+        check_method_params("plane_sweep", {"n2": "abc"})
+    with pytest.raises(InputError, match="parameter margin_px expects a finite number"):
+        check_method_params("keypoint_refined", {"margin_px": float("nan")})
+    check_method_params("plane_sweep", {"n2": np.int64(3), "eps2": np.float32(0.3)})  # numpy numbers are numbers
 
 
 def test_model_file_is_checked(tmp_path):

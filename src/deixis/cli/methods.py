@@ -21,20 +21,6 @@ __all__ = ["COMMON", "check_method"]
 COMMON = ("score", "sign", "noise", "threshold_m", "min_points")
 
 
-def _kind_error(key: str, value: Any, default: Any) -> str | None:
-    """What ``value`` should have been, given the parameter's default (None: it fits)."""
-    if isinstance(default, bool):
-        return None if isinstance(value, bool) else "true or false"
-    if isinstance(default, int):
-        return None if isinstance(value, int) and not isinstance(value, bool) else "a whole number"
-    if isinstance(default, float):
-        ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-        return None if ok else "a finite number"
-    if isinstance(default, str):
-        return None if isinstance(value, str) else "a name"
-    return None
-
-
 def _common_error(key: str, value: Any) -> str | None:
     from deixis.estimate import SIGN_RULES
     from deixis.noise import NOISE_MODELS
@@ -56,23 +42,22 @@ def check_method(name: str | None, params: dict[str, Any], option: str = "--meth
     """The method name (default filled in); raises InputError for an unknown name or parameter,
     or a value of the wrong kind."""
     from deixis.direction import DEFAULT_METHOD, DIRECTION_METHODS
-    from deixis.direction.registry import check_method_params, method_parameters
+    from deixis.direction.registry import check_method_params, method_parameters, value_kind_error
 
     method = name or DEFAULT_METHOD
     if method not in DIRECTION_METHODS:
         raise InputError(f"{option}: unknown direction method {method!r}; expected one of "
                          f"{sorted(DIRECTION_METHODS)}")
-    own = {k: v for k, v in params.items() if k not in COMMON}
-    try:
-        check_method_params(method, own)
-    except InputError as exc:
-        raise InputError(f"--param: {exc} (every method also takes {', '.join(COMMON)})") from None
     defaults = method_parameters(method) or {}
     for key, value in params.items():
         if key in COMMON:
             want, extra = _common_error(key, value), ""
         else:
-            want, extra = _kind_error(key, value, defaults.get(key)), f" (default {defaults.get(key)!r})"
+            want, extra = value_kind_error(value, defaults.get(key)), f" (default {defaults.get(key)!r})"
         if want is not None:
             raise InputError(f"--param {key}: expected {want}{extra}, got {shown(value)}")
+    try:
+        check_method_params(method, {k: v for k, v in params.items() if k not in COMMON})
+    except InputError as exc:
+        raise InputError(f"--param: {exc} (every method also takes {', '.join(COMMON)})") from None
     return method

@@ -19,6 +19,8 @@ Example:
 from __future__ import annotations
 
 import inspect
+import math
+import numbers
 from collections.abc import Callable, Mapping
 from functools import lru_cache
 from typing import Any
@@ -29,10 +31,10 @@ from deixis.direction.distal import distal_line
 from deixis.direction.keypoints import keypoint_line
 from deixis.direction.plane_sweep import plane_sweep_paper, plane_sweep_reference
 from deixis.direction.refine import keypoint_refined
-from deixis.errors import InputError
+from deixis.errors import InputError, shown
 
 __all__ = ["CONTEXT_ARGS", "DEFAULT_METHOD", "DIRECTION_METHODS", "MethodFn", "check_method_params", "context_for",
-           "list_methods", "method_parameters", "register_method"]
+           "list_methods", "method_parameters", "register_method", "value_kind_error"]
 
 #: Arguments :func:`deixis.direction.estimate_direction` passes to methods that name them.
 CONTEXT_ARGS = ("human_center", "arm_point", "noise", "focal_px", "min_refined_points",
@@ -74,9 +76,26 @@ def list_methods() -> dict[str, dict[str, Any] | None]:
     return {name: method_parameters(fn) for name, fn in DIRECTION_METHODS.items()}
 
 
+def value_kind_error(value: Any, default: Any) -> str | None:
+    """What a parameter's ``value`` should have been, judged by the kind of its ``default`` (None:
+    it fits, or the default says nothing): a whole number for an int default, a finite number
+    for a float one, true or false for a bool, a name for a string."""
+    if isinstance(default, bool):
+        return None if isinstance(value, bool | np.bool_) else "true or false"
+    if isinstance(default, int):
+        return None if isinstance(value, numbers.Integral) and not isinstance(value, bool) else "a whole number"
+    if isinstance(default, float):
+        ok = isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
+        return None if ok else "a finite number"
+    if isinstance(default, str):
+        return None if isinstance(value, str) else "a name"
+    return None
+
+
 def check_method_params(method: str | Callable[..., Any] | None, params: Mapping[str, Any]) -> None:
-    """Raise :class:`~deixis.errors.InputError` when ``params`` holds a name the method lacks
-    (``method`` None: the default method)."""
+    """Raise :class:`~deixis.errors.InputError` when ``params`` holds a name the method lacks or
+    a value not of its default's kind (:func:`value_kind_error`; ``method`` None: the default
+    method)."""
     name, fn = _resolve(method)
     allowed, _ = _signature(fn)
     if allowed is None:
@@ -88,6 +107,10 @@ def check_method_params(method: str | Callable[..., Any] | None, params: Mapping
         if key not in allowed:
             valid = ", ".join(sorted(allowed)) or "(none)"
             raise InputError(f"direction method {name!r} has no parameter {key!r}; its parameters: {valid}")
+        want = value_kind_error(params[key], allowed[key])
+        if want is not None:
+            raise InputError(f"direction method {name!r}: parameter {key} expects {want} (default "
+                             f"{allowed[key]!r}), got {shown(params[key])}")
 
 
 def context_for(fn: Callable[..., Any], context: Mapping[str, Any]) -> dict[str, Any]:
