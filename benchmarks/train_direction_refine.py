@@ -21,6 +21,7 @@ The figure of the shipped model's generalisation is the leave-one-out estimate o
 its score on families it has seen.
 
 Run: nice -n 10 python benchmarks/train_direction_refine.py [--write-readme] [--from-json F]
+     [--bench-seed S --skip-ship --json F]  (the folds judged on other frames: a check on captures no choice read)
 """
 
 from __future__ import annotations
@@ -78,7 +79,7 @@ def summary_line(name: str, rows: list[dict[str, Any]], extra: str = "") -> str:
             f"{_p(rel['within_2sigma'])} | {_p(rel.get('uncertain'))} | {extra} |")
 
 
-def with_failures(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+def with_failures(rows: list[dict[str, Any]], seed: int = BENCH_SEED) -> list[dict[str, Any]]:
     """``rows`` plus a failed row for each benchmark frame of their families that has none (where
     ``keypoint_line``, and so ``keypoint_refined``, gave no direction): as ``bench_accuracy``
     counts them, in the count and as misses, not in the mean."""
@@ -88,7 +89,7 @@ def with_failures(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
     out = list(rows)
     for fam in dict.fromkeys(r["family"] for r in rows):
-        folder = family_dataset(fam, 184, BENCH_SEED)
+        folder = family_dataset(fam, 184, seed)
         seen = {r["id"] for r in rows if r["family"] == fam}
         for i in list_isl_ids(folder):
             if i not in seen:
@@ -103,13 +104,14 @@ def tables(res: dict[str, Any]) -> dict[str, str]:
     head = ["| held out (folds pooled) | samples | **mean axis err** | median | ≤20° | near camera (15-30°) | "
             "close / far / distant | within 1σ / 2σ | flagged uncertain | setting chosen inside the fold |",
             "|---|---|---|---|---|---|---|---|---|---|"]
+    seed = int(res.get("bench_seed", BENCH_SEED))
     for fold in (*res["lofo"].values(), *res["loso"].values()):
-        fold["rows"] = with_failures(fold["rows"])
-    res["baseline_rows"] = with_failures(res["baseline_rows"])
+        fold["rows"] = with_failures(fold["rows"], seed)
+    res["baseline_rows"] = with_failures(res["baseline_rows"], seed)
     lofo = [r for f in res["lofo"].values() for r in f["rows"]]
     loso = [r for f in res["loso"].values() for r in f["rows"]]
     lines = [f"Training seeds {res['seeds']} of every family, two keypoint draws per frame; held-out "
-             f"rows: the benchmark's seed {BENCH_SEED} (184 frames per family). "
+             f"rows: the benchmark's seed {seed} (184 frames per family). "
              f"Settings searched: {', '.join(f'{h} hidden / {w}' for h, w in res['grid'])}.", "", *head,
              summary_line("`keypoint_line` (no learning), all six families", res["baseline_rows"]),
              summary_line("**leave one family out** (6 folds)", lofo),
@@ -173,6 +175,8 @@ def main() -> None:
     ap.add_argument("--json", type=Path, default=Path("/tmp/dir2-lofo.json"), help="results (for --from-json)")
     ap.add_argument("--from-json", type=Path, default=None, help="print/write the tables of a saved run")
     ap.add_argument("--skip-ship", action="store_true", help="do not train and write the shipped model")
+    ap.add_argument("--bench-seed", type=int, default=BENCH_SEED,
+                    help="seed of the held-out frames (another seed: a check on captures no choice read)")
     ap.add_argument("--write-readme", action="store_true")
     args = ap.parse_args()
     print(f"machine: {machine()}")
@@ -195,10 +199,10 @@ def run_all(args: argparse.Namespace) -> dict[str, Any]:
     args.rows.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     train = {f: [r for s in seeds for r in load_rows(f, s, args.rows)] for f in FAMILIES}
-    bench = {f: load_rows(f, BENCH_SEED, args.rows, bench=True) for f in FAMILIES}
+    bench = {f: load_rows(f, args.bench_seed, args.rows, bench=True) for f in FAMILIES}
     print(f"rows: {sum(map(len, train.values()))} training, {sum(map(len, bench.values()))} benchmark "
           f"({time.perf_counter() - t0:.0f} s)", flush=True)
-    res: dict[str, Any] = {"seeds": seeds, "grid": list(GRID), "lofo": {}, "loso": {},
+    res: dict[str, Any] = {"seeds": seeds, "bench_seed": args.bench_seed, "grid": list(GRID), "lofo": {}, "loso": {},
                            "baseline_rows": evaluate_rows([r for f in FAMILIES for r in bench[f]], None, None)}
     fitter = FoldFitter([r for f in FAMILIES for r in train[f]], epochs=args.epochs)
     everything = frozenset(FAMILIES)
